@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{7682657c-ea7c-54bd-8636-91a591bd484f}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{d502a0cd-9d75-5a65-985c-d2461bdd8ea2}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Ship" needsExecutionTool="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -64,19 +64,19 @@
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="X_ext" valueReference="3" description="External surge force on the ship, body x axis (forward)" causality="input" variability="continuous">
-      <Real unit="N" displayUnit="kN" start="0.0"/>
+      <Real unit="N" displayUnit="kN" min="-100000000.0" max="100000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="Y_ext" valueReference="4" description="External sway force on the ship, body y axis (starboard)" causality="input" variability="continuous">
-      <Real unit="N" displayUnit="kN" start="0.0"/>
+      <Real unit="N" displayUnit="kN" min="-100000000.0" max="100000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="K_ext" valueReference="5" description="External roll moment about G, positive starboard side down" causality="input" variability="continuous">
-      <Real unit="N.m" displayUnit="kN.m" start="0.0"/>
+      <Real unit="N.m" displayUnit="kN.m" min="-100000000000.0" max="100000000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="N_ext" valueReference="6" description="External yaw moment about G, positive bow to starboard" causality="input" variability="continuous">
-      <Real unit="N.m" displayUnit="kN.m" start="0.0"/>
+      <Real unit="N.m" displayUnit="kN.m" min="-100000000000.0" max="100000000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="x" valueReference="7" description="Position of G, North (earth x axis)" causality="output" variability="continuous">
@@ -136,27 +136,27 @@
     </ScalarVariable>
     <!-- index 22 -->
     <ScalarVariable name="rudder_rate_max" valueReference="21" description="Rudder rate limit" causality="parameter" variability="fixed">
-      <Real unit="rad/s" displayUnit="deg/s" min="0.0" start="0.08726646259971647"/>
+      <Real unit="rad/s" displayUnit="deg/s" min="0.0" max="1.5707963267948966" start="0.08726646259971647"/>
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="h_max" valueReference="22" description="Largest internal RK4 step; each communication step is split into equal steps no larger than this" causality="parameter" variability="fixed">
-      <Real unit="s" min="0.0" start="0.05"/>
+      <Real unit="s" min="0.0001" max="0.5" start="0.05"/>
     </ScalarVariable>
     <!-- index 24 -->
     <ScalarVariable name="U_min" valueReference="23" description="Floor of the speed U used in the non-dimensionalisation" causality="parameter" variability="fixed">
-      <Real unit="m/s" min="0.0" start="0.5"/>
+      <Real unit="m/s" min="0.01" max="3.0" start="0.5"/>
     </ScalarVariable>
     <!-- index 25 -->
     <ScalarVariable name="x0" valueReference="24" description="Initial North position of G" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.0"/>
+      <Real unit="m" min="-10000000.0" max="10000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 26 -->
     <ScalarVariable name="y0" valueReference="25" description="Initial East position of G" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.0"/>
+      <Real unit="m" min="-10000000.0" max="10000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 27 -->
     <ScalarVariable name="psi0" valueReference="26" description="Initial heading" causality="parameter" variability="fixed">
-      <Real unit="rad" displayUnit="deg" start="0.0"/>
+      <Real unit="rad" displayUnit="deg" min="-6.283185307179586" max="6.283185307179586" start="0.0"/>
     </ScalarVariable>
     <!-- index 28 -->
     <ScalarVariable name="start_steady" valueReference="27" description="Start at the steady straight-running speed for the initial rpm (found at initialisation); false: start at u0" causality="parameter" variability="fixed">
@@ -164,27 +164,27 @@
     </ScalarVariable>
     <!-- index 29 -->
     <ScalarVariable name="u0" valueReference="28" description="Initial surge velocity when start_steady is false" causality="parameter" variability="fixed">
-      <Real unit="m/s" displayUnit="kn" min="0.0" start="7.3"/>
+      <Real unit="m/s" displayUnit="kn" min="0.0" max="20.0" start="7.3"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="rudder0" valueReference="29" description="Initial actual rudder angle" causality="parameter" variability="fixed">
-      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    <ScalarVariable name="rudder0" valueReference="29" description="Initial actual rudder angle, within +-rudder_max" causality="parameter" variability="fixed">
+      <Real unit="rad" displayUnit="deg" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 31 -->
     <ScalarVariable name="Y_vphi" valueReference="30" description="Sohn &amp; Kim Y'_v|phi| coefficient (of |v'| phi)" causality="parameter" variability="fixed">
-      <Real start="0.0033095"/>
+      <Real min="-0.1" max="0.1" start="0.0033095"/>
     </ScalarVariable>
     <!-- index 32 -->
     <ScalarVariable name="Y_rphi" valueReference="31" description="Sohn &amp; Kim Y'_r|phi| coefficient (of |r'| phi)" causality="parameter" variability="fixed">
-      <Real start="0.0014893"/>
+      <Real min="-0.1" max="0.1" start="0.0014893"/>
     </ScalarVariable>
     <!-- index 33 -->
     <ScalarVariable name="N_vphi" valueReference="32" description="Sohn &amp; Kim N'_v|phi| coefficient (of |v'| phi)" causality="parameter" variability="fixed">
-      <Real start="-0.0046639"/>
+      <Real min="-0.1" max="0.1" start="-0.0046639"/>
     </ScalarVariable>
     <!-- index 34 -->
     <ScalarVariable name="N_rphi" valueReference="33" description="Sohn &amp; Kim N'_r|phi| coefficient (of |r'| phi)" causality="parameter" variability="fixed">
-      <Real start="-0.001998"/>
+      <Real min="-0.1" max="0.1" start="-0.001998"/>
     </ScalarVariable>
     <!-- index 35 -->
     <ScalarVariable name="free_surface" valueReference="34" description="Nonaka's free-surface (Froude-number) correction of Y_v, N_v, Y_r, N_r: scaled by R(Fn)/R(Fn_ref)" causality="parameter" variability="fixed">

@@ -29,7 +29,10 @@ def test_fmu_validates_and_carries_the_curated_xml(fmu):
         assert z.read("modelDescription.xml").decode("utf-8") == render()
         doc = z.read("documentation/index.html").decode("utf-8")
     assert f"binaries/linux64/{MODEL_IDENTIFIER}.so" in names
-    assert "resources/shipfmu/dynamics.py" in names and "resources/fmu_slave.py" in names
+    from shipfmu.build import private_name
+    pkg = private_name()
+    assert f"resources/{pkg}/dynamics.py" in names and f"resources/{pkg}_slave.py" in names
+    assert not [n for n in names if n.startswith("resources/shipfmu/")], "the FMU's code runs under its own name"
     for v in VARIABLES:
         assert f"<code>{v.name}</code>" in doc
     assert "References" in doc and "Son &amp; Nomoto" in doc
@@ -101,28 +104,45 @@ def test_fmu_carries_every_module_it_runs(fmu):
     from shipfmu.build import FMU_MODULES
     with zipfile.ZipFile(fmu) as z:
         names = set(z.namelist())
-    missing = [m for m in FMU_MODULES if f"resources/shipfmu/{m}" not in names and m != "fmu_slave.py"]
+    from shipfmu.build import private_name
+    missing = [m for m in FMU_MODULES if f"resources/{private_name()}/{m}" not in names]
     assert not missing, missing
 
 
 def test_fmu_runs_its_own_embedded_code(fmu, tmp_path):
-    """A fresh process that imports only fmpy runs the FMU's embedded copy of the model (pythonfmu
-    puts resources/ first on sys.path), with the free-surface table it ships, and gets the same run."""
+    """The FMU runs its own embedded copy of the model, never another one in the process:
+    - a fresh process that imports only fmpy: two runs, free surface off then on, each in a new
+      extraction folder that fmpy deletes afterwards (the second needs the free-surface module);
+    - a process that has imported the installed shipfmu first: the FMU still runs its own copy;
+    both give the same run as this process, and nothing is loaded from the installed package."""
+    import json
     import subprocess
     import sys
     code = (
         "import json, sys\n"
+        "if sys.argv[2] == 'installed-first':\n"
+        "    import shipfmu.simulator, shipfmu.free_surface\n"
         "from fmpy import simulate_fmu\n"
-        "r = simulate_fmu(sys.argv[1], start_values={'free_surface': True, 'rpm': 120.0, 'rudder': 0.17},\n"
-        "                 stop_time=100.0, step_size=0.1, output=['x', 'psi', 'Fn'])\n"
-        "import shipfmu\n"
-        "print(json.dumps({'file': shipfmu.__file__, 'x': r['x'][-1], 'psi': r['psi'][-1], 'Fn': r['Fn'][-1]}))\n")
-    out = subprocess.run([sys.executable, "-c", code, str(fmu)], capture_output=True, text=True, timeout=120,
-                         cwd=tmp_path)
-    assert out.returncode == 0, out.stderr
-    import json
-    got = json.loads(out.stdout.strip().splitlines()[-1])
-    assert "/resources/shipfmu/" in got["file"], got["file"]
+        "sv = {'rpm': 120.0, 'rudder': 0.17}\n"
+        "a = simulate_fmu(sys.argv[1], start_values=dict(sv, free_surface=False), stop_time=100.0, output=['x'])\n"
+        "r = simulate_fmu(sys.argv[1], start_values=dict(sv, free_surface=True), stop_time=100.0,\n"
+        "                 step_size=0.1, output=['x', 'psi', 'Fn'])\n"
+        "mods = {n: getattr(m, '__file__', '') for n, m in sys.modules.items() if n.startswith('shipfmu')}\n"
+        "print(json.dumps({'mods': mods, 'x0': a['x'][-1], 'x': r['x'][-1], 'psi': r['psi'][-1], 'Fn': r['Fn'][-1]}))\n")
+    from shipfmu.build import private_name
     from shipfmu.fmi import simulate_turn
     here = simulate_turn(fmu, rudder_deg=math.degrees(0.17), stop_time=100.0, rpm=120.0, free_surface=True)
-    assert got["x"] == here["x"][-1] and got["psi"] == here["psi"][-1] and got["Fn"] == here["Fn"][-1]
+    for mode in ("fmpy-only", "installed-first"):
+        out = subprocess.run([sys.executable, "-c", code, str(fmu), mode], capture_output=True, text=True,
+                             timeout=300, cwd=tmp_path)
+        assert out.returncode == 0, out.stderr
+        got = json.loads(out.stdout.strip().splitlines()[-1])
+        ours = {n: f for n, f in got["mods"].items() if n.startswith(private_name())}
+        assert f"{private_name()}.free_surface" in ours and all("/resources/" in f for f in ours.values()), ours
+        installed = {n for n in got["mods"] if n == "shipfmu" or n.startswith("shipfmu.")}
+        if mode == "fmpy-only":
+            assert not installed, installed
+        else:  # imported by the host itself, and nothing of it from the FMU
+            assert "shipfmu.simulator" in installed and not any("/resources/" in got["mods"][n] for n in installed)
+        assert got["x"] == here["x"][-1] and got["psi"] == here["psi"][-1] and got["Fn"] == here["Fn"][-1]
+        assert got["x0"] != got["x"], "the free-surface run differs from the plain one"

@@ -1,9 +1,8 @@
 """Build dist/ship.fmu: pythonfmu's runtime and our package, with the curated modelDescription.xml."""
 from __future__ import annotations
 
+import hashlib
 import html
-import shutil
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -48,7 +47,7 @@ with Son &amp; Nomoto's inflow, rate-limited steering gear (unit time constant) 
 <li>Roll coupling (<code>roll_model</code>): {enum}</li>
 <li>Optional free-surface (Froude-number) correction after Nonaka (<code>free_surface</code>): Y_v, N_v, Y_r,
 N_r scaled by the ratios R(Fn)/R(Fn_ref) of Nonaka's slender-body wave-making theory, interpolated from a table
-shipped in <code>resources/shipfmu/nonaka_table.json</code>.</li>
+shipped in <code>resources/shipfmu_shipped in <code>resources/shipfmu/nonaka_table.json</code>lt;hashshipped in <code>resources/shipfmu/nonaka_table.json</code>gt;/nonaka_table.json</code>.</li>
 <li>Fixed-step classical RK4, steps of at most <code>h_max</code>, landing exactly on every communication point;
 inputs are held over a communication step.</li>
 <li>Validity: forward-speed manoeuvring model; below <code>U_min</code>, with |&phi;| &gt; 30&deg; or with reverse rpm
@@ -82,13 +81,40 @@ ship, J.S.N.A. Japan 150; Naval Architecture and Ocean Engineering 20:73–83.</
 """
 
 
+#: The slave module pythonfmu loads. Its findClass runs this file again at every fmi2Instantiate
+#: and then releases a reference to the module's dict that it never took (Py_DECREF of the
+#: borrowed PyModule_GetDict): after enough instantiations the dict is freed while the module is
+#: in use, and the heap is corrupted (a crash at the next instantiation or at exit). Each run of
+#: this file takes that reference first, so the count never falls.
+SLAVE_MODULE = '''"""pythonfmu's entry module of the SR-108 FMU: the slave class lives in {pkg}.fmu_slave."""
+from {pkg}.fmu_slave import Ship, pin_module_dict  # noqa: F401
+pin_module_dict(globals())
+'''
+
+
+def private_name() -> str:
+    """The name the FMU's copy of the package runs under: `shipfmu_` and a hash of the code.
+
+    pythonfmu imports the slave module by name and Python caches modules per process, so under
+    the plain name `shipfmu` an FMU would run whichever copy the process imported first (the
+    installed package, or another FMU's). A content hash gives each build its own modules, and
+    two extractions of one FMU file the same (already loaded) ones.
+    """
+    h = hashlib.sha256()
+    for name in FMU_MODULES:
+        h.update(name.encode() + b"\0" + (PKG / name).read_bytes() + b"\0")
+    return "shipfmu_" + h.hexdigest()[:16]
+
+
 def build(dest: str | Path = "dist/ship.fmu") -> Path:
     """Build the FMU at `dest`; return its path.
 
-    In a source checkout the committed modeldescription/modelDescription.xml must equal the
-    rendering of shipfmu.variables (one source of truth): a stale file stops the build.
+    The archive is pythonfmu's runtime (its binaries and its Python package) with our package
+    under a private name (see private_name) and a one-line slave module that imports it. In a
+    source checkout the committed modeldescription/modelDescription.xml must equal the rendering
+    of shipfmu.variables (one source of truth): a stale file stops the build.
     """
-    from pythonfmu import FmuBuilder  # build-time dependency only
+    import pythonfmu  # build-time dependency only
 
     xml = render()
     curated = curated_xml_path()
@@ -96,23 +122,26 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
         raise RuntimeError(f"{curated} is out of date with shipfmu.variables; run `shipfmu modeldescription`")
     dest = Path(dest).resolve()
     dest.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="shipfmu_build_") as tmp:
-        tmp = Path(tmp)
-        stage = tmp / "stage" / "shipfmu"
-        stage.mkdir(parents=True)
+    pkg = private_name()
+    runtime = Path(pythonfmu.__file__).parent
+    binaries = sorted(p for p in (runtime / "resources" / "binaries").rglob("*")
+                      if p.suffix in (".so", ".dll", ".dylib"))
+    if not binaries:
+        raise RuntimeError(f"pythonfmu at {runtime} carries no binaries")
+    tmp = dest.with_name(dest.name + ".part")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", xml)
+        z.writestr("documentation/index.html", documentation_html())
+        for b in binaries:
+            z.write(b, f"binaries/{b.parent.name}/{MODEL_IDENTIFIER}{b.suffix}")
+        z.writestr("resources/slavemodule.txt", pkg + "_slave")
+        # pythonfmu's findClass reads this file and takes the Fmi2Slave class it defines
+        z.writestr(f"resources/{pkg}_slave.py", SLAVE_MODULE.format(pkg=pkg))
         for name in FMU_MODULES:
-            shutil.copy2(PKG / name, stage / name)
-        docs = tmp / "documentation"
-        docs.mkdir()
-        (docs / "index.html").write_text(documentation_html(), encoding="utf-8")
-        raw = Path(FmuBuilder.build_FMU(stage / "fmu_slave.py", dest=tmp / "raw.fmu",
-                                        project_files=[stage], documentation_folder=docs))
-        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
-            for item in zin.infolist():
-                if item.filename == "modelDescription.xml":
-                    continue
-                zout.writestr(item.filename, zin.read(item.filename))
-            zout.writestr("modelDescription.xml", xml)
+            z.write(PKG / name, f"resources/{pkg}/{name}")
+        for f in sorted(runtime.glob("*.py")):  # the base class, for hosts without pythonfmu installed
+            z.write(f, f"resources/pythonfmu/{f.name}")
+    tmp.replace(dest)
     return dest
 
 

@@ -140,6 +140,7 @@ class Limits:
     Tm_k: float = 5.65  #: T_m = Tm_k / n above n_Tm [s·rev/s]
     U_min: float = 0.5  #: floor of U in the non-dimensionalisation [m/s]
     phi_valid: float = math.radians(30.0)  #: roll beyond which results are outside the data [rad]
+    phi_capsize: float = math.pi / 2  #: roll beyond which the ship has capsized: steps are refused [rad]
 
 
 ROLL_MODELS = {1: "sohn_kim", 2: "son_nomoto", 3: "frozen_roll"}

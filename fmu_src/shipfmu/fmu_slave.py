@@ -1,20 +1,43 @@
-"""The pythonfmu co-simulation slave: a thin adapter over `shipfmu.simulator.Simulator`.
+"""The pythonfmu co-simulation slave: a thin adapter over `simulator.Simulator`.
 
-It registers the variables of `shipfmu.variables` (nothing else), copies inputs into the
-simulator, advances it over each communication step and copies the outputs out. Bad input
-never raises into the host (pythonfmu turns a Python exception into fmi2Fatal): the step is
-refused with fmi2Discard and an error log line that names the variable and the value, and
-the state before the step is kept so that the step can be retried.
+It registers the variables of `variables` (nothing else), copies inputs into the simulator,
+advances it over each communication step and copies the outputs out.
+
+**No exception ever leaves this class.** pythonfmu 0.7.0 turns an exception into fmi2Fatal and
+frees the slave's Python objects without clearing its pointers (`handle_py_exception` →
+`cleanPyObject`), so the host's next call on the instance reads freed memory. Every entry point
+pythonfmu calls is therefore wrapped by `_entry`. What each can return without an exception
+(pythonfmu's fmi2.cpp and PySlaveInstance.cpp):
+
+- fmi2DoStep: fmi2OK (do_step returns True) or fmi2Discard (False). After a Discard pythonfmu
+  reports fmi2GetBooleanStatus(fmi2Terminated) = true for the rest of the instance's life.
+- every other function (get/set of each type, setupExperiment, enter/exitInitializationMode,
+  terminate, reset, get/set/serialize/deserialize FMU state): fmi2OK only.
+
+So a usage error (unknown value reference, wrong type, a write to an output or to a fixed
+parameter after initialisation, a call out of order, a malformed FMU state) is answered with
+fmi2OK and an fmi2Error log line that names what was wrong; nothing changes and the instance
+stays usable. A bad parameter is reported at exitInitializationMode and every doStep is then
+refused with fmi2Discard; a bad input, or a step the model cannot take, refuses that step
+(fmi2Discard) with the state kept, so that it can be retried.
 """
+import _thread
+import functools
 import math
+import struct
+import zlib
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-from shipfmu.data import FROZEN_ROLL
-from shipfmu.modeldescription import DESCRIPTION, LOG_CATEGORIES, MODEL_NAME
-from shipfmu.simulator import Setup, SimulationError, Simulator
-from shipfmu.variables import BY_NAME, INPUTS, PARAMETERS, VARIABLES
+from . import free_surface as _free_surface
+from .modeldescription import DESCRIPTION, LOG_CATEGORIES, MODEL_NAME, guid
+from .simulator import Setup, SimulationError, Simulator
+from .variables import BY_NAME, INPUTS, PARAMETERS, VARIABLES, value_errors
+
+# The table is read now, while the FMU's resources/ exist: a host may delete its extraction
+# folder after the first instance, and this module stays cached in the process.
+_free_surface.free_surface(0.177)
 
 _TYPES = {"Real": Real, "Integer": Integer, "Enumeration": Integer, "Boolean": Boolean}
 _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
@@ -22,34 +45,85 @@ _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
 _VARIABILITY = {"continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete,
                 "fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable}
 _LOADS = ("X_ext", "Y_ext", "K_ext", "N_ext")
+_KIND = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
+_BY_VR = {vr: v for vr, v in enumerate(VARIABLES)}
+_SETTABLE = tuple(v.name for v in VARIABLES if v.causality != "output")
+_REAL_OUT = {vr: v.name for vr, v in _BY_VR.items() if v.type == "Real" and v.causality == "output"}
+_REAL_SET = {vr: v.name for vr, v in _BY_VR.items() if v.type == "Real" and v.causality != "output"}
+
+# phases of the FMI 2.0 co-simulation state machine
+INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED = range(4)
+_PHASE = ("instantiated", "initialization mode", "step mode", "terminated")
+
+# FMU state: an immutable, versioned, checksummed byte string (states are values: a host may
+# alias handles freely). Layout, little-endian doubles: the settable variables in table order,
+# time, stop time (inf: none), phase, init-failed flag, then the simulator's snapshot.
+_MAGIC = b"SR108FMU"
+_VERSION = 1
+_HEAD = struct.Struct("<8sII")
+_N_SIM = 10 + 3 + 4 + 1 + 4 + 1  # state, rudder/rpm/GM, loads, warned mask, lin, Fn_lin
+_BODY = struct.Struct(f"<{len(_SETTABLE) + 4 + _N_SIM}d")
+_CRC = struct.Struct("<I")
+STATE_SIZE = _HEAD.size + _BODY.size + _CRC.size
+_WARN_KEYS = ("U_min", "phi", "reverse", "rpm_max")
+
+
+_PINNED = []
+
+
+def pin_module_dict(d: dict) -> None:
+    """Hold one more reference to the entry module's dict for each time pythonfmu's findClass
+    will release one (see build.SLAVE_MODULE): a pointer per fmi2Instantiate."""
+    _PINNED.append(d)
+
+
+def _interface_tag() -> int:
+    return zlib.crc32(guid().encode())
 
 
 def parameter_errors(p: dict) -> list:
-    """Messages for parameters outside their documented range (empty when all are good)."""
-    errs = []
-    for name in PARAMETERS:
-        val = p[name]
-        if isinstance(val, float) and not math.isfinite(val):
-            errs.append(f"parameter {name} = {val!r} is not finite")
-    if p["roll_model"] not in (1, 2, 3):
-        errs.append(f"parameter roll_model = {p['roll_model']!r} must be 1 (sohn_kim), 2 (son_nomoto) or 3 (frozen_roll)")
-    if not p["h_max"] > 0.0:
-        errs.append(f"parameter h_max = {p['h_max']!r} s must be > 0")
-    if not 0.0 < p["rudder_max"] <= math.pi / 2:
-        errs.append(f"parameter rudder_max = {p['rudder_max']!r} rad must be in (0, pi/2] (0 to 90 deg)")
-    if not p["rudder_rate_max"] > 0.0:
-        errs.append(f"parameter rudder_rate_max = {p['rudder_rate_max']!r} rad/s must be > 0")
-    if not p["U_min"] > 0.0:
-        errs.append(f"parameter U_min = {p['U_min']!r} m/s must be > 0")
-    if not p["u0"] >= 0.0:
-        errs.append(f"parameter u0 = {p['u0']!r} m/s must be >= 0")
-    if p["free_surface"] and not 0.05 <= p["Fn_ref"] <= 0.6:
-        errs.append(f"parameter Fn_ref = {p['Fn_ref']!r} must be in [0.05, 0.6] (the free-surface table's range)")
-    return errs
+    """Messages for parameters outside their range (empty when all are good)."""
+    return value_errors(p, PARAMETERS)
+
+
+def _entry(default):
+    """Wrap an entry point pythonfmu calls: whatever happens, return `default(self, *args)`'s
+    value instead of raising (see the module docstring); Ctrl-C is handed back to the host."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def guarded(self, *args):
+            try:
+                return fn(self, *args)
+            except KeyboardInterrupt:
+                value = _safe(default, self, args)
+                self._error(f"{fn.__name__} interrupted; nothing changed")
+                _thread.interrupt_main()  # re-raised in the host's own code once we have returned
+                return value
+            except BaseException as e:  # noqa: BLE001 - an escaped exception crashes the host
+                value = _safe(default, self, args)
+                self._error(f"{fn.__name__}: internal error {type(e).__name__}: {e}; nothing changed")
+                return value
+        return guarded
+    return wrap
+
+
+def _safe(default, self, args):
+    try:
+        return default(self, *args)
+    except BaseException:  # noqa: BLE001 - arguments no FMI host can send (Python callers only)
+        return []
+
+
+def _none(self, *args):
+    return None
+
+
+def _false(self, *args):
+    return False
 
 
 class Ship(Fmi2Slave):
-    """SR-108 4-DOF manoeuvring model (see shipfmu.modeldescription.DESCRIPTION)."""
+    """SR-108 4-DOF manoeuvring model (see modeldescription.DESCRIPTION)."""
 
     log_categories = LOG_CATEGORIES
     modelName = MODEL_NAME
@@ -59,9 +133,12 @@ class Ship(Fmi2Slave):
         super().__init__(**kwargs)
         self.values = {v.name: v.start for v in VARIABLES if v.causality != "output"}
         self.time = 0.0
-        self.failed = None  # message of a parameter error found at initialisation
+        self.stop_time = math.inf
+        self.phase = INSTANTIATED
+        self.failed = None  # why initialisation was refused; every step is refused then
         self.sim = self._new_simulator()
         self.out = self.sim.outputs()
+        self._stale = False  # a parameter or start value changed since self.sim was built
         for v in VARIABLES:
             self.register_variable(self._make(v))
 
@@ -75,8 +152,11 @@ class Ship(Fmi2Slave):
         return cls(v.name, causality=_CAUSALITY[v.causality], variability=_VARIABILITY[v.fmi_variability],
                    description=v.description, getter=getter, setter=setter)
 
-    def _setup(self) -> Setup:
-        p = self.values
+    def _error(self, msg: str) -> None:
+        self.log(msg, Fmi2Status.error)
+
+    def _setup(self, p=None) -> Setup:
+        p = self.values if p is None else p
         cast = {"Enumeration": int, "Integer": int, "Boolean": bool, "Real": float}
         return Setup(**{k: cast[BY_NAME[k].type](p[k]) for k in PARAMETERS})
 
@@ -84,53 +164,173 @@ class Ship(Fmi2Slave):
         p = self.values
         return Simulator(self._setup(), rpm=p["rpm"], rudder=p["rudder"], GM=p["GM"])
 
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self.time = start_time
+    def _init_errors(self) -> list:
+        return value_errors(self.values, PARAMETERS + INPUTS)
 
+    # --- get/set: fmi2OK always (see the module docstring); usage errors are logged -------------
+
+    def _lookup(self, fn: str, vr, kind: str):
+        v = _BY_VR.get(vr) if type(vr) is int else None
+        if v is None:
+            self._error(f"{fn}: unknown value reference {vr!r} (valid: 0..{len(VARIABLES) - 1})")
+        elif _KIND[v.type] != kind:
+            self._error(f"{fn}: value reference {vr} is {v.name}, a {v.type} variable, not {kind}")
+            v = None
+        return v
+
+    def _get(self, fn, vrs, kind, cast, default):
+        out = []
+        for vr in vrs:
+            v = self._lookup(fn, vr, kind)
+            if v is None:
+                out.append(default)
+            elif v.causality == "output":
+                if self._stale and self.phase == INITIALIZATION:
+                    self._refresh()
+                out.append(cast(self.out[v.name]))
+            else:
+                out.append(cast(self.values[v.name]))
+        return out
+
+    def _refresh(self) -> None:
+        """Outputs during initialisation follow the parameters set so far (InitialUnknowns)."""
+        if not self._init_errors():
+            self.sim = self._new_simulator()
+            self.out = self.sim.outputs()
+        self._stale = False
+
+    @_entry(lambda self, vrs: [math.nan] * len(vrs))
+    def get_real(self, vrs):
+        if self.phase == STEPPING:  # the hot path: outputs after a step
+            out, values = self.out, self.values
+            try:
+                return [out[_REAL_OUT[vr]] if vr in _REAL_OUT else values[_REAL_SET[vr]] for vr in vrs]
+            except (KeyError, TypeError):
+                pass  # a reference is wrong: the careful path names it
+        return self._get("getReal", vrs, "Real", float, math.nan)
+
+    @_entry(lambda self, vrs: [0] * len(vrs))
+    def get_integer(self, vrs):
+        return self._get("getInteger", vrs, "Integer", int, 0)
+
+    @_entry(lambda self, vrs: [False] * len(vrs))
+    def get_boolean(self, vrs):
+        return self._get("getBoolean", vrs, "Boolean", bool, False)
+
+    @_entry(lambda self, vrs: [""] * len(vrs))
+    def get_string(self, vrs):
+        if len(vrs):
+            self._error(f"getString: this FMU has no String variables (value references {list(vrs)!r})")
+        return [""] * len(vrs)
+
+    def _set(self, fn, vrs, values, kind, accept):
+        vrs, values = list(vrs), list(values)
+        if len(vrs) != len(values):
+            self._error(f"{fn}: {len(vrs)} value references but {len(values)} values; nothing set")
+            return
+        for vr, x in zip(vrs, values):
+            v = self._lookup(fn, vr, kind)
+            if v is None:
+                continue
+            if v.causality == "output":
+                self._error(f"{fn}: {v.name} (value reference {vr}) is an output and cannot be set; "
+                            f"value {x!r} ignored")
+            elif self.phase == TERMINATED:
+                self._error(f"{fn}: {v.name} = {x!r} refused: the FMU is terminated")
+            elif v.causality == "parameter" and self.phase == STEPPING:
+                self._error(f"{fn}: {v.name} = {x!r} refused: a fixed parameter can only be set before "
+                            f"fmi2ExitInitializationMode; it stays {self.values[v.name]!r}")
+            elif not accept(x):
+                self._error(f"{fn}: {v.name} = {x!r} is not a {v.type} value; ignored")
+            else:
+                self.values[v.name] = float(x) if kind == "Real" else x if kind == "Integer" else bool(x)
+                if self.phase != STEPPING:
+                    self._stale = True
+
+    @_entry(_none)
+    def set_real(self, vrs, values):
+        self._set("setReal", vrs, values, "Real", lambda x: type(x) in (float, int))
+
+    @_entry(_none)
+    def set_integer(self, vrs, values):
+        self._set("setInteger", vrs, values, "Integer",
+                  lambda x: type(x) is int and -2 ** 31 <= x < 2 ** 31)
+
+    @_entry(_none)
+    def set_boolean(self, vrs, values):
+        self._set("setBoolean", vrs, values, "Boolean", lambda x: type(x) is bool or x in (0, 1))
+
+    @_entry(_none)
+    def set_string(self, vrs, values):
+        if len(vrs):
+            self._error(f"setString: this FMU has no String variables (value references {list(vrs)!r})")
+
+    # --- the state machine ------------------------------------------------------------------------
+
+    def _out_of_order(self, fn: str, allowed) -> bool:
+        if self.phase in allowed:
+            return False
+        self._error(f"{fn} called in {_PHASE[self.phase]}: refused")
+        return True
+
+    @_entry(_none)
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        if self._out_of_order("fmi2SetupExperiment", (INSTANTIATED,)):
+            return
+        if not (type(start_time) in (float, int) and math.isfinite(start_time)):
+            self.failed = f"fmi2SetupExperiment: startTime = {start_time!r} s is not finite"
+            self._error(self.failed)
+            return
+        self.time = float(start_time)
+        if stop_time is not None:
+            if not (type(stop_time) in (float, int) and stop_time >= start_time):
+                self.failed = f"fmi2SetupExperiment: stopTime = {stop_time!r} s must be >= startTime = {start_time!r} s"
+                self._error(self.failed)
+                return
+            self.stop_time = float(stop_time)
+
+    @_entry(_none)
+    def enter_initialization_mode(self):
+        if not self._out_of_order("fmi2EnterInitializationMode", (INSTANTIATED,)):
+            self.phase = INITIALIZATION
+
+    @_entry(_none)
     def exit_initialization_mode(self):
-        errs = parameter_errors(self.values) + self._input_errors()
+        if self._out_of_order("fmi2ExitInitializationMode", (INITIALIZATION,)):
+            return
+        self.phase = STEPPING
+        errs = ([self.failed] if self.failed else []) + self._init_errors()
         if errs:
             self.failed = "; ".join(errs)
-            self.log(self.failed, Fmi2Status.error)
+            self._error(f"initialisation refused, every doStep will be refused: {self.failed}")
             return
         self.sim = self._new_simulator()
         self.out = self.sim.outputs()
+        self._stale = False
 
-    def _input_errors(self) -> list:
-        p = self.values
-        errs = [f"input {n} = {p[n]!r} is not finite" for n in INPUTS if not math.isfinite(p[n])]
-        # The restoring moment is linear, W*GM*phi: with GM <= 0 there is no righting arm at any
-        # heel, so the model capsizes without bound instead of lolling. Refuse rather than mislead.
-        if p["roll_model"] != FROZEN_ROLL and math.isfinite(p["GM"]) and not p["GM"] > 0.0:
-            errs.append(f"input GM = {p['GM']!r} m must be > 0 (a lolling ship is outside the linear "
-                        "restoring model; use roll_model 3 frozen_roll to ignore roll)")
-        return errs
+    @_entry(_none)
+    def terminate(self):
+        if not self._out_of_order("fmi2Terminate", (INITIALIZATION, STEPPING)):
+            self.phase = TERMINATED
 
-    # FMU state: the whole run, so that get/set and serialize/deserialize restore it to the bit
-    def _get_fmu_state(self):
-        return {"values": dict(self.values), "time": self.time, "failed": self.failed,
-                "sim": self.sim.snapshot()}
-
-    def _set_fmu_state(self, state):
-        self.values = dict(state["values"])
-        self.time, self.failed = state["time"], state["failed"]
-        setup = self._setup()
-        if setup != self.sim.setup:
-            self.sim = Simulator(setup, model=None, state=state["sim"]["state"])
-        self.sim.restore(state["sim"])
-        self.out = self.sim.outputs()
-
+    @_entry(_false)
     def do_step(self, current_time, step_size):
-        if self.failed:
-            self.log(f"cannot step: {self.failed}", Fmi2Status.error)
+        if self.phase != STEPPING:
+            self._error(f"fmi2DoStep called in {_PHASE[self.phase]}: refused")
             return False
-        errs = self._input_errors()
-        if not step_size > 0.0 or not math.isfinite(step_size):
+        if self.failed:
+            self._error(f"step refused: {self.failed}")
+            return False
+        errs = value_errors(self.values, INPUTS)
+        t = self.time
+        if not (type(step_size) in (float, int) and 0.0 < step_size < math.inf):
             errs.append(f"communicationStepSize = {step_size!r} s must be finite and > 0")
-        if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
-            errs.append(f"currentCommunicationPoint = {current_time!r} s does not match the FMU time {self.time!r} s")
+        elif not t + step_size <= self.stop_time * (1.0 + 1e-12) + 1e-9:
+            errs.append(f"the step to {t + step_size!r} s goes past stopTime = {self.stop_time!r} s")
+        if not (type(current_time) in (float, int) and abs(current_time - t) <= 1e-9 * max(1.0, abs(t))):
+            errs.append(f"currentCommunicationPoint = {current_time!r} s does not match the FMU time {t!r} s")
         if errs:
-            self.log("step rejected, state kept: " + "; ".join(errs), Fmi2Status.error)
+            self._error("step rejected, state kept: " + "; ".join(errs))
             return False
         sim, p = self.sim, self.values
         sim.rudder, sim.rpm, sim.GM = p["rudder"], p["rpm"], p["GM"]
@@ -138,10 +338,108 @@ class Ship(Fmi2Slave):
         try:
             warnings = sim.advance(step_size)
         except SimulationError as e:
-            self.log(f"step from t = {current_time} s rejected: {e}", Fmi2Status.error)
+            self._error(f"step from t = {current_time!r} s rejected: {e}")
             return False
         for w in warnings:
             self.log(f"t = {current_time + step_size:.6g} s: {w}", Fmi2Status.warning)
         self.time = current_time + step_size
         self.out = sim.outputs()
         return True
+
+    # --- FMU state --------------------------------------------------------------------------------
+
+    @_entry(lambda self: b"")
+    def _get_fmu_state(self):
+        s = self.sim.snapshot()
+        warned = sum(1 << i for i, k in enumerate(_WARN_KEYS) if k in s["warned"])
+        body = _BODY.pack(*(float(self.values[n]) for n in _SETTABLE), self.time, self.stop_time,
+                          float(self.phase), 1.0 if self.failed else 0.0, *s["state"], s["rudder"], s["rpm"],
+                          s["GM"], *s["loads"], float(warned), *s["lin"], s["Fn_lin"])
+        blob = _HEAD.pack(_MAGIC, _VERSION, _interface_tag()) + body
+        return blob + _CRC.pack(zlib.crc32(blob))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        # called on the class, where nothing can be logged: a foreign object gives b"", which
+        # _set_fmu_state refuses with a message
+        return state if type(state) is bytes else b""
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        try:
+            return bytes(data)
+        except BaseException:  # noqa: BLE001
+            return b""
+
+    @_entry(_none)
+    def _set_fmu_state(self, state):
+        """Restore a state from _get_fmu_state or a deserialised one, validated like any input:
+        a state that is foreign, corrupted or out of range is refused and nothing changes."""
+        err, new = self._decode_state(state)
+        if err:
+            self._error(f"fmi2SetFMUstate: state refused, nothing changed: {err}")
+            return
+        values, time, stop_time, phase, failed, snap = new
+        sim = self.sim
+        if snap is not None:
+            setup = self._setup(values)
+            if setup != sim.setup:
+                sim = Simulator(setup, state=snap["state"])
+            sim.restore(snap)
+        self.values, self.time, self.stop_time, self.phase, self.sim = values, time, stop_time, phase, sim
+        self.failed = failed
+        self.out = sim.outputs()
+        self._stale = False
+
+    def _decode_state(self, blob):
+        if type(blob) is not bytes:
+            return f"not an FMU state of this FMU ({type(blob).__name__})", None
+        if len(blob) != STATE_SIZE:
+            return f"{len(blob)} bytes, a state of this FMU has {STATE_SIZE}", None
+        magic, version, tag = _HEAD.unpack_from(blob)
+        if magic != _MAGIC:
+            return "not an FMU state of this FMU (bad magic)", None
+        if version != _VERSION or tag != _interface_tag():
+            return f"a state of another version or build of this FMU (layout {version}, interface {tag:#x})", None
+        if _CRC.unpack_from(blob, STATE_SIZE - _CRC.size)[0] != zlib.crc32(blob[:-_CRC.size]):
+            return "checksum mismatch (corrupted)", None
+        d = _BODY.unpack_from(blob, _HEAD.size)
+        k = len(_SETTABLE)
+        values = {}
+        for name, x in zip(_SETTABLE, d[:k]):
+            v = BY_NAME[name]
+            if v.type == "Real":
+                values[name] = x
+            elif v.type == "Boolean":
+                if x not in (0.0, 1.0):
+                    return f"{name} = {x!r} is not a Boolean", None
+                values[name] = x == 1.0
+            else:
+                if not (math.isfinite(x) and x == int(x) and abs(x) < 2 ** 31):
+                    return f"{name} = {x!r} is not an Integer", None
+                values[name] = int(x)
+        time, stop_time, phase, failed = d[k:k + 4]
+        if phase not in (0.0, 1.0, 2.0, 3.0) or failed not in (0.0, 1.0):
+            return "bad phase or flag", None
+        if not (math.isfinite(time) and stop_time >= time):
+            return f"time = {time!r} s, stop time = {stop_time!r} s", None
+        sim = d[k + 4:]
+        state, (rudder, rpm, GM), loads = list(sim[:10]), sim[10:13], sim[13:17]
+        warned, lin, Fn_lin = sim[17], sim[18:22], sim[22]
+        if not all(math.isfinite(x) for x in sim) or warned not in tuple(float(i) for i in range(16)):
+            return "the integrator state is not finite", None
+        phase = int(phase)
+        errs = parameter_errors(values)
+        failed_msg = ("; ".join(errs) or "initialisation was refused (restored from an FMU state)") if failed else None
+        if errs:
+            if phase >= STEPPING and not failed:
+                return "; ".join(errs), None
+            # before (or after a refused) initialisation the simulator is not used: keep ours
+            return None, (values, time, stop_time, phase, failed_msg, None)
+        if abs(state[7]) > math.pi / 2 or abs(state[8]) > values["rudder_max"] * (1.0 + 1e-9) \
+                or abs(state[9]) > 160.0 * (1.0 + 1e-9):
+            return "roll, rudder angle or shaft speed beyond their limits", None
+        snap = {"state": state, "rudder": rudder, "rpm": rpm, "GM": GM, "loads": list(loads),
+                "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1],
+                "lin": list(lin), "Fn_lin": Fn_lin}
+        return None, (values, time, stop_time, phase, failed_msg, snap)

@@ -9,12 +9,16 @@ import math
 from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
+from .actuators import sat
 from .data import DEFAULT_GM, DEFAULT_LIMITS, SR108_COEFFICIENTS, FROZEN_ROLL
 from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
 
 
 FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface factors [-]
+#: most internal RK4 steps in one communication step: about 3 s of CPU in Python, so that no single
+#: call can hang a host (600 s at h_max 0.05 s is 12 000 steps)
+MAX_SUBSTEPS = 100_000
 
 
 class SimulationError(RuntimeError):
@@ -66,8 +70,9 @@ class Simulator:
         self.setup = setup
         self.model = model if model is not None else setup.model()
         if state is None:
-            u0 = steady_straight_speed(self.model, rpm) if setup.start_steady else setup.u0
-            state = [u0, 0.0, 0.0, setup.x0, setup.y0, setup.psi0, 0.0, 0.0, setup.rudder0, rpm]
+            n0 = sat(rpm, self.model.lim.n_max_rpm)  # the shaft starts where the governor would hold it
+            u0 = steady_straight_speed(self.model, n0) if setup.start_steady else setup.u0
+            state = [u0, 0.0, 0.0, setup.x0, setup.y0, setup.psi0, 0.0, 0.0, setup.rudder0, n0]
         self.state = [float(v) for v in state]
         self.rudder, self.rpm, self.GM = rudder, rpm, GM
         self.loads = NO_LOADS
@@ -96,15 +101,25 @@ class Simulator:
         """Integrate over a communication step H [s] with the inputs held.
 
         Returns the validity warnings newly raised (each is issued once per run).
-        Raises SimulationError, keeping the old state, if the new state is not finite.
+        Raises SimulationError, keeping the old state, if H needs more than MAX_SUBSTEPS internal
+        steps, if the ship capsizes (|phi| > phi_capsize after an internal step: the model has no
+        meaning there) or if the new state is not finite.
         """
-        n, h = substeps(H, self.setup.h_max)
+        h_max = self.setup.h_max
+        if not H / h_max <= MAX_SUBSTEPS:
+            raise SimulationError(f"communicationStepSize = {H!r} s needs {H / h_max:.3g} internal steps of "
+                                  f"h_max = {h_max!r} s, more than the {MAX_SUBSTEPS} allowed per doStep; "
+                                  "use shorter communication steps")
+        n, h = substeps(H, h_max)
         x = self.state
         fs = self.model.scale_linear
         f = self.rhs
+        cap = self.model.lim.phi_capsize
         if fs is None:
             for _ in range(n):
                 x = rk_step(f, x, h, RK4)
+                if not abs(x[7]) <= cap:
+                    self._refuse_capsize(x)
         else:
             # Free-surface factors at the start of an internal step (not in the four RK stages),
             # and only when Fn has moved by more than FN_DEADBAND since they were evaluated: the
@@ -115,10 +130,19 @@ class Simulator:
                 if abs(Fn - self._Fn_lin) > FN_DEADBAND:
                     self._lin, self._Fn_lin = model.linear(Fn), Fn
                 x = rk_step(f, x, h, RK4)
+                if not abs(x[7]) <= cap:
+                    self._refuse_capsize(x)
         if not all(math.isfinite(xi) for xi in x):
             raise SimulationError(f"the state became non-finite within the step of {H} s; state kept")
         self.state = x
         return self._check_validity()
+
+    def _refuse_capsize(self, x: Sequence[float]) -> None:
+        if not math.isfinite(x[7]):
+            raise SimulationError("the state became non-finite; state kept")
+        raise SimulationError(f"roll |phi| = {math.degrees(abs(x[7])):.1f} deg: the ship capsizes (beyond "
+                              f"{math.degrees(self.model.lim.phi_capsize):.0f} deg the model has no meaning); "
+                              "state kept")
 
     def _check_validity(self) -> list[str]:
         u, v, _, _, _, _, _, phi, _, n = self.state
@@ -133,6 +157,8 @@ class Simulator:
              "outside the model's validity"),
             ("reverse", self.rpm < 0.0 or n < 0.0,
              f"reverse propeller speed (rpm = {self.rpm:g}): outside the K_T data (ahead running only)"),
+            ("rpm_max", abs(self.rpm) > lim.n_max_rpm,
+             f"commanded rpm = {self.rpm:g} saturated at {lim.n_max_rpm:g} rpm"),
         )
         for key, bad, msg in checks:
             if bad and key not in self.warned:

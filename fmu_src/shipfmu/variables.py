@@ -25,9 +25,11 @@ class Var:
     start: object = None
     variability: Optional[str] = None  # default: continuous Real, discrete otherwise; parameters fixed
     display_unit: Optional[str] = None
-    min: Optional[float] = None
+    min: Optional[float] = None  #: valid range [min, max]; checked by range_error, written to the XML
     max: Optional[float] = None
     declared_type: Optional[str] = None
+    min_open: bool = False  #: the range excludes min itself: (min, max]
+    why: str = ""  #: the reason for the range, quoted in the error message
 
     @property
     def fmi_variability(self) -> str:
@@ -61,6 +63,9 @@ ENUMERATIONS = {
 assert {k: v[0] for k, v in ENUMERATIONS["RollModel"].items()} == ROLL_MODELS
 
 c = SR108_COEFFICIENTS
+_LOAD = dict(min=-1e8, max=1e8, why="a tug pulls 1e6 N, gale wind on SR-108 about 2e6 N")
+_MOMENT = dict(min=-1e11, max=1e11, why="the load bound times the ship length")
+_COUPLING = dict(min=-0.1, max=0.1, why="30 times the largest Sohn & Kim value")
 VARIABLES: tuple[Var, ...] = (
     # inputs
     Var("rudder", "Real", "input", "Commanded rudder angle, positive = starboard turn; saturated at rudder_max",
@@ -68,12 +73,14 @@ VARIABLES: tuple[Var, ...] = (
     Var("rpm", "Real", "input", "Commanded propeller speed; saturated at 160 rpm; negative = reverse (outside the data)",
         "rpm", 70.0),
     Var("GM", "Real", "input", "Metacentric height", "m", DEFAULT_GM),
-    Var("X_ext", "Real", "input", "External surge force on the ship, body x axis (forward)", "N", 0.0, display_unit="kN"),
-    Var("Y_ext", "Real", "input", "External sway force on the ship, body y axis (starboard)", "N", 0.0, display_unit="kN"),
+    Var("X_ext", "Real", "input", "External surge force on the ship, body x axis (forward)", "N", 0.0,
+        display_unit="kN", **_LOAD),
+    Var("Y_ext", "Real", "input", "External sway force on the ship, body y axis (starboard)", "N", 0.0,
+        display_unit="kN", **_LOAD),
     Var("K_ext", "Real", "input", "External roll moment about G, positive starboard side down", "N.m", 0.0,
-        display_unit="kN.m"),
+        display_unit="kN.m", **_MOMENT),
     Var("N_ext", "Real", "input", "External yaw moment about G, positive bow to starboard", "N.m", 0.0,
-        display_unit="kN.m"),
+        display_unit="kN.m", **_MOMENT),
     # outputs
     Var("x", "Real", "output", "Position of G, North (earth x axis)", "m"),
     Var("y", "Real", "output", "Position of G, East (earth y axis)", "m"),
@@ -92,25 +99,29 @@ VARIABLES: tuple[Var, ...] = (
     Var("roll_model", "Enumeration", "parameter", "Roll-coupling model: 1 sohn_kim, 2 son_nomoto, 3 frozen_roll",
         start=1, declared_type="RollModel"),
     Var("rudder_max", "Real", "parameter", "Rudder angle limit delta_max", "rad", DEFAULT_LIMITS.rudder_max,
-        display_unit="deg", min=0.0, max=math.pi / 2),
+        display_unit="deg", min=0.0, max=math.pi / 2, min_open=True),
     Var("rudder_rate_max", "Real", "parameter", "Rudder rate limit", "rad/s", DEFAULT_LIMITS.rudder_rate_max,
-        display_unit="deg/s", min=0.0),
+        display_unit="deg/s", min=0.0, max=math.pi / 2, min_open=True),
     Var("h_max", "Real", "parameter", "Largest internal RK4 step; each communication step is split into equal "
-        "steps no larger than this", "s", 0.05, min=0.0),
+        "steps no larger than this", "s", 0.05, min=1e-4, max=0.5,
+        why="RK4 accuracy: the fastest modes are the steering gear (1 s time constant) and roll at GM 10 m "
+            "(1.2 rad/s)"),
     Var("U_min", "Real", "parameter", "Floor of the speed U used in the non-dimensionalisation", "m/s",
-        DEFAULT_LIMITS.U_min, min=0.0),
-    Var("x0", "Real", "parameter", "Initial North position of G", "m", 0.0),
-    Var("y0", "Real", "parameter", "Initial East position of G", "m", 0.0),
-    Var("psi0", "Real", "parameter", "Initial heading", "rad", 0.0, display_unit="deg"),
+        DEFAULT_LIMITS.U_min, min=0.01, max=3.0),
+    Var("x0", "Real", "parameter", "Initial North position of G", "m", 0.0, min=-1e7, max=1e7),
+    Var("y0", "Real", "parameter", "Initial East position of G", "m", 0.0, min=-1e7, max=1e7),
+    Var("psi0", "Real", "parameter", "Initial heading", "rad", 0.0, display_unit="deg", min=-2 * math.pi,
+        max=2 * math.pi),
     Var("start_steady", "Boolean", "parameter", "Start at the steady straight-running speed for the initial rpm "
         "(found at initialisation); false: start at u0", start=True),
     Var("u0", "Real", "parameter", "Initial surge velocity when start_steady is false", "m/s", 7.3,
-        display_unit="kn", min=0.0),
-    Var("rudder0", "Real", "parameter", "Initial actual rudder angle", "rad", 0.0, display_unit="deg"),
-    Var("Y_vphi", "Real", "parameter", "Sohn & Kim Y'_v|phi| coefficient (of |v'| phi)", None, c.Y_vphi),
-    Var("Y_rphi", "Real", "parameter", "Sohn & Kim Y'_r|phi| coefficient (of |r'| phi)", None, c.Y_rphi),
-    Var("N_vphi", "Real", "parameter", "Sohn & Kim N'_v|phi| coefficient (of |v'| phi)", None, c.N_vphi),
-    Var("N_rphi", "Real", "parameter", "Sohn & Kim N'_r|phi| coefficient (of |r'| phi)", None, c.N_rphi),
+        display_unit="kn", min=0.0, max=20.0, why="SR-108 makes 17 m/s at 160 rpm"),
+    Var("rudder0", "Real", "parameter", "Initial actual rudder angle, within +-rudder_max", "rad", 0.0,
+        display_unit="deg", min=-math.pi / 2, max=math.pi / 2),
+    Var("Y_vphi", "Real", "parameter", "Sohn & Kim Y'_v|phi| coefficient (of |v'| phi)", None, c.Y_vphi, **_COUPLING),
+    Var("Y_rphi", "Real", "parameter", "Sohn & Kim Y'_r|phi| coefficient (of |r'| phi)", None, c.Y_rphi, **_COUPLING),
+    Var("N_vphi", "Real", "parameter", "Sohn & Kim N'_v|phi| coefficient (of |v'| phi)", None, c.N_vphi, **_COUPLING),
+    Var("N_rphi", "Real", "parameter", "Sohn & Kim N'_r|phi| coefficient (of |r'| phi)", None, c.N_rphi, **_COUPLING),
     Var("free_surface", "Boolean", "parameter", "Nonaka's free-surface (Froude-number) correction of Y_v, N_v, "
         "Y_r, N_r: scaled by R(Fn)/R(Fn_ref)", start=False),
     Var("Fn_ref", "Real", "parameter", "Froude number of the captive tests the derivatives come from "
@@ -128,3 +139,46 @@ PARAMETERS = tuple(v.name for v in VARIABLES if v.causality == "parameter")
 def value_reference(name: str) -> int:
     """Value reference of a variable (its position in VARIABLES)."""
     return VARIABLES.index(BY_NAME[name])
+
+GM_MAX = 10.0  #: [m] largest metacentric height with roll (roll at 1.2 rad/s; SR-108 sails at 0.3-1 m)
+#: the ranges of the roll-coupled models' GM and of rudder0 depend on other variables: see value_errors
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.10g}"
+
+
+def range_error(v: Var, x) -> Optional[str]:
+    """Why value x of variable v is outside its range, or None. Reals must be finite."""
+    if v.type == "Real":
+        if not math.isfinite(x):
+            return f"{v.causality} {v.name} = {x!r} is not finite"
+    elif v.type == "Enumeration":
+        items = ENUMERATIONS[v.declared_type]
+        if x not in items:
+            names = ", ".join(f"{k} ({n})" for k, (n, _) in items.items())
+            return f"{v.causality} {v.name} = {x!r} must be one of {names}"
+        return None
+    lo, hi = v.min, v.max
+    if (lo is None or (x > lo if v.min_open else x >= lo)) and (hi is None or x <= hi):
+        return None
+    unit = f" {v.unit}" if v.unit else ""
+    span = f"{'(' if v.min_open else '['}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}]"
+    return f"{v.causality} {v.name} = {x!r}{unit} must be in {span}{unit}" + (f" ({v.why})" if v.why else "")
+
+
+def value_errors(values: dict, names) -> list:
+    """Range errors of `values[name]` for `names` (parameters and inputs), with the rules that
+    tie one variable to another: |rudder0| <= rudder_max, 0 < GM <= GM_MAX unless roll is frozen.
+    The restoring moment is linear, W*GM*phi: with GM <= 0 there is no righting arm at any heel,
+    so the model would capsize without bound instead of lolling."""
+    errs = [e for e in (range_error(BY_NAME[n], values[n]) for n in names) if e]
+    if "rudder0" in names and math.isfinite(values["rudder0"]) and math.isfinite(values["rudder_max"]) \
+            and abs(values["rudder0"]) > values["rudder_max"]:
+        errs.append(f"parameter rudder0 = {values['rudder0']!r} rad must be within +-rudder_max = "
+                    f"{values['rudder_max']!r} rad")
+    if "GM" in names and values["roll_model"] != 3 and math.isfinite(values["GM"]) \
+            and not 0.0 < values["GM"] <= GM_MAX:
+        errs.append(f"input GM = {values['GM']!r} m must be in (0, {GM_MAX:g}] m with roll (a lolling ship is "
+                    "outside the linear restoring model; use roll_model 3 frozen_roll to ignore roll)")
+    return errs
