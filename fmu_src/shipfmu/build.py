@@ -47,7 +47,7 @@ with Son &amp; Nomoto's inflow, rate-limited steering gear (unit time constant) 
 <li>Roll coupling (<code>roll_model</code>): {enum}</li>
 <li>Optional free-surface (Froude-number) correction after Nonaka (<code>free_surface</code>): Y_v, N_v, Y_r,
 N_r scaled by the ratios R(Fn)/R(Fn_ref) of Nonaka's slender-body wave-making theory, interpolated from a table
-shipped in <code>resources/shipfmu_shipped in <code>resources/shipfmu/nonaka_table.json</code>lt;hashshipped in <code>resources/shipfmu/nonaka_table.json</code>gt;/nonaka_table.json</code>.</li>
+shipped in <code>resources/shipfmu_&lt;hash&gt;/nonaka_table.json</code>.</li>
 <li>Fixed-step classical RK4, steps of at most <code>h_max</code>, landing exactly on every communication point;
 inputs are held over a communication step.</li>
 <li>Validity: forward-speed manoeuvring model; below <code>U_min</code>, with |&phi;| &gt; 30&deg; or with reverse rpm
