@@ -75,3 +75,23 @@ def test_c_host_without_libpython_fails_cleanly(fmu, host_exe, tmp_path):
     r = subprocess.run([str(host_exe), str(unz), guid(), "1", "0.1", "0", "0.1", "7"], env=env,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "undefined symbol" in r.stderr
+
+
+def test_hostile_c_host_survives(fmu, tmp_path):
+    """tests/c/hostile_host.c: an unknown value reference, a write to an output, a NaN input, random
+    FMU-state bytes, then 60 instantiate/run/free cycles in a process where pythonfmu starts the
+    interpreter itself (the loader's over-release of the entry module's dict would free it here)."""
+    if shutil.which("gcc") is None:
+        pytest.fail("gcc is needed for the C host test (Debian: apt-get install gcc)")
+    exe = tmp_path / "hostile_host"
+    src = Path(__file__).resolve().parent / "c" / "hostile_host.c"
+    subprocess.run(["gcc", "-O1", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(src), "-ldl", "-lm"], check=True)
+    unz = tmp_path / "ship"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unz)
+    env = dict(os.environ, LD_PRELOAD=str(libpython()), PYTHONHOME=sys.base_prefix)
+    env.pop("PYTHONPATH", None)
+    r = subprocess.run([str(exe), str(unz), guid(), str(vr("x"))], env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, (r.returncode, r.stderr[-3000:])
+    assert "failures 0" in r.stdout and "errors logged 0" not in r.stdout, r.stdout
