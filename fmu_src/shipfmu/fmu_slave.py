@@ -33,7 +33,7 @@ from pythonfmu.enums import Fmi2Status
 from . import free_surface as _free_surface
 from .modeldescription import DESCRIPTION, LOG_CATEGORIES, MODEL_NAME, guid
 from .simulator import Setup, SimulationError, Simulator
-from .variables import BY_NAME, INPUTS, PARAMETERS, VARIABLES, value_errors
+from .variables import BY_NAME, GM_MAX, INPUTS, PARAMETERS, VARIABLES, value_errors
 
 # The table is read now, while the FMU's resources/ exist: a host may delete its extraction
 # folder after the first instance, and this module stays cached in the process.
@@ -66,6 +66,11 @@ _BODY = struct.Struct(f"<{len(_SETTABLE) + 4 + _N_SIM}d")
 _CRC = struct.Struct("<I")
 STATE_SIZE = _HEAD.size + _BODY.size + _CRC.size
 _WARN_KEYS = ("U_min", "phi", "reverse", "rpm_max")
+# the inputs' ranges as plain bounds for the per-step check (NaN and inf fail the comparisons);
+# value_errors words the message when one fails
+_BIG = 1.7976931348623157e308
+_INPUT_BOUNDS = tuple((n, -_BIG if BY_NAME[n].min is None else BY_NAME[n].min,
+                       _BIG if BY_NAME[n].max is None else BY_NAME[n].max) for n in INPUTS)
 
 
 _PINNED = []
@@ -321,7 +326,10 @@ class Ship(Fmi2Slave):
         if self.failed:
             self._error(f"step refused: {self.failed}")
             return False
-        errs = value_errors(self.values, INPUTS)
+        p = self.values
+        ok = all(lo <= p[n] <= hi for n, lo, hi in _INPUT_BOUNDS) and (
+            p["roll_model"] == 3 or 0.0 < p["GM"] <= GM_MAX)
+        errs = [] if ok else value_errors(p, INPUTS)
         t = self.time
         if not (type(step_size) in (float, int) and 0.0 < step_size < math.inf):
             errs.append(f"communicationStepSize = {step_size!r} s must be finite and > 0")
@@ -332,7 +340,7 @@ class Ship(Fmi2Slave):
         if errs:
             self._error("step rejected, state kept: " + "; ".join(errs))
             return False
-        sim, p = self.sim, self.values
+        sim = self.sim
         sim.rudder, sim.rpm, sim.GM = p["rudder"], p["rpm"], p["GM"]
         sim.loads = tuple(p[n] for n in _LOADS)
         try:
