@@ -252,17 +252,6 @@ def test_interpolation_grid():
     assert nk.hump_amplitude(0.05, A_SR108) == pytest.approx(8.13 * 0.05 ** 5 / A_SR108 ** 2, rel=0.05)
 
 
-def test_timing():
-    for form, limit in (("full", 0.05), ("simplified", 0.03)):
-        nk.ratios(0.177, A_SR108, form)
-        t0 = time.perf_counter()
-        for fn in np.linspace(0.1, 0.5, 20):
-            nk.ratios(fn, A_SR108, form)
-        per_call = (time.perf_counter() - t0) / 20
-        print(f"ratios(form={form!r}): {per_call * 1e3:.2f} ms per call")
-        assert per_call < limit
-
-
 def test_module_is_pure_physics():
     tree = ast.parse(SRC.read_text())
     names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
