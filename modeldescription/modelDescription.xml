@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{d502a0cd-9d75-5a65-985c-d2461bdd8ea2}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{b943a9b3-6ff1-5553-923a-a88090e74103}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Ship" needsExecutionTool="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -42,11 +42,8 @@
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
-    <Category name="logStatusWarning" description="Messages logged with fmi2Warning status (validity warnings)."/>
-    <Category name="logStatusDiscard" description="Messages logged with fmi2Discard status (rejected steps)."/>
-    <Category name="logStatusError" description="Messages logged with fmi2Error status (bad inputs or parameters)."/>
-    <Category name="logStatusFatal" description="Messages logged with fmi2Fatal status."/>
-    <Category name="logAll" description="All messages."/>
+    <Category name="logStatusWarning" description="Validity warnings (fmi2Warning status): reverse rpm, low speed, large roll, saturated rpm."/>
+    <Category name="logStatusError" description="Refusals (fmi2Error status): bad inputs, parameters, calls and FMU states, and rejected steps."/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="1200.0" stepSize="0.1"/>
   <ModelVariables>
@@ -64,19 +61,19 @@
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="X_ext" valueReference="3" description="External surge force on the ship, body x axis (forward)" causality="input" variability="continuous">
-      <Real unit="N" displayUnit="kN" min="-100000000.0" max="100000000.0" start="0.0"/>
+      <Real unit="N" displayUnit="kN" min="-10000000.0" max="10000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="Y_ext" valueReference="4" description="External sway force on the ship, body y axis (starboard)" causality="input" variability="continuous">
-      <Real unit="N" displayUnit="kN" min="-100000000.0" max="100000000.0" start="0.0"/>
+      <Real unit="N" displayUnit="kN" min="-10000000.0" max="10000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="K_ext" valueReference="5" description="External roll moment about G, positive starboard side down" causality="input" variability="continuous">
-      <Real unit="N.m" displayUnit="kN.m" min="-100000000000.0" max="100000000000.0" start="0.0"/>
+      <Real unit="N.m" displayUnit="kN.m" min="-2000000000.0" max="2000000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="N_ext" valueReference="6" description="External yaw moment about G, positive bow to starboard" causality="input" variability="continuous">
-      <Real unit="N.m" displayUnit="kN.m" min="-100000000000.0" max="100000000000.0" start="0.0"/>
+      <Real unit="N.m" displayUnit="kN.m" min="-2000000000.0" max="2000000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="x" valueReference="7" description="Position of G, North (earth x axis)" causality="output" variability="continuous">
@@ -172,19 +169,19 @@
     </ScalarVariable>
     <!-- index 31 -->
     <ScalarVariable name="Y_vphi" valueReference="30" description="Sohn &amp; Kim Y'_v|phi| coefficient (of |v'| phi)" causality="parameter" variability="fixed">
-      <Real min="-0.1" max="0.1" start="0.0033095"/>
+      <Real min="-0.03" max="0.03" start="0.0033095"/>
     </ScalarVariable>
     <!-- index 32 -->
     <ScalarVariable name="Y_rphi" valueReference="31" description="Sohn &amp; Kim Y'_r|phi| coefficient (of |r'| phi)" causality="parameter" variability="fixed">
-      <Real min="-0.1" max="0.1" start="0.0014893"/>
+      <Real min="-0.03" max="0.03" start="0.0014893"/>
     </ScalarVariable>
     <!-- index 33 -->
     <ScalarVariable name="N_vphi" valueReference="32" description="Sohn &amp; Kim N'_v|phi| coefficient (of |v'| phi)" causality="parameter" variability="fixed">
-      <Real min="-0.1" max="0.1" start="-0.0046639"/>
+      <Real min="-0.03" max="0.03" start="-0.0046639"/>
     </ScalarVariable>
     <!-- index 34 -->
     <ScalarVariable name="N_rphi" valueReference="33" description="Sohn &amp; Kim N'_r|phi| coefficient (of |r'| phi)" causality="parameter" variability="fixed">
-      <Real min="-0.1" max="0.1" start="-0.001998"/>
+      <Real min="-0.03" max="0.03" start="-0.001998"/>
     </ScalarVariable>
     <!-- index 35 -->
     <ScalarVariable name="free_surface" valueReference="34" description="Nonaka's free-surface (Froude-number) correction of Y_v, N_v, Y_r, N_r: scaled by R(Fn)/R(Fn_ref)" causality="parameter" variability="fixed">

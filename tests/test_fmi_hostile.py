@@ -101,7 +101,7 @@ def test_fixed_parameters_cannot_change_after_initialisation(fmu):
     ("U_min", 0.0, "U_min = 0.0 m/s must be in [0.01, 3] m/s"),
     ("u0", 1e9, "u0 = 1000000000.0 m/s must be in [0, 20] m/s"),
     ("Fn_ref", 0.9, "Fn_ref = 0.9 must be in [0.05, 0.6]"),
-    ("Y_vphi", 5.0, "Y_vphi = 5.0 must be in [-0.1, 0.1]"),
+    ("Y_vphi", 5.0, "Y_vphi = 5.0 must be in [-0.03, 0.03]"),
     ("psi0", math.nan, "psi0 = nan is not finite"),
     ("roll_model", 0, "roll_model = 0 must be one of 1 (sohn_kim)"),
     ("GM", 50.0, "GM = 50.0 m must be in (0, 10] m"),
@@ -144,7 +144,7 @@ def test_no_single_step_can_hang_the_host(fmu):
     h.close()
     fine = Host(fmu, {"h_max": 1e-4})
     with pytest.raises(FMICallException, match="discard"):
-        fine.s.doStep(0.0, 11.0)  # 110 000 steps of 1e-4 s
+        fine.s.doStep(0.0, MAX_SUBSTEPS * 1e-4 * 1.1)  # 10 % more steps of 1e-4 s than allowed
     fine.s.doStep(0.0, 0.1)
     fine.close()
 
@@ -152,7 +152,8 @@ def test_no_single_step_can_hang_the_host(fmu):
 def test_capsize_is_refused_and_the_state_kept(fmu):
     h = Host(fmu)
     t, last = 0.0, h.out()
-    h.set("K_ext", 1e11)  # the largest heeling moment allowed: far beyond any righting arm
+    upright = h.s.getFMUstate()
+    h.set("K_ext", 2e9)  # the largest heeling moment allowed: 20 times the righting moment at 90 deg
     with pytest.raises(FMICallException, match="discard"):
         for _ in range(600):
             h.s.doStep(t, 1.0)
@@ -161,9 +162,11 @@ def test_capsize_is_refused_and_the_state_kept(fmu):
             assert abs(last["phi"]) <= math.pi / 2
     assert "capsizes" in errors(h)[-1] and "state kept" in errors(h)[-1]
     assert h.out() == last and physical(last)
+    h.s.setFMUstate(upright)  # rolling past 90 deg, the ship cannot be caught: go back
     h.set("K_ext", 0.0)
-    h.s.doStep(t, 1.0)  # retried with the moment off
+    h.s.doStep(0.0, 1.0)
     assert physical(h.out())
+    h.s.freeFMUstate(upright)
     h.close()
 
 
@@ -262,10 +265,14 @@ def test_states_out_of_range_are_refused(fmu):
         blob = good[:fs._HEAD.size] + fs._BODY.pack(*b)
         return blob + struct.pack("<I", zlib.crc32(blob))
     cases = {"h_max": (fs._SETTABLE.index("h_max"), -1.0), "roll_model": (fs._SETTABLE.index("roll_model"), 7.0),
-             "phase": (k + 2, 9.0), "time": (k, math.nan), "phi": (k + 4 + 7, 2.0), "u": (k + 4, math.inf)}
-    for what, (i, x) in cases.items():
+             "phase": (k + 2, 9.0), "time": (k, math.nan), "phi": (k + 4 + 7, 2.0), "u": (k + 4, math.inf),
+             "u huge": (k + 4, 1e300), "r": (k + 4 + 2, 1e10), "x": (k + 4 + 3, 1e300), "psi": (k + 4 + 5, 1e300),
+             "shaft": (k + 4 + 9, 500.0), "Fn_lin": (k + 4 + 18, 0.3)}
+    other_build = good[:8] + struct.pack("<II", fs._VERSION, fs._build_tag() ^ 1) + good[16:-4]
+    for what, (i, x) in [*cases.items(), ("another build", (None, other_build + struct.pack(
+            "<I", zlib.crc32(other_build))))]:
         n = len(h.msgs)
-        st_ = h.s.deSerializeFMUstate(forged(i, x))
+        st_ = h.s.deSerializeFMUstate(x if i is None else forged(i, x))
         h.s.setFMUstate(st_)
         h.s.freeFMUstate(st_)
         assert any("state refused" in m for m in errors(h, n)), what
@@ -301,6 +308,87 @@ print(json.dumps(res))
     per_call = json.loads(r.stdout.strip().splitlines()[-1])
     assert per_call["reuse"] < STATE_SIZE + 100, per_call  # one state per call, nothing more
     assert per_call["free first"] < 16, per_call
+
+
+def test_astern_and_overspeed_stay_physical(fmu):
+    """Sternway is resisted (X_uu u'|u'|): full astern settles at a steady speed; a push beyond
+    the model's data (Fn > 0.6) is refused, never integrated to absurd speeds."""
+    h = Host(fmu)
+    o = h.run(1500.0, 1.0, rpm=-70.0)
+    o2 = h.run(300.0, 1.0)
+    assert -8.0 < o2["u"] < -1.0 and abs(o2["u"] - o["u"]) < 0.05 and physical(o2), (o, o2)
+    h.close()
+    p = Host(fmu)
+    p.set("X_ext", 1e7)  # 10 MN ahead: would drive SR-108 to about 40 m/s
+    with pytest.raises(FMICallException, match="discard"):
+        for k in range(3000):
+            p.s.doStep(k * 1.0, 1.0)
+            assert physical(p.out())
+    assert "beyond Fn 0.6" in errors(p)[-1] and p.out()["U"] <= 0.6 * math.sqrt(9.81 * 175) * (1 + 1e-9)
+    p.close()
+
+
+def test_setup_experiment_edges(fmu):
+    h = Host(fmu, start=-10000.0)
+    h.s.reset()
+    h.s.setupExperiment(startTime=-10000.0, stopTime=-20000.0)  # refused...
+    h.s.setupExperiment(startTime=-10000.0, stopTime=-5000.0)  # ...and replaced by a good call
+    h.s.enterInitializationMode()
+    h.s.exitInitializationMode()
+    for k in range(50):  # the last step lands exactly on a negative stop time
+        h.s.doStep(-10000.0 + 100.0 * k, 100.0)
+    with pytest.raises(FMICallException, match="discard"):
+        h.s.doStep(-5000.0, 0.1)
+    assert "goes past stopTime = -5000.0 s" in errors(h)[-1]
+    h.close()
+
+
+def test_value_references_are_named_as_the_host_sent_them_and_floods_are_capped(fmu):
+    h = Host(fmu)
+    n = len(h.msgs)
+    h.s.getReal([2 ** 32 - 1, 2 ** 31])
+    assert "unknown value reference 4294967295" in errors(h, n)[0] and "2147483648" in errors(h, n)[1]
+    n = len(h.msgs)
+    h.s.getReal(list(range(1000, 6000)))
+    lines = errors(h, n)
+    assert len(lines) == 11 and "4990 more errors in this call not logged" in lines[-1]
+    h.close()
+
+
+def test_ctrl_c_in_a_python_host_reaches_the_host_and_the_instance_survives(fmu):
+    """SIGINT while the host loops over doStep: the host's own code gets KeyboardInterrupt, no
+    fmi2Fatal, and the instance steps on afterwards."""
+    import signal
+    import time
+    code = f"""
+import math, sys
+sys.path.insert(0, {str(HERE)!r})
+from fmihost import Host
+h = Host(sys.argv[1]); s = h.s; t = 0.0
+print("looping", flush=True)
+try:
+    while True:
+        try:
+            s.doStep(t, 100.0); t += 100.0
+        except Exception as e:  # a refused step (the interrupt caught inside the FMU) is not the end
+            print("refused:", e, flush=True)
+except KeyboardInterrupt:
+    print("KeyboardInterrupt in the host", flush=True)
+s.doStep(t, 1.0)
+assert all(math.isfinite(v) for v in h.out().values())
+assert not [m for st, m in h.msgs if st == 4 or "Fatal" in m], h.msgs
+h.close()
+print("survived", flush=True)
+"""
+    for attempt in range(3):
+        p = subprocess.Popen([sys.executable, "-c", code, str(fmu)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        assert p.stdout.readline().strip() == "looping"
+        time.sleep(0.5 + attempt)  # in the loop; where the signal lands is the point of the test
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, (p.returncode, out, err[-2000:])
+        assert "KeyboardInterrupt in the host" in out and "survived" in out, out
 
 
 # --- random call sequences -----------------------------------------------------------------------

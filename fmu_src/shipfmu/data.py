@@ -141,6 +141,7 @@ class Limits:
     U_min: float = 0.5  #: floor of U in the non-dimensionalisation [m/s]
     phi_valid: float = math.radians(30.0)  #: roll beyond which results are outside the data [rad]
     phi_capsize: float = math.pi / 2  #: roll beyond which the ship has capsized: steps are refused [rad]
+    Fn_max: float = 0.6  #: Froude number beyond any data (SR-108 makes 0.41 at 160 rpm): steps are refused [-]
 
 
 ROLL_MODELS = {1: "sohn_kim", 2: "son_nomoto", 3: "frozen_roll"}

@@ -56,12 +56,14 @@ INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED = range(4)
 _PHASE = ("instantiated", "initialization mode", "step mode", "terminated")
 
 # FMU state: an immutable, versioned, checksummed byte string (states are values: a host may
-# alias handles freely). Layout, little-endian doubles: the settable variables in table order,
-# time, stop time (inf: none), phase, init-failed flag, then the simulator's snapshot.
+# alias handles freely). Header: magic, layout version, a tag of this build (interface and
+# code); then little-endian doubles: the settable variables in table order, time, stop time
+# (inf: none), phase, init-failed flag, and the simulator's snapshot (its free-surface factors
+# are recomputed from the Froude number they were taken at, never read).
 _MAGIC = b"SR108FMU"
-_VERSION = 1
+_VERSION = 2
 _HEAD = struct.Struct("<8sII")
-_N_SIM = 10 + 3 + 4 + 1 + 4 + 1  # state, rudder/rpm/GM, loads, warned mask, lin, Fn_lin
+_N_SIM = 10 + 3 + 4 + 1 + 1  # state, rudder/rpm/GM, loads, warned mask, Fn_lin
 _BODY = struct.Struct(f"<{len(_SETTABLE) + 4 + _N_SIM}d")
 _CRC = struct.Struct("<I")
 STATE_SIZE = _HEAD.size + _BODY.size + _CRC.size
@@ -82,8 +84,23 @@ def pin_module_dict(d: dict) -> None:
     _PINNED.append(d)
 
 
-def _interface_tag() -> int:
-    return zlib.crc32(guid().encode())
+def _build_tag() -> int:
+    """The interface (GUID) and the code: the FMU runs as shipfmu_<hash of its code>."""
+    return zlib.crc32((guid() + __name__.split(".")[0]).encode())
+
+
+#: what a state the FMU can reach may hold (wider than any run, narrower than garbage)
+_STATE_BOUNDS = (("u", 25.0), ("v", 25.0), ("r", 2.0), ("x", 1e9), ("y", 1e9), ("psi", 1e7), ("p", 5.0),
+                 ("phi", math.pi / 2), ("rudder_angle", None), ("shaft_rpm", 160.0))
+
+
+def _state_range_error(state, values):
+    for (name, bound), x in zip(_STATE_BOUNDS, state):
+        if bound is None:
+            bound = values["rudder_max"]
+        if not abs(x) <= bound * (1.0 + 1e-9):
+            return f"{name} = {x!r} beyond {bound!r}"
+    return None
 
 
 def parameter_errors(p: dict) -> list:
@@ -91,23 +108,41 @@ def parameter_errors(p: dict) -> list:
     return value_errors(p, PARAMETERS)
 
 
+_MAX_ERRORS_PER_CALL = 10  #: a call with more bad references logs this many lines and a count
+
+
 def _entry(default):
     """Wrap an entry point pythonfmu calls: whatever happens, return `default(self, *args)`'s
-    value instead of raising (see the module docstring); Ctrl-C is handed back to the host."""
+    value instead of raising (see the module docstring).
+
+    Ctrl-C in a Python host raises KeyboardInterrupt wherever the host's main thread is, often in
+    here. The call is then refused and the interrupt handed back: a new thread trips it again
+    once it gets the interpreter lock, which happens when pythonfmu releases the lock on the way
+    back to the host, so the host's own code sees the KeyboardInterrupt. (A Ctrl-C can arrive
+    at any bytecode, even while one is handled: hence the loop.)"""
     def wrap(fn):
+        name = fn.__name__
+
         @functools.wraps(fn)
         def guarded(self, *args):
-            try:
-                return fn(self, *args)
-            except KeyboardInterrupt:
-                value = _safe(default, self, args)
-                self._error(f"{fn.__name__} interrupted; nothing changed")
-                _thread.interrupt_main()  # re-raised in the host's own code once we have returned
-                return value
-            except BaseException as e:  # noqa: BLE001 - an escaped exception crashes the host
-                value = _safe(default, self, args)
-                self._error(f"{fn.__name__}: internal error {type(e).__name__}: {e}; nothing changed")
-                return value
+            interrupted = False
+            while True:
+                try:
+                    if interrupted:
+                        value = _safe(default, self, args)
+                        self._error(f"{name} interrupted (Ctrl-C): refused; the interrupt is handed back to the host")
+                        _thread.start_new_thread(_thread.interrupt_main, ())
+                        return value
+                    try:
+                        return fn(self, *args)
+                    except KeyboardInterrupt:
+                        raise
+                    except BaseException as e:  # noqa: BLE001 - an escaped exception crashes the host
+                        value = _safe(default, self, args)
+                        self._error(f"{name}: internal error {type(e).__name__}: {e}; the call was refused")
+                        return value
+                except KeyboardInterrupt:
+                    interrupted = True
         return guarded
     return wrap
 
@@ -144,6 +179,8 @@ class Ship(Fmi2Slave):
         self.sim = self._new_simulator()
         self.out = self.sim.outputs()
         self._stale = False  # a parameter or start value changed since self.sim was built
+        self._setup_error = None  # why the last fmi2SetupExperiment was refused
+        self._n_call_errors = 0
         for v in VARIABLES:
             self.register_variable(self._make(v))
 
@@ -177,13 +214,26 @@ class Ship(Fmi2Slave):
     def _lookup(self, fn: str, vr, kind: str):
         v = _BY_VR.get(vr) if type(vr) is int else None
         if v is None:
-            self._error(f"{fn}: unknown value reference {vr!r} (valid: 0..{len(VARIABLES) - 1})")
+            shown = vr & 0xFFFFFFFF if type(vr) is int else vr  # pythonfmu passes fmi2ValueReference signed
+            self._call_error(f"{fn}: unknown value reference {shown!r} (valid: 0..{len(VARIABLES) - 1})")
         elif _KIND[v.type] != kind:
-            self._error(f"{fn}: value reference {vr} is {v.name}, a {v.type} variable, not {kind}")
+            self._call_error(f"{fn}: value reference {vr} is {v.name}, a {v.type} variable, not {kind}")
             v = None
         return v
 
+    def _call_error(self, msg: str) -> None:
+        """An error of one reference in a get/set call; at most _MAX_ERRORS_PER_CALL lines per call."""
+        self._n_call_errors += 1
+        if self._n_call_errors <= _MAX_ERRORS_PER_CALL:
+            self._error(msg)
+
+    def _end_call(self, fn: str) -> None:
+        if self._n_call_errors > _MAX_ERRORS_PER_CALL:
+            self._error(f"{fn}: {self._n_call_errors - _MAX_ERRORS_PER_CALL} more errors in this call not logged")
+        self._n_call_errors = 0
+
     def _get(self, fn, vrs, kind, cast, default):
+        self._n_call_errors = 0
         out = []
         for vr in vrs:
             v = self._lookup(fn, vr, kind)
@@ -195,6 +245,7 @@ class Ship(Fmi2Slave):
                 out.append(cast(self.out[v.name]))
             else:
                 out.append(cast(self.values[v.name]))
+        self._end_call(fn)
         return out
 
     def _refresh(self) -> None:
@@ -229,6 +280,7 @@ class Ship(Fmi2Slave):
         return [""] * len(vrs)
 
     def _set(self, fn, vrs, values, kind, accept):
+        self._n_call_errors = 0
         vrs, values = list(vrs), list(values)
         if len(vrs) != len(values):
             self._error(f"{fn}: {len(vrs)} value references but {len(values)} values; nothing set")
@@ -238,19 +290,20 @@ class Ship(Fmi2Slave):
             if v is None:
                 continue
             if v.causality == "output":
-                self._error(f"{fn}: {v.name} (value reference {vr}) is an output and cannot be set; "
+                self._call_error(f"{fn}: {v.name} (value reference {vr}) is an output and cannot be set; "
                             f"value {x!r} ignored")
             elif self.phase == TERMINATED:
-                self._error(f"{fn}: {v.name} = {x!r} refused: the FMU is terminated")
+                self._call_error(f"{fn}: {v.name} = {x!r} refused: the FMU is terminated")
             elif v.causality == "parameter" and self.phase == STEPPING:
-                self._error(f"{fn}: {v.name} = {x!r} refused: a fixed parameter can only be set before "
-                            f"fmi2ExitInitializationMode; it stays {self.values[v.name]!r}")
+                self._call_error(f"{fn}: {v.name} = {x!r} refused: a fixed parameter can only be set before "
+                                 f"fmi2ExitInitializationMode; it stays {self.values[v.name]!r}")
             elif not accept(x):
-                self._error(f"{fn}: {v.name} = {x!r} is not a {v.type} value; ignored")
+                self._call_error(f"{fn}: {v.name} = {x!r} is not a {v.type} value; ignored")
             else:
                 self.values[v.name] = float(x) if kind == "Real" else x if kind == "Integer" else bool(x)
                 if self.phase != STEPPING:
                     self._stale = True
+        self._end_call(fn)
 
     @_entry(_none)
     def set_real(self, vrs, values):
@@ -267,8 +320,12 @@ class Ship(Fmi2Slave):
 
     @_entry(_none)
     def set_string(self, vrs, values):
-        if len(vrs):
-            self._error(f"setString: this FMU has no String variables (value references {list(vrs)!r})")
+        try:
+            refs = list(vrs)
+        except SystemError:  # pythonfmu could not decode a value (not UTF-8) and left an error set
+            refs = "?"
+        if refs:
+            self._error(f"setString: this FMU has no String variables (value references {refs!r}); nothing set")
 
     # --- the state machine ------------------------------------------------------------------------
 
@@ -282,16 +339,18 @@ class Ship(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         if self._out_of_order("fmi2SetupExperiment", (INSTANTIATED,)):
             return
+        self._setup_error = None  # each call replaces the last one
+        self.stop_time = math.inf
         if not (type(start_time) in (float, int) and math.isfinite(start_time)):
-            self.failed = f"fmi2SetupExperiment: startTime = {start_time!r} s is not finite"
-            self._error(self.failed)
+            self._setup_error = f"fmi2SetupExperiment: startTime = {start_time!r} s is not finite"
+        elif stop_time is not None and not (type(stop_time) in (float, int) and start_time <= stop_time < math.inf):
+            self._setup_error = (f"fmi2SetupExperiment: stopTime = {stop_time!r} s must be finite and "
+                                 f">= startTime = {start_time!r} s")
+        if self._setup_error:
+            self._error(self._setup_error)
             return
         self.time = float(start_time)
         if stop_time is not None:
-            if not (type(stop_time) in (float, int) and stop_time >= start_time):
-                self.failed = f"fmi2SetupExperiment: stopTime = {stop_time!r} s must be >= startTime = {start_time!r} s"
-                self._error(self.failed)
-                return
             self.stop_time = float(stop_time)
 
     @_entry(_none)
@@ -304,7 +363,7 @@ class Ship(Fmi2Slave):
         if self._out_of_order("fmi2ExitInitializationMode", (INITIALIZATION,)):
             return
         self.phase = STEPPING
-        errs = ([self.failed] if self.failed else []) + self._init_errors()
+        errs = ([self._setup_error] if self._setup_error else []) + self._init_errors()
         if errs:
             self.failed = "; ".join(errs)
             self._error(f"initialisation refused, every doStep will be refused: {self.failed}")
@@ -333,7 +392,7 @@ class Ship(Fmi2Slave):
         t = self.time
         if not (type(step_size) in (float, int) and 0.0 < step_size < math.inf):
             errs.append(f"communicationStepSize = {step_size!r} s must be finite and > 0")
-        elif not t + step_size <= self.stop_time * (1.0 + 1e-12) + 1e-9:
+        elif not t + step_size <= self.stop_time + 1e-9 * max(1.0, abs(self.stop_time)):
             errs.append(f"the step to {t + step_size!r} s goes past stopTime = {self.stop_time!r} s")
         if not (type(current_time) in (float, int) and abs(current_time - t) <= 1e-9 * max(1.0, abs(t))):
             errs.append(f"currentCommunicationPoint = {current_time!r} s does not match the FMU time {t!r} s")
@@ -362,8 +421,8 @@ class Ship(Fmi2Slave):
         warned = sum(1 << i for i, k in enumerate(_WARN_KEYS) if k in s["warned"])
         body = _BODY.pack(*(float(self.values[n]) for n in _SETTABLE), self.time, self.stop_time,
                           float(self.phase), 1.0 if self.failed else 0.0, *s["state"], s["rudder"], s["rpm"],
-                          s["GM"], *s["loads"], float(warned), *s["lin"], s["Fn_lin"])
-        blob = _HEAD.pack(_MAGIC, _VERSION, _interface_tag()) + body
+                          s["GM"], *s["loads"], float(warned), s["Fn_lin"])
+        blob = _HEAD.pack(_MAGIC, _VERSION, _build_tag()) + body
         return blob + _CRC.pack(zlib.crc32(blob))
 
     @staticmethod
@@ -407,8 +466,8 @@ class Ship(Fmi2Slave):
         magic, version, tag = _HEAD.unpack_from(blob)
         if magic != _MAGIC:
             return "not an FMU state of this FMU (bad magic)", None
-        if version != _VERSION or tag != _interface_tag():
-            return f"a state of another version or build of this FMU (layout {version}, interface {tag:#x})", None
+        if version != _VERSION or tag != _build_tag():
+            return f"a state of another version or build of this FMU (layout {version}, build {tag:#x})", None
         if _CRC.unpack_from(blob, STATE_SIZE - _CRC.size)[0] != zlib.crc32(blob[:-_CRC.size]):
             return "checksum mismatch (corrupted)", None
         d = _BODY.unpack_from(blob, _HEAD.size)
@@ -432,8 +491,7 @@ class Ship(Fmi2Slave):
         if not (math.isfinite(time) and stop_time >= time):
             return f"time = {time!r} s, stop time = {stop_time!r} s", None
         sim = d[k + 4:]
-        state, (rudder, rpm, GM), loads = list(sim[:10]), sim[10:13], sim[13:17]
-        warned, lin, Fn_lin = sim[17], sim[18:22], sim[22]
+        state, (rudder, rpm, GM), loads, warned, Fn_lin = list(sim[:10]), sim[10:13], sim[13:17], sim[17], sim[18]
         if not all(math.isfinite(x) for x in sim) or warned not in tuple(float(i) for i in range(16)):
             return "the integrator state is not finite", None
         phase = int(phase)
@@ -444,10 +502,11 @@ class Ship(Fmi2Slave):
                 return "; ".join(errs), None
             # before (or after a refused) initialisation the simulator is not used: keep ours
             return None, (values, time, stop_time, phase, failed_msg, None)
-        if abs(state[7]) > math.pi / 2 or abs(state[8]) > values["rudder_max"] * (1.0 + 1e-9) \
-                or abs(state[9]) > 160.0 * (1.0 + 1e-9):
-            return "roll, rudder angle or shaft speed beyond their limits", None
+        bad = _state_range_error(state, values)
+        if bad:
+            return bad, None
+        if not (Fn_lin == -1.0 or (values["free_surface"] and 0.0 <= Fn_lin <= 1.0)):
+            return f"free-surface Froude number {Fn_lin!r} out of range", None
         snap = {"state": state, "rudder": rudder, "rpm": rpm, "GM": GM, "loads": list(loads),
-                "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1],
-                "lin": list(lin), "Fn_lin": Fn_lin}
+                "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1], "Fn_lin": Fn_lin}
         return None, (values, time, stop_time, phase, failed_msg, snap)

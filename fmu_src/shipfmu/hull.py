@@ -9,8 +9,11 @@ from .data import FROZEN_ROLL, SOHN_KIM, SON_NOMOTO, Coefficients
 
 
 def X_H(c: Coefficients, u: float, v: float, r: float, phi: float) -> float:
-    """Hull surge force X'_H = X_uu u'² + X_vv v'² + X_vr v'r' + X_rr r'² + X_φφ φ²."""
-    return c.X_uu * u * u + c.X_vv * v * v + c.X_vr * v * r + c.X_rr * r * r + c.X_phiphi * phi * phi
+    """Hull surge force X'_H = X_uu u'|u'| + X_vv v'² + X_vr v'r' + X_rr r'² + X_φφ φ².
+
+    u'|u'|, not u'² as printed (MODEL.md §4 note): ahead they are the same; astern the
+    resistance must still oppose the motion, or any sternway accelerates without bound."""
+    return c.X_uu * u * abs(u) + c.X_vv * v * v + c.X_vr * v * r + c.X_rr * r * r + c.X_phiphi * phi * phi
 
 
 def roll_coupling(c: Coefficients, v: float, r: float, phi: float, roll_model: int) -> tuple[float, float]:

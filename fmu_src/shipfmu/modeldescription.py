@@ -12,12 +12,11 @@ from xml.sax.saxutils import quoteattr
 from . import MODEL_IDENTIFIER, __version__
 from .variables import ENUMERATIONS, UNITS, VARIABLES, Var
 
+#: the categories the FMU logs in (pythonfmu passes a message only if its category is one the
+#: host asked for, so no catch-all category is offered)
 LOG_CATEGORIES = {
-    "logStatusWarning": "Messages logged with fmi2Warning status (validity warnings).",
-    "logStatusDiscard": "Messages logged with fmi2Discard status (rejected steps).",
-    "logStatusError": "Messages logged with fmi2Error status (bad inputs or parameters).",
-    "logStatusFatal": "Messages logged with fmi2Fatal status.",
-    "logAll": "All messages.",
+    "logStatusWarning": "Validity warnings (fmi2Warning status): reverse rpm, low speed, large roll, saturated rpm.",
+    "logStatusError": "Refusals (fmi2Error status): bad inputs, parameters, calls and FMU states, and rejected steps.",
 }
 CAPABILITIES = {
     "needsExecutionTool": "true",  # a Python runtime must be available in the host process

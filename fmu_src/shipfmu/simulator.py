@@ -16,9 +16,9 @@ from .integrator import RK4, rk_step, substeps
 
 
 FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface factors [-]
-#: most internal RK4 steps in one communication step: about 3 s of CPU in Python, so that no single
+#: most internal RK4 steps in one communication step: about 1.5 s of CPU in Python, so that no single
 #: call can hang a host (600 s at h_max 0.05 s is 12 000 steps)
-MAX_SUBSTEPS = 100_000
+MAX_SUBSTEPS = 50_000
 
 
 class SimulationError(RuntimeError):
@@ -84,7 +84,7 @@ class Simulator:
         """Everything that evolves during a run, as plain JSON-able data (for FMU states)."""
         return {"state": list(self.state), "rudder": self.rudder, "rpm": self.rpm, "GM": self.GM,
                 "loads": list(self.loads), "warned": sorted(self.warned),
-                "lin": list(self._lin), "Fn_lin": self._Fn_lin}
+                "Fn_lin": self._Fn_lin}
 
     def restore(self, snap: dict) -> None:
         """Return to a snapshot() of a simulator with the same setup."""
@@ -92,7 +92,9 @@ class Simulator:
         self.rudder, self.rpm, self.GM = snap["rudder"], snap["rpm"], snap["GM"]
         self.loads = tuple(snap["loads"])
         self.warned = set(snap["warned"])
-        self._lin, self._Fn_lin = tuple(snap["lin"]), snap["Fn_lin"]
+        # the factors are a function of the Froude number they were taken at: recompute, bit for bit
+        self._Fn_lin = snap["Fn_lin"]
+        self._lin = self.model.base_linear if self._Fn_lin == -1.0 else self.model.linear(self._Fn_lin)
 
     def rhs(self, x: Sequence[float]) -> list[float]:
         return derivatives(self.model, x, self.rudder, self.rpm, self.GM, self.loads, lin=self._lin)
@@ -102,8 +104,8 @@ class Simulator:
 
         Returns the validity warnings newly raised (each is issued once per run).
         Raises SimulationError, keeping the old state, if H needs more than MAX_SUBSTEPS internal
-        steps, if the ship capsizes (|phi| > phi_capsize after an internal step: the model has no
-        meaning there) or if the new state is not finite.
+        steps, if an internal step ends where the model has no meaning (capsized, |phi| >
+        phi_capsize; or U beyond Fn_max) or if the new state is not finite.
         """
         h_max = self.setup.h_max
         if not H / h_max <= MAX_SUBSTEPS:
@@ -115,11 +117,12 @@ class Simulator:
         fs = self.model.scale_linear
         f = self.rhs
         cap = self.model.lim.phi_capsize
+        U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
         if fs is None:
             for _ in range(n):
                 x = rk_step(f, x, h, RK4)
-                if not abs(x[7]) <= cap:
-                    self._refuse_capsize(x)
+                if not (abs(x[7]) <= cap and x[0] * x[0] + x[1] * x[1] <= U2_max):
+                    self._refuse_invalid(x)
         else:
             # Free-surface factors at the start of an internal step (not in the four RK stages),
             # and only when Fn has moved by more than FN_DEADBAND since they were evaluated: the
@@ -130,16 +133,21 @@ class Simulator:
                 if abs(Fn - self._Fn_lin) > FN_DEADBAND:
                     self._lin, self._Fn_lin = model.linear(Fn), Fn
                 x = rk_step(f, x, h, RK4)
-                if not abs(x[7]) <= cap:
-                    self._refuse_capsize(x)
+                if not (abs(x[7]) <= cap and x[0] * x[0] + x[1] * x[1] <= U2_max):
+                    self._refuse_invalid(x)
         if not all(math.isfinite(xi) for xi in x):
             raise SimulationError(f"the state became non-finite within the step of {H} s; state kept")
         self.state = x
         return self._check_validity()
 
-    def _refuse_capsize(self, x: Sequence[float]) -> None:
-        if not math.isfinite(x[7]):
+    def _refuse_invalid(self, x: Sequence[float]) -> None:
+        if not (math.isfinite(x[7]) and math.isfinite(x[0]) and math.isfinite(x[1])):
             raise SimulationError("the state became non-finite; state kept")
+        lim, P = self.model.lim, self.model.P
+        U = math.hypot(x[0], x[1])
+        if U > lim.Fn_max * math.sqrt(P.g * P.L):
+            raise SimulationError(f"speed U = {U:.3g} m/s (Fn {U / math.sqrt(P.g * P.L):.3g}) beyond Fn "
+                                  f"{lim.Fn_max:g}, far outside the model's data; state kept")
         raise SimulationError(f"roll |phi| = {math.degrees(abs(x[7])):.1f} deg: the ship capsizes (beyond "
                               f"{math.degrees(self.model.lim.phi_capsize):.0f} deg the model has no meaning); "
                               "state kept")

@@ -63,9 +63,9 @@ ENUMERATIONS = {
 assert {k: v[0] for k, v in ENUMERATIONS["RollModel"].items()} == ROLL_MODELS
 
 c = SR108_COEFFICIENTS
-_LOAD = dict(min=-1e8, max=1e8, why="a tug pulls 1e6 N, gale wind on SR-108 about 2e6 N")
-_MOMENT = dict(min=-1e11, max=1e11, why="the load bound times the ship length")
-_COUPLING = dict(min=-0.1, max=0.1, why="30 times the largest Sohn & Kim value")
+_LOAD = dict(min=-1e7, max=1e7, why="a harbour tug pulls 1e6 N, a gale on SR-108's side about 3e6 N")
+_MOMENT = dict(min=-2e9, max=2e9, why="the load bound at 100 m from G")
+_COUPLING = dict(min=-0.03, max=0.03, why="about 10 times the largest Sohn & Kim value")
 VARIABLES: tuple[Var, ...] = (
     # inputs
     Var("rudder", "Real", "input", "Commanded rudder angle, positive = starboard turn; saturated at rudder_max",
