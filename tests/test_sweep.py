@@ -101,17 +101,52 @@ def test_grid_points_see_the_same_random_draws():
      "low must be < high"),
     ({"sweep": {"trial": "turning", "samples": 3}, "random": {"GM": {"dist": "normal", "mean": 1}}}, "takes"),
     ({"sweep": {"trial": "turning"}, "grid": {"GM": []}}, "empty"),
-    ({"sweep": {"trial": "turning"}, "grid": {"GM": [0.3, 0.5, 0.3]}}, "listed twice"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": [0.3, 0.5, 0.3]}}, "the list repeats 0.3"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": [1, 1.0]}}, "the list repeats"),  # one value for a Real
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0.3, "stop": 0.3, "num": 2}}}, "repeats 0.3"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0.3, "stop": 0.3000000000001, "num": 3}}},
+     "at 12 significant digits repeats 0.3"),
     ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0, "stop": 1}}}, "start, stop, num"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": "a", "stop": 1, "num": 2}}}, "start must be a finite"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0, "stop": math.inf, "num": 2}}}, "stop must be a finite"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0, "stop": 1, "num": True}}}, "num must be"),
+    ({"sweep": {"trial": "turning", "samples": 3}, "random": {"GM": {"dist": "uniform", "low": "a", "high": 1}}},
+     "low must be a finite number"),
+    ({"sweep": {"trial": "turning", "samples": True}, "random": {"GM": {"dist": "uniform", "low": 1, "high": 2}}},
+     "samples must be an integer"),
     ({"sweep": {"trial": "turning"}, "grid": {"GM": [1.0]}, "fixed": {"GM": 2.0}}, "more than one"),
-    ({"sweep": {"trial": "turning"}, "fixed": {"status": 1}}, "clash"),
-    ({"sweep": {"trial": "turning", "metrics": ["GM"]}, "fixed": {"GM": 1.0}}, "clash"),
+    ({"sweep": {"trial": "turning"}, "fixed": {"status": 1}}, "the table's own columns"),
+    ({"sweep": {"trial": "turning", "metrics": ["GM"]}, "fixed": {"GM": 1.0}}, "both a parameter and a metric"),
     ({"sweep": {"trial": "turning", "seed": -1}}, "seed"),
+    ({"sweep": {"trial": "turning", "seed": True}}, "seed"),
+    ({"sweep": {"trial": "turning"}, "fixed": {"echo hi > x": 1}}, "parameter name(s)"),
+    ({"sweep": {"trial": "turning", "metrics": ["a b"]}}, "metric name(s)"),
+    ({"sweep": {"trial": "turning", "name": "../../etc/x"}}, "never a path"),
+    ({"sweep": {"trial": "turning", "name": "/tmp/x"}}, "never a path"),
+    ({"sweep": {"trial": "turning", "name": ".hidden"}}, "never a path"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0.1, "stop": 3, "num": 1000},
+                                             "rpm": {"start": 60, "stop": 80, "num": 1000},
+                                             "h_max": {"start": 0.01, "stop": 0.05, "num": 1000}}},
+     "1000000000 runs (GM 1000 x rpm 1000 x h_max 1000), more than the limit of 100000"),
+    ({"sweep": {"trial": "turning", "samples": 10**12}, "random": {"GM": {"dist": "uniform", "low": 1, "high": 2}}},
+     "more than the limit"),
 ])
 def test_malformed_specs_are_refused(d, needle):
     with pytest.raises(SpecError) as e:
         Spec.from_dict(d)
     assert needle in str(e.value)
+
+
+def test_run_limit_can_be_raised_and_names_come_from_the_file():
+    d = {"sweep": {"trial": "turning"}, "grid": {"GM": {"start": 0.2, "stop": 3.0, "num": 400},
+                                                 "rpm": {"start": 60.0, "stop": 80.0, "num": 400}}}
+    with pytest.raises(SpecError, match="160000 runs"):
+        Spec.from_dict(d)
+    assert Spec.from_dict(d, max_runs=200_000).n_runs == 160_000
+    with pytest.raises(SpecError, match="limit of 10;"):
+        Spec.from_dict({"sweep": {"trial": "turning"}, "grid": {"GM": [0.1 * i for i in range(1, 12)]}}, max_runs=10)
+    from shipfmu.sweep.spec import default_name
+    assert default_name("my sweep (v2)") == "my_sweep__v2_" and default_name(".x") == "sweep_.x"
 
 
 def test_example_specs_load_and_plan(tmp_path):
@@ -133,20 +168,102 @@ def test_unknown_trial_or_parameter_name_is_refused_before_running(tmp_path):
     with pytest.raises(SpecError, match="'rudder' is the trial's own command.*A_deg"):
         plan(spec(trial="zigzag", fixed={"rudder": 0.3}), tmp_path / "t.csv")
     with pytest.raises(SpecError, match="no default metrics"):
-        plan(spec(trial="shipfmu.sweep.table:cell"), tmp_path / "t.csv")
+        plan(spec(trial="pullout"), tmp_path / "t.csv")  # a library trial: the spec lists its metrics
+
+
+def test_a_module_path_is_an_unknown_trial_and_is_never_imported(tmp_path, monkeypatch):
+    marker = tmp_path / "imported"
+    (tmp_path / "sweep_marker_mod.py").write_text(f"open({str(marker)!r}, 'w').close()\ndef run(f, p): return {{}}\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for name in ("sweep_marker_mod:run", "sweep_marker_mod.run", "trials.sweep_marker_mod", "pydoc:pipepager"):
+        with pytest.raises(SpecError, match="unknown trial") as e:
+            plan(spec(trial=name, metrics=["x"]), tmp_path / "t.csv")
+        assert "--trials-from" in str(e.value)
+        with pytest.raises(KeyError):
+            get_trial(name)
+    assert not marker.exists() and "sweep_marker_mod" not in sys.modules
+
+
+@pytest.mark.parametrize("trial, fixed, needle", [
+    ("turning", {"GM": True}, "fixed.GM = true: expected a number, got a boolean"),
+    ("turning", {"stop_time": "long"}, "fixed.stop_time = 'long': expected a number, got text"),
+    ("turning", {"stop_time": -5.0}, "expected a finite number > 0"),
+    ("turning", {"step": math.nan}, "expected a finite number > 0"),
+    ("turning", {"rudder_deg": math.inf}, "expected a finite number"),
+    ("turning", {"roll_model": "sohn"}, "expected one of sohn_kim, son_nomoto, frozen_roll"),
+    ("turning", {"roll_model": 2.0}, "or an integer, got a number"),
+    ("turning", {"free_surface": 1}, "expected true or false, got a number"),
+    ("turning", {"rpm": [70.0]}, "expected a number, got a list"),
+    ("zigzag", {"first": 2}, "expected 1 (starboard first) or -1"),
+    ("zigzag", {"record_every": 0}, "expected an integer >= 1"),
+    ("turning", {"stop_time": 1e9}, "communication steps, more than 1000000 per run"),
+    ("zigzag", {"step": 1e-4}, "communication steps"),
+    ("pullout", {"GM": False}, "fixed.GM = false: expected a number"),
+    ("pullout", {"roll_model": 1}, "expected one of"),
+    ("spiral", {"rudders_deg": 5.0}, "expected a non-empty list of finite numbers"),
+    ("zigzag", {"GM": "0.3"}, "expected a number, got text"),
+])
+def test_values_of_the_wrong_type_are_refused_before_running(tmp_path, trial, fixed, needle):
+    s = spec(trial=trial, fixed=fixed, metrics=["rpm"] if trial in ("pullout", "spiral") else None)
+    with pytest.raises(SpecError) as e:
+        plan(s, tmp_path / "t.csv")
+    assert needle in str(e.value)
+
+
+def test_values_in_grids_choices_and_draws_are_checked(tmp_path):
+    out = tmp_path / "t.csv"
+    with pytest.raises(SpecError, match=r"grid\.GM = true: expected a number"):
+        plan(spec(grid={"GM": [0.3, True]}), out)
+    with pytest.raises(SpecError, match=r"random\.free_surface = 'yes': expected true or false"):
+        plan(spec(random={"free_surface": {"dist": "choice", "values": [False, "yes"]}}, samples=2), out)
+    with pytest.raises(SpecError, match=r"random\.free_surface \(uniform draws numbers\): expected true or false"):
+        plan(spec(random={"free_surface": {"dist": "uniform", "low": 0, "high": 1}}, samples=2), out)
+
+
+def test_unknown_metric_is_refused_before_running(tmp_path):
+    with pytest.raises(SpecError, match=r"no metric 'advance_90_mm' \(did you mean 'advance_90_m'\?\)"):
+        plan(spec(metrics=["advance_90_m", "advance_90_mm"]), tmp_path / "t.csv")
+    with pytest.raises(SpecError, match="no metric 'overshoot_1'"):
+        plan(spec(trial="zigzag", metrics=["overshoot_1"]), tmp_path / "t.csv")
+    # the library's initial turning names its metrics after the heading change
+    ok = plan(spec(trial="initial_turning", metrics=["time_to_5deg_s", "time_to_10deg_s"],
+                   grid={"heading_deg": [5.0, 10.0]}), tmp_path / "t.csv")
+    assert ok.metrics == ["time_to_5deg_s", "time_to_10deg_s"]
+    with pytest.raises(SpecError, match="no metric 'time_to_20deg_s'"):
+        plan(spec(trial="initial_turning", metrics=["time_to_20deg_s"]), tmp_path / "t.csv")
+
+
+def test_declared_metrics_are_what_the_trials_return(fmu):
+    """The names plan() accepts are the names the trials return (full runs reach every one)."""
+    from shipfmu.sweep.trials import TURNING_METRICS, ZIGZAG_METRICS
+    assert set(turning(str(fmu), {"stop_time": 300.0, "step": 0.2})) == set(TURNING_METRICS)
+    assert set(zigzag(str(fmu), {"stop_time": 300.0, "step": 0.05, "record_every": 2})) == set(ZIGZAG_METRICS)
+    cases = {
+        "trials.turning": {"duration": 300.0, "step": 0.2},
+        "trials.zigzag": {"duration": 300.0, "step": 0.05},
+        "spiral": {"rudders_deg": [5.0, -5.0], "hold_min": 30.0, "hold_max": 60.0},
+        "pullout": {"hold": 150.0, "after": 150.0},
+        "initial_turning": {"duration": 100.0, "heading_deg": 5.0},
+        "stopping": {"max_time": 1500.0},
+    }
+    for name, params in cases.items():
+        trial = get_trial(name)
+        s = spec(trial=name, fixed=params, metrics=["rpm"])
+        returned = set(trial.func(str(fmu), dict(params)))
+        assert returned <= trial.known_metrics(s), (name, returned - trial.known_metrics(s))
 
 
 # --- trial registry -----------------------------------------------------------------------------
 
-def test_registry_builtins_module_paths_and_the_trials_library(monkeypatch):
+def test_registry_builtins_and_the_trials_library(monkeypatch):
     assert get_trial("turning").func is turning and get_trial("turning").default_metrics == TURNING_SUMMARY
     assert get_trial("zigzag").func is zigzag and get_trial("zigzag").default_metrics == ZIGZAG_SUMMARY
-    assert get_trial("shipfmu.sweep.trials:zigzag").func is zigzag
-    with pytest.raises(KeyError, match="no_such_trial"):
-        get_trial("no_such_trial")
+    for name in ("no_such_trial", "shipfmu.sweep.trials:zigzag", "trials.no_such"):
+        with pytest.raises(KeyError, match="unknown trial"):
+            get_trial(name)
 
-    # a stand-in for shipfmu.trials (issue 5): an explicit SWEEP_TRIALS entry, and a function
-    # of the library's own convention, fn(fmu, setup=TrialSetup(...), **keywords, plot=...) -> .metrics
+    # a stand-in for shipfmu.trials: functions of the library's own convention,
+    # fn(fmu, setup=TrialSetup(...), **keywords, plot=...) -> .metrics, for the names it declares
     calls = []
 
     @dataclasses.dataclass(frozen=True)
@@ -156,27 +273,76 @@ def test_registry_builtins_module_paths_and_the_trials_library(monkeypatch):
 
     def spiral_trial(fmu, setup=None, rudders_deg=(15.0, -15.0), hold_min=300.0, out=None, plot=True):
         calls.append((fmu, setup, rudders_deg, hold_min, plot))
-        return types.SimpleNamespace(metrics={"loop_width_deg": 1.5, "n": len(rudders_deg)})
+        return types.SimpleNamespace(metrics={"n_points": len(rudders_deg)})
 
-    def pullout(fmu_path, params):
-        return {"r_final_deg_s": 0.0}
-    pullout.default_metrics = ("r_final_deg_s",)
+    def interrupted_trial(fmu, setup=None, plot=True):
+        return types.SimpleNamespace(metrics={}, interrupted=True)
     lib = types.ModuleType("shipfmu.trials")
     lib.TrialSetup, lib.spiral_trial, lib.turning_trial = TrialSetup, spiral_trial, spiral_trial
-    lib.SWEEP_TRIALS = {"pullout": pullout}
+    lib.pullout_trial = interrupted_trial
+    lib.unlisted_trial = spiral_trial  # a function whose metrics the sweep does not know: not a sweep trial
     monkeypatch.setitem(sys.modules, "shipfmu.trials", lib)
-    assert {"pullout", "spiral", "turning", "zigzag"} <= set(available_trials())
-    p = get_trial("pullout")
-    assert p.func is pullout and p.default_metrics == ("r_final_deg_s",)
+    assert set(available_trials()) == {"pullout", "spiral", "turning", "zigzag"}
+    with pytest.raises(KeyError):
+        get_trial("unlisted")
     sp = get_trial("spiral")
-    assert sp.func("ship.fmu", {"GM": 1.0, "hold_min": 60.0}) == {"loop_width_deg": 1.5, "n": 2}
+    assert sp.func("ship.fmu", {"GM": 1.0, "hold_min": 60.0}) == {"n_points": 2}
     assert calls == [("ship.fmu", TrialSetup(GM=1.0), (15.0, -15.0), 60.0, False)]  # no PNG per run
     assert sp.check_names(["GM", "roll_model", "rudders_deg"]) == []
     assert "unknown parameter 'plot'" in sp.check_names(["plot"])[0]
+    assert sp.check_value("hold_min", True) == "expected a number, got a boolean"
+    assert sp.check_value("rudders_deg", [1.0, 2]) is None and sp.check_value("GM", 2) is None
+    assert "n_points" in sp.known_metrics() and "loop_height_deg_s" in sp.known_metrics()
     assert get_trial("turning").func is turning  # a built-in keeps its name; the library's is "trials.turning"
     lib_turning = get_trial("trials.turning")
-    assert lib_turning.func is not turning and lib_turning.func("f.fmu", {"GM": 2.0}) == {"loop_width_deg": 1.5, "n": 2}
+    assert lib_turning.func is not turning and lib_turning.func("f.fmu", {"GM": 2.0}) == {"n_points": 2}
     assert calls[-1] == ("f.fmu", TrialSetup(GM=2.0), (15.0, -15.0), 300.0, False)
+    with pytest.raises(KeyboardInterrupt):  # its own Ctrl-C handler ended the run: not a result
+        get_trial("pullout").func("f.fmu", {})
+
+
+TRIALS_FILE = '''
+"""Trials of a user, registered for sweeps (shipfmu sweep --trials-from this file)."""
+from shipfmu.sweep import register_trial
+
+def check(name, value):
+    return None if isinstance(value, (int, float)) and not isinstance(value, bool) else "expected a number"
+
+@register_trial("double", metrics=["twice", "half"], default_metrics=["twice"], check_value=check)
+def double(fmu_path, params):
+    return {"twice": 2 * params["x"], "half": params["x"] / 2}
+'''
+
+
+def test_trials_from_a_file_given_by_the_user(tmp_path):
+    from shipfmu.sweep import load_trials_file
+    f = tmp_path / "my_trials.py"
+    f.write_text(TRIALS_FILE)
+    assert load_trials_file(f) == ["double"] and load_trials_file(f) == ["double"]  # loading twice: the same
+    t = get_trial("double")
+    assert t.func("x.fmu", {"x": 3}) == {"twice": 6, "half": 1.5} and t.default_metrics == ("twice",)
+    assert t.source == (str(f), TRIALS_FILE)  # what a dask worker is sent
+    p = plan(spec(trial="double", grid={"x": [1, 2]}), tmp_path / "t.csv")
+    assert p.metrics == ["twice"] and len(p.todo) == 2
+    with pytest.raises(SpecError, match="no metric 'third'"):
+        plan(spec(trial="double", metrics=["third"], fixed={"x": 1}), tmp_path / "t.csv")
+    with pytest.raises(SpecError, match="fixed.x = 'a': expected a number"):
+        plan(spec(trial="double", fixed={"x": "a"}), tmp_path / "t.csv")
+    bad = {"taken.py": "from shipfmu.sweep import register_trial\n"
+                       "@register_trial('turning', metrics=['a'])\ndef t(f, p): return {}\n",
+           "none.py": "def t(f, p): return {}\n",
+           "boom.py": "x = 1\ny = x / 0\n",
+           "syntax.py": "def (:\n",
+           "nometrics.py": "from shipfmu.sweep import register_trial\n@register_trial('nm')\ndef t(f, p): return {}\n"}
+    needles = {"taken.py": "'turning' is taken", "none.py": "registers no trial", "boom.py": "line 2: ZeroDivisionError",
+               "syntax.py": "SyntaxError", "nometrics.py": "declare the metric names"}
+    for name, text in bad.items():
+        (tmp_path / name).write_text(text)
+        with pytest.raises(SpecError, match=needles[name]):
+            load_trials_file(tmp_path / name)
+    with pytest.raises(SpecError, match="--trials-from"):
+        load_trials_file(tmp_path / "missing.py")
+    assert "turning" in available_trials() and get_trial("turning").func is turning
 
 
 # --- serial runs through the FMU ------------------------------------------------------------
@@ -281,7 +447,7 @@ def test_cli_sweep(fmu, tmp_path, capsys):
     assert main(["sweep", str(f), "--dry-run", "-o", str(out)]) == 0
     assert "2 runs (0 already" in capsys.readouterr().out and not out.exists()
     assert main(["sweep", str(f), "--serial", "--fmu", str(fmu), "-o", str(out), "--no-progress",
-                 "--no-parquet"]) == 0
+                 "--no-parquet"]) == 1  # a failed run
     text = capsys.readouterr().out
     assert "2 runs, 1 ok, 1 failed" in text
     assert [r["status"] for r in read_table(out)] == ["ok", "failed"]

@@ -1,6 +1,6 @@
 """Parameter sweeps and Monte-Carlo runs of the FMU, serially or on dask.distributed.
 
-    shipfmu sweep SPEC.toml [--scheduler tcp://host:8786] [-o table.csv]
+    shipfmu sweep SPEC.toml [--scheduler tcp://host:8786] [-o table.csv] [--trials-from my_trials.py]
 
 A spec (shipfmu.sweep.spec) names a trial (shipfmu.sweep.trials), the parameters (fixed, a grid,
 random draws) and the metrics to keep; shipfmu.sweep.runner runs one task per parameter set and
@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import importlib
 
+#: the LocalCluster's dashboard: this machine only (dask's own default, ":8787", is every
+#: interface, and the dashboard has no authentication); `shipfmu sweep --dashboard` changes it
+DASHBOARD = "127.0.0.1:8787"
+
 #: public names -> submodule, loaded on first use
 _API = {
     "Spec": "spec", "SpecError": "spec", "load_spec": "spec", "Run": "spec",
     "run_sweep": "runner", "plan": "runner", "execute": "runner", "FmuRef": "runner", "SweepResult": "runner",
+    "SweepInterrupted": "runner", "DEFAULT_MAX_RUNS": "spec", "OutputBusy": "table",
     "Trial": "trials", "TrialError": "trials", "get_trial": "trials", "register_trial": "trials",
-    "available_trials": "trials",
+    "available_trials": "trials", "load_trials_file": "trials",
     "read_table": "table", "connect": "_dask",
 }
 
@@ -36,4 +41,4 @@ def register(subparsers) -> None:
     p.set_defaults(func=command.main)
 
 
-__all__ = sorted(_API) + ["register"]
+__all__ = sorted(_API) + ["DASHBOARD", "register"]

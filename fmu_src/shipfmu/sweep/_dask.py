@@ -1,6 +1,7 @@
 """dask.distributed glue, imported only when a sweep runs on a cluster."""
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 from contextlib import contextmanager
@@ -9,6 +10,8 @@ from typing import Optional
 
 from distributed import Client, LocalCluster
 from distributed.diagnostics.plugin import WorkerPlugin
+
+from . import DASHBOARD
 
 
 def materialize(data: bytes, sha256: str, directory: Path, filename: str = "ship.fmu") -> Path:
@@ -54,6 +57,31 @@ def register_fmu(client: Client, data: bytes, sha256: str, filename: str) -> str
     return plugin.name
 
 
+class TrialsOnWorkers(WorkerPlugin):
+    """Carries the text of a `--trials-from` file to every worker (also later ones), which
+    registers its trials there as the client did: a task then finds the trial by name."""
+
+    idempotent = True
+
+    def __init__(self, filename: str, source: str):
+        self.filename, self.source = filename, source
+        self.name = "shipfmu-trials-" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:16]
+
+    def setup(self, worker) -> None:
+        from .trials import load_trials_source
+        load_trials_source(self.filename, self.source)
+
+
+def register_trials(client: Client, filename: str, source: str) -> str:
+    """Load a --trials-from file on the client's workers; returns the plugin name."""
+    plugin = TrialsOnWorkers(filename, source)
+    if hasattr(client, "register_plugin"):
+        client.register_plugin(plugin)
+    else:  # distributed < 2023.9
+        client.register_worker_plugin(plugin)
+    return plugin.name
+
+
 def plugin_path(name: str) -> Optional[str]:
     """The FMU path the named plugin wrote in this worker, or None outside a worker."""
     from distributed import get_worker
@@ -92,12 +120,16 @@ def worker_safe_sys_path():
             sys.path.insert(min(i, len(sys.path)), p)
 
 
+
+
 @contextmanager
 def connect(scheduler: Optional[str] = None, scheduler_file: Optional[str] = None,
             n_workers: Optional[int] = None, **cluster_kwargs):
     """A Client on the given scheduler (address or file; also dask's own `scheduler-address`
     setting, e.g. DASK_SCHEDULER_ADDRESS), else on a LocalCluster of n_workers processes with
-    one thread each, closed on exit. Yields (client, description)."""
+    one thread each, closed on exit. The LocalCluster listens on loopback only, its dashboard
+    on DASHBOARD unless cluster_kwargs say otherwise (dashboard_address=None: none).
+    Yields (client, description)."""
     import dask
     scheduler = scheduler or dask.config.get("scheduler-address", None)
     if scheduler_file:
@@ -110,6 +142,8 @@ def connect(scheduler: Optional[str] = None, scheduler_file: Optional[str] = Non
         n = n_workers or os.cpu_count() or 1
         # processes, one thread each: the FMU runs Python in the worker's interpreter, so threads
         # would only queue on the GIL (and on the runner's lock), while processes run side by side
-        kw = {"n_workers": n, "threads_per_worker": 1, "processes": True, **cluster_kwargs}
+        # (its scheduler and workers listen on 127.0.0.1 already: distributed's default host)
+        kw = {"n_workers": n, "threads_per_worker": 1, "processes": True, "dashboard_address": DASHBOARD,
+              **cluster_kwargs}
         with worker_safe_sys_path(), LocalCluster(**kw) as cluster, Client(cluster) as client:
             yield client, f"LocalCluster, {n} worker process{'es' if n > 1 else ''} x 1 thread"

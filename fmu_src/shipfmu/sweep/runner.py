@@ -1,21 +1,31 @@
 """Run a sweep: serially in this process, or as one dask task per run on any dask.distributed
 cluster (a LocalCluster by default), writing the table as rows arrive and skipping rows that an
-earlier, interrupted or smaller, sweep already computed."""
+earlier, interrupted or smaller, sweep already computed.
+
+Everything a spec can get wrong is refused by `plan` before the first run (trial, parameter
+names and value types, metric names, the number of runs, the output file). Ctrl-C stops the
+sweep: the rows done stay in the table, the run in progress writes no row, and run_sweep raises
+SweepInterrupted (a KeyboardInterrupt); rerunning the same command resumes.
+"""
 from __future__ import annotations
 
+import _thread
+import difflib
 import hashlib
 import os
+import signal
 import socket
 import sys
 import threading
 import time
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence
 
-from .spec import Run, Spec, SpecError
-from .table import TableWriter, columns, read_rows, to_python
+from .spec import DEFAULT_MAX_RUNS, Run, Spec, SpecError
+from .table import TableLock, TableWriter, check_output, check_parquet_twin, columns, read_rows, to_python
 from .trials import get_trial
 
 # One run at a time per process: pythonfmu FMUs run in the host's Python interpreter, and a
@@ -101,27 +111,72 @@ class Plan:
     todo: list
 
 
-def plan(spec: Spec, output, fresh: bool = False, retry_failed: bool = False) -> Plan:
+def _show(v: Any) -> str:
+    return {True: "true", False: "false"}.get(v, repr(v)) if isinstance(v, bool) else repr(v)
+
+
+def _check_values(spec: Spec, trial) -> list:
+    """Messages for parameter values of the wrong type or range (`GM = true`), checked on the
+    spec's values (grid, fixed, choices); continuous draws are numbers."""
+    if trial.check_value is None:
+        return []
+    problems = []
+    for name, where, values in spec.value_sources():
+        if values is None:  # uniform, normal, ...: floats
+            msg = trial.check_value(name, 1.0)
+            if msg:
+                problems.append(f"random.{name} ({spec.random[name]['dist']} draws numbers): {msg}")
+            continue
+        for v in values:
+            msg = trial.check_value(name, v)
+            if msg:
+                problems.append(f"{where}.{name} = {_show(v)}: {msg}")
+    return problems
+
+
+def plan(spec: Spec, output, fresh: bool = False, retry_failed: bool = False,
+         max_runs: int = DEFAULT_MAX_RUNS) -> Plan:
     """Resolve the trial and metrics, list the runs and match them with rows already in `output`.
 
-    Raises SpecError (before anything runs) for an unknown trial or parameter name, no metrics,
-    or an existing table of another sweep (other columns, or runs this spec does not have).
+    Raises SpecError, before anything runs, for: an unknown trial (names are looked up in the
+    registry, never imported), no metrics or an unknown metric, an unknown parameter name, a
+    value of the wrong type or range, more than `max_runs` runs, an output that is not a sweep
+    table, and a table of another sweep (other columns, or runs this spec does not have).
     """
     try:
         trial = get_trial(spec.trial)
-    except (KeyError, ImportError, AttributeError, TypeError) as e:
-        raise SpecError(str(e.args[0] if isinstance(e, KeyError) else e)) from e
+    except KeyError as e:
+        raise SpecError(str(e.args[0])) from None
     metrics = list(spec.metrics or trial.default_metrics)
     if not metrics:
         raise SpecError(f"trial {spec.trial!r} has no default metrics: list them in [sweep] metrics")
+    known = trial.known_metrics(spec)
+    unknown = [m for m in metrics if m not in known]
+    if unknown:
+        hints = [f"{m!r} (did you mean {close[0]!r}?)" if close else repr(m)
+                 for m in unknown for close in [difflib.get_close_matches(m, known, n=1)]]
+        raise SpecError(f"trial {spec.trial!r} has no metric {', '.join(hints)}; its metrics: {', '.join(sorted(known))}")
     if trial.check_names:
         problems = trial.check_names(spec.parameter_names)
         if problems:
             raise SpecError(f"trial {spec.trial!r}: " + "; ".join(problems))
+    problems = _check_values(spec, trial)
+    if problems:
+        more = f" (and {len(problems) - 5} more)" if len(problems) > 5 else ""
+        raise SpecError(f"trial {spec.trial!r}: " + "; ".join(problems[:5]) + more)
+    if spec.n_runs > max_runs:
+        raise SpecError(f"the sweep has {spec.n_runs} runs, more than the limit of {max_runs}; "
+                        "make it smaller or raise the limit (shipfmu sweep --max-runs N)")
     runs = spec.runs()
+    if trial.check_run:
+        bad = [(r, m) for r in runs for m in [trial.check_run(r.params)] if m]
+        if bad:
+            raise SpecError(f"trial {spec.trial!r}: run {bad[0][0].index}: {bad[0][1]}"
+                            + (f" (and {len(bad) - 1} more runs)" if len(bad) > 1 else ""))
     cols = columns(spec.parameter_names, metrics, sampled=bool(spec.random))
     done: dict = {}
     output = Path(output)
+    check_output(output)
     if output.is_file() and not fresh:
         rows, header, dropped = read_rows(output)
         if rows and header != cols:
@@ -138,6 +193,77 @@ def plan(spec: Spec, output, fresh: bool = False, retry_failed: bool = False) ->
             done[rid] = {**row, "run": str(index[rid])}  # the spec may list its axes in a new order
     todo = [r for r in runs if r.run_id not in done]
     return Plan(spec, metrics, cols, runs, done, todo)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C ended the sweep; the table keeps the rows done (`n_rows` of `n_runs`) at `csv`."""
+
+    def __init__(self, csv: Path, n_rows: int, n_runs: int):
+        super().__init__(f"interrupted: {n_rows} of {n_runs} runs in {csv}")
+        self.csv, self.n_rows, self.n_runs = csv, n_rows, n_runs
+
+
+def _inside_fmu(frame) -> bool:
+    """Whether the main thread is executing the FMU's own Python code (a pythonfmu slave runs
+    in the host's interpreter, called from C inside an FMI call) or a callback from it (the
+    FMU's logger). A KeyboardInterrupt raised there would become an FMI error status, i.e. a
+    spurious failed run (and pythonfmu frees the slave on it), instead of stopping the sweep."""
+    inner = None
+    while frame is not None:
+        g = frame.f_globals
+        if "Fmi2Slave" in g:  # pythonfmu's slave class, or a slave module built on it
+            return True
+        mod = g.get("__name__") or ""
+        if mod.startswith("fmpy") and inner is not None and not inner.startswith("fmpy"):
+            return True  # fmpy called back into Python: the FMU's logger or its code
+        inner, frame = mod, frame.f_back
+    return False
+
+
+class _CtrlC:
+    """SIGINT in the serial loop: KeyboardInterrupt at once when the main thread is outside the
+    FMU's code, else as soon as the FMU returns (re-checked every 10 ms by a helper thread that
+    re-delivers the interrupt). `requested` tells the loop not to record the run it interrupted."""
+
+    def __init__(self):
+        self.requested = False
+        self._done = threading.Event()
+        self._poller: Optional[threading.Thread] = None
+
+    def handler(self, signum, frame):
+        if self._done.is_set():
+            return
+        self.requested = True
+        if not _inside_fmu(frame):
+            self._done.set()
+            raise KeyboardInterrupt
+        if self._poller is None:
+            self._poller = threading.Thread(target=self._poll, name="shipfmu-sweep-ctrl-c", daemon=True)
+            self._poller.start()
+
+    def _poll(self):
+        while not self._done.wait(0.01):
+            _thread.interrupt_main()  # runs handler() again in the main thread
+
+    def close(self):
+        self._done.set()
+        if self._poller is not None:
+            self._poller.join()
+
+
+@contextmanager
+def _ctrl_c():
+    """The _CtrlC handler for SIGINT while the block runs (main thread only; elsewhere a dummy)."""
+    guard = _CtrlC()
+    if threading.current_thread() is not threading.main_thread():
+        yield guard
+        return
+    old = signal.signal(signal.SIGINT, guard.handler)
+    try:
+        yield guard
+    finally:
+        guard.close()
+        signal.signal(signal.SIGINT, old)
 
 
 def _progress(total: int, initial: int, enabled: bool):
@@ -176,23 +302,47 @@ def _row(run: Run, result: Mapping[str, Any]) -> dict:
 def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, scheduler: Optional[str] = None,
               scheduler_file: Optional[str] = None, n_workers: Optional[int] = None, fresh: bool = False,
               retry_failed: bool = False, progress: bool = True, parquet: Optional[bool] = None,
-              cluster_kwargs: Optional[dict] = None, log: Callable[[str], None] = print) -> SweepResult:
+              cluster_kwargs: Optional[dict] = None, max_runs: int = DEFAULT_MAX_RUNS,
+              log: Callable[[str], None] = print) -> SweepResult:
     """Run `spec`'s runs not yet in `output` (CSV) with the FMU file `fmu`; return a SweepResult.
 
     serial: in this process, no dask. Otherwise on `client` (an open dask Client, left open),
     or the scheduler at `scheduler` / `scheduler_file`, or a new LocalCluster of `n_workers`
-    single-threaded processes (default: one per core). The FMU's bytes go to every worker once
-    (a worker plugin); each run instantiates the FMU in its worker. fresh: ignore the existing
-    table; retry_failed: rerun its failed rows. parquet: None = also write .parquet if pyarrow
-    is installed. A failed run is a row with status 'failed' and its error; it never stops the sweep.
+    single-threaded processes (default: one per core; dashboard on 127.0.0.1:8787, see
+    _dask.connect). The FMU's bytes go to every worker once (a worker plugin); each run
+    instantiates the FMU in its worker. fresh: ignore the existing table; retry_failed: rerun its
+    failed rows. parquet: None = also write .parquet if pyarrow is installed. A failed run is a
+    row with status 'failed' and its error; it never stops the sweep.
+
+    Raises SpecError before running anything (see `plan`; also OutputBusy while another sweep
+    writes `output`), and SweepInterrupted on Ctrl-C, after the rows done are on disk.
     """
-    p = plan(spec, output, fresh=fresh, retry_failed=retry_failed)
     fmu = Path(fmu).resolve()
     if not fmu.is_file():
         raise SpecError(f"no FMU at {fmu} (build one with `shipfmu build`)")
-    data = fmu.read_bytes()
+    output = Path(output)
+    check_output(output)  # before the lock file is created next to it
+    with TableLock(output):
+        p = plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
+        if parquet is None:
+            try:
+                import pyarrow  # noqa: F401
+                parquet = True
+            except ImportError:
+                parquet = False
+        if parquet:
+            check_parquet_twin(output.with_suffix(".parquet"))
+        data = fmu.read_bytes()
+        return _run(p, fmu, data, output, serial=serial, client=client, scheduler=scheduler,
+                    scheduler_file=scheduler_file, n_workers=n_workers, progress=progress, parquet=parquet,
+                    cluster_kwargs=cluster_kwargs, log=log)
+
+
+def _run(p: Plan, fmu: Path, data: bytes, output: Path, *, serial, client, scheduler, scheduler_file, n_workers,
+         progress, parquet, cluster_kwargs, log) -> SweepResult:
+    spec = p.spec
     sha = hashlib.sha256(data).hexdigest()
-    writer = TableWriter(Path(output), p.columns, keep=p.done.values())
+    writer = TableWriter(output, p.columns, keep=p.done.values())
     bar = None
     startup = 0.0
     where = "serial (this process)"
@@ -204,9 +354,13 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
             ref = FmuRef(str(fmu), sha)
             bar = _progress(len(p.runs), len(p.done), progress)
             t_start = time.perf_counter()
-            for run in p.todo:
-                writer.add(_row(run, execute(spec.trial, ref, run.params, p.metrics)))
-                bar.update(1)
+            with _ctrl_c() as ctrl_c:
+                for run in p.todo:
+                    result = execute(spec.trial, ref, run.params, p.metrics)
+                    if ctrl_c.requested:  # the run Ctrl-C interrupted: no row, it reruns next time
+                        raise KeyboardInterrupt
+                    writer.add(_row(run, result))
+                    bar.update(1)
         else:
             from contextlib import nullcontext
             from . import _dask
@@ -215,6 +369,9 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
             t0 = time.perf_counter()
             with ctx as (cl, where):
                 ref = FmuRef(str(fmu), sha, _dask.register_fmu(cl, data, sha, fmu.name))
+                trial = get_trial(spec.trial)
+                if trial.source is not None:  # a --trials-from file's trial: the workers load the file too
+                    _dask.register_trials(cl, *trial.source)
                 startup = time.perf_counter() - t0
                 log(f"sweep {spec.name}: {len(p.todo)} of {len(p.runs)} runs to do on {where}"
                     + (f", dashboard {cl.dashboard_link}" if getattr(cl, "dashboard_link", None) else ""))
@@ -222,6 +379,12 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
                 t_start = time.perf_counter()
                 _run_on_cluster(cl, p, ref, writer, bar)
         elapsed = time.perf_counter() - t_start
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+            bar = None
+        writer.finish(parquet=False)  # the rows done, in run order; the Parquet twin waits for a whole sweep
+        raise SweepInterrupted(output, len(writer.rows), len(p.runs)) from None
     finally:
         if bar is not None:
             bar.close()
@@ -229,11 +392,11 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
     pq = writer.finish(parquet)
     rows = writer.rows.values()
     n_ok = sum(r["status"] == "ok" for r in rows)
+    n_failed = sum(r["status"] == "failed" for r in rows)
     for m in p.metrics:
         if n_ok and not any(r["status"] == "ok" and r.get(m, "") != "" for r in rows):
-            log(f"warning: metric {m!r} is empty in every successful run (misspelt, or the trial too short?)")
-    res = SweepResult(Path(output), pq, len(p.runs), len(p.done), len(p.todo), n_ok, len(p.runs) - n_ok,
-                      elapsed, startup, where)
+            log(f"warning: metric {m!r} is empty in every successful run (the trial too short to reach it?)")
+    res = SweepResult(output, pq, len(p.runs), len(p.done), len(p.todo), n_ok, n_failed, elapsed, startup, where)
     rate = f", {res.runs_per_second:.2f} runs/s" if res.n_ran else ""
     log(f"sweep {spec.name}: {res.n_runs} runs, {res.n_ok} ok, {res.n_failed} failed; {res.n_reused} reused, "
         f"{res.n_ran} run in {elapsed:.1f} s{rate} ({where})")

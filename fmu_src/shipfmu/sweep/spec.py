@@ -1,7 +1,8 @@
 """Sweep specification: a small TOML file -> the list of runs (parameter sets) to execute.
 
     [sweep]
-    trial = "turning"            # a trial name (see shipfmu.sweep.trials) or "module:function"
+    trial = "turning"            # a registered trial (shipfmu.sweep.trials); never a module path
+    name = "gm_turns"            # default: the file's stem; letters, digits, . _ - (it names the table)
     metrics = ["tactical_diameter_180_m", "steady_heel_deg"]   # default: the trial's summary
     samples = 100                # random draws (per grid point); needed only with [random]
     seed = 1                     # seed of the random draws (default 0)
@@ -22,6 +23,10 @@ sees the same draws (common random numbers, so differences between grid points a
 noise), and raising `samples` keeps the runs already drawn (a resumed sweep reuses them).
 Draws are made on the client with numpy's default Generator (PCG64): the same seed gives the
 same runs on any cluster; numpy does not promise the same streams across its feature releases.
+
+A spec is data: nothing in it names a module, a file to execute or a path outside the output
+directory. Grid values are distinct (a repeated value, also one that 12-digit rounding of a
+linspace makes, is refused) and a sweep has at most `max_runs` runs (DEFAULT_MAX_RUNS).
 """
 from __future__ import annotations
 
@@ -29,6 +34,7 @@ import hashlib
 import itertools
 import json
 import math
+import re
 import sys
 import zlib
 from dataclasses import dataclass, field
@@ -39,6 +45,15 @@ from typing import Any, Mapping, Optional
 RESERVED = ("run", "run_id", "sample", "status", "error", "wall_time_s", "worker")
 
 _SWEEP_KEYS = {"trial", "metrics", "samples", "seed", "name", "description"}
+
+#: the most runs a spec may plan unless the caller raises it (`shipfmu sweep --max-runs`): about
+#: 14 core-hours of 0.5 s turning circles; a typo such as num = 100000 on three axes stops here
+DEFAULT_MAX_RUNS = 100_000
+
+#: sweep names become file names (out/sweeps/<name>.csv): no separators, no leading dot
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+#: parameter and metric names become table columns and keyword names
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,99}")
 _DISTS = {  # dist -> (required keys, optional keys)
     "uniform": ({"low", "high"}, set()),
     "loguniform": ({"low", "high"}, set()),
@@ -73,20 +88,58 @@ def load_toml(path) -> dict:
         return tomllib.load(f)
 
 
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _value_key(x: Any) -> str:
+    """Identity of a grid value: 1 and 1.0 are one value, True is not 1."""
+    if _is_number(x):
+        return f"n:{float(x)!r}"
+    return f"{type(x).__name__}:{json.dumps(x, sort_keys=True)}"
+
+
+def _refuse_repeats(name: str, vals: list, how: str) -> None:
+    keys = [_value_key(x) for x in vals]
+    if len(set(keys)) != len(keys):
+        seen, rep = set(), []
+        for x, k in zip(vals, keys):
+            if k in seen and x not in rep:
+                rep.append(x)
+            seen.add(k)
+        raise SpecError(f"grid.{name}: {how} repeats {', '.join(map(repr, rep[:3]))}"
+                        f"{' ...' if len(rep) > 3 else ''} (each run must be distinct)")
+
+
+def _axis_length(name: str, v: Any, max_runs: int) -> int:
+    """Number of values of a grid axis, checked before any list is built."""
+    if isinstance(v, list):
+        return len(v)
+    if isinstance(v, dict) and "num" in v:
+        n = v["num"]
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise SpecError(f"grid.{name}: num must be an integer >= 1, got {n!r}")
+        return n
+    return 1  # malformed: _grid_values says why
+
+
 def _grid_values(name: str, v: Any) -> list:
     """Values of one grid axis: a list, or {start, stop, num[, log]} (stop included)."""
     if isinstance(v, list):
         if not v:
             raise SpecError(f"grid.{name}: empty list")
-        seen = [json.dumps(x, sort_keys=True) for x in v]
-        if len(set(seen)) != len(seen):
-            raise SpecError(f"grid.{name}: a value is listed twice (two runs would be one)")
+        _refuse_repeats(name, v, "the list")
         return list(v)
     if isinstance(v, dict):
         if set(v) - {"start", "stop", "num", "log"} or not {"start", "stop", "num"} <= set(v):
             raise SpecError(f"grid.{name}: expected a list or {{start, stop, num[, log]}}, got {v!r}")
+        for k in ("start", "stop"):
+            if not _is_number(v[k]) or not math.isfinite(v[k]):
+                raise SpecError(f"grid.{name}: {k} must be a finite number, got {v[k]!r}")
+        if not isinstance(v.get("log", False), bool):
+            raise SpecError(f"grid.{name}: log must be true or false, got {v['log']!r}")
         a, b, n = float(v["start"]), float(v["stop"]), v["num"]
-        if not isinstance(n, int) or n < 1:
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
             raise SpecError(f"grid.{name}: num must be an integer >= 1, got {n!r}")
         if n == 1:
             return [a]
@@ -98,7 +151,9 @@ def _grid_values(name: str, v: Any) -> list:
         else:
             vals = [(a * (n - 1 - i) + b * i) / (n - 1) for i in range(n)]
         # 12 significant digits: 0.6, not 0.6000000000000001, in the table and the run ids
-        return [float(f"{x:.12g}") for x in vals]
+        vals = [float(f"{x:.12g}") for x in vals]
+        _refuse_repeats(name, vals, f"{{start = {a!r}, stop = {b!r}, num = {n}}} at 12 significant digits")
+        return vals
     raise SpecError(f"grid.{name}: expected a list or {{start, stop, num}}, got {v!r}")
 
 
@@ -113,6 +168,9 @@ def _check_dist(name: str, d: Any) -> dict:
     if not req <= keys or keys - req - opt:
         raise SpecError(f"random.{name}: dist {kind!r} takes {sorted(req)}"
                         + (f" and optionally {sorted(opt)}" if opt else "") + f", got {sorted(keys)}")
+    for k in sorted(keys - {"values", "weights"}):
+        if not _is_number(d[k]) or not math.isfinite(d[k]):
+            raise SpecError(f"random.{name}: {k} must be a finite number, got {d[k]!r}")
     if kind in ("uniform", "loguniform") and not d["low"] < d["high"]:
         raise SpecError(f"random.{name}: low must be < high")
     if kind == "loguniform" and d["low"] <= 0:
@@ -125,7 +183,8 @@ def _check_dist(name: str, d: Any) -> dict:
         if not isinstance(d["values"], list) or not d["values"]:
             raise SpecError(f"random.{name}: values must be a non-empty list")
         w = d.get("weights")
-        if w is not None and (len(w) != len(d["values"]) or min(w) < 0 or sum(w) <= 0):
+        if w is not None and (not isinstance(w, list) or not all(_is_number(x) and math.isfinite(x) for x in w)
+                              or len(w) != len(d["values"]) or min(w) < 0 or sum(w) <= 0):
             raise SpecError(f"random.{name}: weights must be >= 0, one per value, not all 0")
     return dict(d)
 
@@ -176,42 +235,79 @@ class Spec:
     description: str = ""
 
     @classmethod
-    def from_dict(cls, d: Mapping, name: str = "sweep") -> "Spec":
-        """Validate a TOML-shaped dict ({sweep, fixed, grid, random}); raise SpecError."""
+    def from_dict(cls, d: Mapping, name: str = "sweep", max_runs: int = DEFAULT_MAX_RUNS) -> "Spec":
+        """Validate a TOML-shaped dict ({sweep, fixed, grid, random}); raise SpecError.
+
+        `name` is the default of [sweep] name; a sweep of more than `max_runs` runs is refused
+        (before its grid is built).
+        """
         unknown = set(d) - {"sweep", "fixed", "grid", "random"}
         if unknown:
             raise SpecError(f"unknown table(s) {sorted(unknown)}; expected sweep, fixed, grid, random")
+        for k in ("sweep", "fixed", "grid", "random"):
+            if not isinstance(d.get(k, {}), Mapping):
+                raise SpecError(f"[{k}] must be a table, got {d[k]!r}")
         s = dict(d.get("sweep", {}))
         if set(s) - _SWEEP_KEYS:
             raise SpecError(f"unknown key(s) {sorted(set(s) - _SWEEP_KEYS)} in [sweep]; known: {sorted(_SWEEP_KEYS)}")
         if not isinstance(s.get("trial"), str) or not s["trial"]:
             raise SpecError("[sweep] needs trial = \"<name>\"")
+        sweep_name = s.get("name", name)
+        if not isinstance(sweep_name, str) or not _NAME.fullmatch(sweep_name):
+            raise SpecError(f"[sweep] name = {sweep_name!r}: a name is 1-100 letters, digits, '.', '_' or '-', "
+                            "starting with a letter or digit (it names the table file, never a path)")
+        if not isinstance(s.get("description", ""), str):
+            raise SpecError(f"[sweep] description must be text, got {s['description']!r}")
         metrics = s.get("metrics", [])
         if not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics):
             raise SpecError("[sweep] metrics must be a list of metric names")
         fixed, grid_in, rand_in = (dict(d.get(k, {})) for k in ("fixed", "grid", "random"))
+        for what, names in (("metric", metrics), ("parameter", [*grid_in, *rand_in, *fixed])):
+            bad = [n for n in names if not _IDENT.fullmatch(n)]
+            if bad:
+                raise SpecError(f"{what} name(s) {bad!r}: a name is a letter or '_' then letters, digits or '_'")
+        samples = s.get("samples")
+        if samples is not None and (not isinstance(samples, int) or isinstance(samples, bool) or samples < 1):
+            raise SpecError(f"[sweep] samples must be an integer >= 1, got {samples!r}")
+        if rand_in and samples is None:
+            raise SpecError("[random] parameters need [sweep] samples = <integer >= 1>")
+        if not rand_in and samples not in (None, 1):
+            raise SpecError("[sweep] samples is set but there is no [random] table")
+        sizes = {k: _axis_length(k, v, max_runs) for k, v in grid_in.items()}
+        n_runs = math.prod(sizes.values()) * (samples if rand_in else 1)
+        if n_runs > max_runs:
+            shape = " x ".join([f"{k} {n}" for k, n in sizes.items()] + ([f"{samples} samples"] if rand_in else []))
+            raise SpecError(f"the sweep has {n_runs} runs ({shape}), more than the limit of {max_runs}; "
+                            "make it smaller or raise the limit (shipfmu sweep --max-runs N)")
         grid = {k: _grid_values(k, v) for k, v in grid_in.items()}
         rand = {k: _check_dist(k, v) for k, v in rand_in.items()}
-        samples = s.get("samples")
-        if rand and (not isinstance(samples, int) or samples < 1):
-            raise SpecError("[random] parameters need [sweep] samples = <integer >= 1>")
-        if not rand and samples not in (None, 1):
-            raise SpecError("[sweep] samples is set but there is no [random] table")
         seed = s.get("seed", 0)
-        if not isinstance(seed, int) or seed < 0:
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise SpecError(f"[sweep] seed must be an integer >= 0, got {seed!r}")
         names = [*grid, *rand, *fixed]
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise SpecError(f"parameter(s) {sorted(dup)} appear in more than one of fixed, grid, random")
-        clash = (set(names) | set(metrics)) & set(RESERVED) or set(names) & set(metrics)
+        clash = (set(names) | set(metrics)) & set(RESERVED)
         if clash:
-            raise SpecError(f"name(s) {sorted(clash)} clash with metric or table column names {RESERVED}")
+            raise SpecError(f"name(s) {sorted(clash)} clash with the table's own columns {RESERVED}")
+        clash = set(names) & set(metrics)
+        if clash:
+            raise SpecError(f"name(s) {sorted(clash)} are both a parameter and a metric (one column each)")
         if len(set(metrics)) != len(metrics):
             raise SpecError("[sweep] metrics lists a name twice")
         return cls(trial=s["trial"], metrics=list(metrics), fixed=fixed, grid=grid, random=rand,
-                   samples=samples if rand else None, seed=seed, name=str(s.get("name", name)),
-                   description=str(s.get("description", "")))
+                   samples=samples if rand else None, seed=seed, name=sweep_name,
+                   description=s.get("description", ""))
+
+    def value_sources(self) -> list:
+        """(parameter, where, values) for checking the parameters' types before running: the
+        grid's values, the fixed value, a choice's values, or None for draws of a continuous
+        distribution (numbers)."""
+        out = [(k, "grid", list(v)) for k, v in self.grid.items()]
+        out += [(k, "random", list(d["values"]) if d["dist"] == "choice" else None) for k, d in self.random.items()]
+        out += [(k, "fixed", [v]) for k, v in self.fixed.items()]
+        return out
 
     @property
     def parameter_names(self) -> list:
@@ -246,12 +342,18 @@ class Spec:
         return out
 
 
-def load_spec(path) -> Spec:
+def default_name(stem: str) -> str:
+    """A file stem made a valid sweep name (other characters become '_')."""
+    name = re.sub(r"[^A-Za-z0-9._-]", "_", stem)[:100]
+    return name if _NAME.fullmatch(name) else ("sweep_" + name)[:100]
+
+
+def load_spec(path, max_runs: int = DEFAULT_MAX_RUNS) -> Spec:
     """Read and validate a sweep TOML file; its name defaults to the file's stem."""
     path = Path(path)
     try:
         d = load_toml(path)
     except (OSError, ValueError) as e:  # tomllib.TOMLDecodeError is a ValueError
         raise SpecError(f"{path}: {e}") from e
-    return Spec.from_dict(d, name=path.stem)
+    return Spec.from_dict(d, name=default_name(path.stem), max_runs=max_runs)
 

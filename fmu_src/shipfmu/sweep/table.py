@@ -4,6 +4,11 @@ and, at the end, rewritten in run order and converted to Parquet when pyarrow is
 
 Cells are text: floats as Python's shortest round-trip repr, so a row read back and written
 again is byte-identical, and a resumed table equals one computed in a single go.
+
+A file is only ever replaced when it is a sweep table (its header says so): any other file at
+the output path, or at its .parquet twin, is refused. One sweep at a time writes a table: it
+holds an exclusive lock on `<table>.lock` (fcntl.flock; the kernel drops it when the process
+ends, even killed), and a second writer is refused while the first runs.
 """
 from __future__ import annotations
 
@@ -12,11 +17,148 @@ import json
 import math
 import numbers
 import os
+import socket
+import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional, Sequence
 
+from .spec import SpecError
+
 STATUSES = ("ok", "failed")
 _TEXT_COLUMNS = ("run_id", "status", "error", "worker")  # never let Parquet guess a type for these
+_HEAD, _TAIL = ["run", "run_id"], ["status", "error", "wall_time_s", "worker"]
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
+
+class OutputBusy(SpecError):
+    """Another sweep is writing the same table."""
+
+
+def is_sweep_header(header: Sequence[str]) -> bool:
+    """Whether `header` is the header of a sweep table (see `columns`)."""
+    return list(header[:2]) == _HEAD and list(header[-4:]) == _TAIL and len(header) >= 6
+
+
+def check_output(path: Path) -> None:
+    """Refuse (SpecError) an output path that holds something other than a sweep table: a
+    directory, an unreadable file, a CSV of other columns, any other file. Missing or empty: fine."""
+    path = Path(path)
+    if not os.path.lexists(path):
+        return
+    if path.is_dir():
+        raise SpecError(f"output {path} is a directory; give a file name (-o DIR/NAME.csv)")
+    if not path.is_file():
+        raise SpecError(f"output {path} is not a regular file; refusing to replace it")
+    if path.stat().st_size == 0:
+        return
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            header = next(csv.reader([f.readline(1 << 16)]), [])
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise SpecError(f"output {path} exists and cannot be read as a sweep table ({e}); "
+                        "refusing to overwrite it: choose another output (-o)") from e
+    if not is_sweep_header(header):
+        shown = ",".join(header)[:80]
+        raise SpecError(f"output {path} exists and is not a sweep table (first line {shown!r}); "
+                        "refusing to overwrite it: choose another output (-o) or move the file")
+
+
+def check_parquet_twin(path: Path) -> None:
+    """Refuse a .parquet twin path that holds something other than a sweep table's Parquet."""
+    path = Path(path)
+    if not os.path.lexists(path):
+        return
+    if not path.is_file():
+        raise SpecError(f"{path} exists and is not a regular file; refusing to replace it (or pass --no-parquet)")
+    try:
+        import pyarrow.parquet as pq
+        names = pq.read_schema(path).names
+    except Exception as e:  # not Parquet at all, or unreadable
+        raise SpecError(f"{path} exists and is not a sweep table's Parquet ({type(e).__name__}); refusing to "
+                        "overwrite it: choose another output (-o), move the file or pass --no-parquet") from e
+    if not is_sweep_header(names):
+        raise SpecError(f"{path} exists and holds another table (columns {names[:4]}...); refusing to overwrite "
+                        "it: choose another output (-o), move the file or pass --no-parquet")
+
+
+class TableLock:
+    """Exclusive lock of one table for the life of a sweep: `<table>.lock`, holding the holder's
+    host and pid (for the message a second writer gets), removed when released."""
+
+    def __init__(self, table: Path):
+        self.table = Path(table)
+        self.path = self.table.with_name(self.table.name + ".lock")
+        self._fd: Optional[int] = None
+
+    def acquire(self) -> "TableLock":
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+        while True:
+            try:
+                fd = os.open(self.path, flags, 0o644)
+            except OSError as e:
+                raise SpecError(f"cannot create the lock file {self.path} ({e.strerror or e})") from e
+            try:
+                _lock(fd)
+            except OSError:
+                holder = os.read(fd, 200).decode("utf-8", "replace").strip() or "another process"
+                os.close(fd)
+                raise OutputBusy(f"{self.table} is being written by another sweep ({holder}, lock {self.path}); "
+                                 "wait for it to end or choose another output (-o)") from None
+            # the previous holder may have removed the file between our open and our lock: retry on the new one
+            try:
+                same = os.stat(self.path, follow_symlinks=False).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
+                continue
+            text = os.read(fd, 200).decode("utf-8", "replace")
+            if text and not text.startswith("shipfmu sweep"):
+                os.close(fd)
+                raise SpecError(f"{self.path} exists and is not a sweep lock; refusing to use it (move it)")
+            os.lseek(fd, 0, os.SEEK_SET)
+            os.ftruncate(fd, 0)
+            os.write(fd, f"shipfmu sweep, pid {os.getpid()} on {socket.gethostname()}".encode())
+            self._fd = fd
+            return self
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        try:
+            os.unlink(self.path)  # while still locked: a waiting writer re-opens the path, not this inode
+        except OSError:
+            pass
+        os.close(self._fd)
+        self._fd = None
+
+    def __enter__(self) -> "TableLock":
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _lock(fd: int) -> None:
+    """Non-blocking exclusive lock on an open file (OSError when another process holds it)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        import msvcrt
+        msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        return
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+
+def _temp_beside(path: Path):
+    """A new, private temporary file next to `path` (never a predictable name that could be a
+    symlink planted there): (file object, its path)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    if hasattr(os, "fchmod"):
+        os.fchmod(fd, 0o666 & ~_UMASK)  # the table gets the permissions of any new file, not mkstemp's 0600
+    return os.fdopen(fd, "w", newline="", encoding="utf-8"), Path(tmp)
 
 
 def columns(parameters: Sequence[str], metrics: Sequence[str], sampled: bool = False) -> list:
@@ -103,13 +245,17 @@ class TableWriter:
         self._w = csv.writer(self._f)
 
     def _rewrite(self, rows: Iterable[Mapping[str, str]]) -> None:
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w", newline="", encoding="utf-8") as f:
-            w = csv.writer(f)
-            w.writerow(self.cols)
-            for r in sorted(rows, key=lambda r: int(r["run"])):
-                w.writerow([r.get(c, "") for c in self.cols])
-        os.replace(tmp, self.path)  # atomic: a crash leaves the old table or the new one, never half
+        f, tmp = _temp_beside(self.path)
+        try:
+            with f:
+                w = csv.writer(f)
+                w.writerow(self.cols)
+                for r in sorted(rows, key=lambda r: int(r["run"])):
+                    w.writerow([r.get(c, "") for c in self.cols])
+            os.replace(tmp, self.path)  # atomic: a crash leaves the old table or the new one, never half
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
 
     def add(self, row: Mapping[str, Any]) -> None:
         text = {c: cell(row.get(c)) for c in self.cols}
@@ -148,9 +294,14 @@ def write_parquet(csv_path: Path, out: Path) -> Path:
     # only '' is missing: 'nan' stays a float NaN and a text cell 'NA' stays text
     opts = pacsv.ConvertOptions(column_types=text, null_values=[""], strings_can_be_null=True)
     table = pacsv.read_csv(csv_path, convert_options=opts)
-    tmp = out.with_name(out.name + ".tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, out)
+    f, tmp = _temp_beside(out)
+    f.close()
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return out
 
 

@@ -5,31 +5,47 @@ FMU at `fmu_path` (instantiating it itself, in the calling process) with the run
 and returns its metrics (scalars; anything else is stored as JSON text). It raises on failure;
 the runner records the error and goes on.
 
-Name lookup (`get_trial`), first match wins:
-  1. ``"package.module:function"``: any importable function with that signature;
-  2. this registry: ``turning`` and ``zigzag`` below, and whatever `register_trial` adds
-     (``"trials.<name>"`` skips it: the library's trial of that name);
-  3. the trials library, ``shipfmu.trials``, when it is importable:
-     a. its mapping ``SWEEP_TRIALS = {name: function}`` of functions with the signature above;
-        a function may carry ``default_metrics`` (metric names kept when the spec lists none);
-     b. else its function ``<name>_trial`` called the library's way,
-        ``<name>_trial(fmu, setup=TrialSetup(**fields), **keywords, plot=False)`` returning an
-        object with ``.metrics``: parameters named like TrialSetup's fields build the setup,
-        the others are keywords of the function (checked against its signature before running).
-Workers resolve the name themselves, so a trial is never pickled, only its name is sent.
+A spec names a trial; the name is looked up here and nowhere else (`get_trial`):
+  1. the registry: ``turning`` and ``zigzag`` below, and the trials of the Python files given
+     with ``shipfmu sweep --trials-from FILE`` (`load_trials_file`), which register theirs with
+     ``@register_trial(name, metrics=[...])``; ``"trials.<name>"`` skips it;
+  2. the trials library, ``shipfmu.trials``: its ``<name>_trial`` functions (LIBRARY_METRICS),
+     called the library's way, ``<name>_trial(fmu, setup=TrialSetup(**fields), **keywords,
+     plot=False)`` returning an object with ``.metrics``: parameters named like TrialSetup's
+     fields build the setup, the others are keywords of the function.
+A name is never imported or executed: a spec is data, so `trial = "pydoc:pipepager"` is an
+unknown trial like any other. Every trial declares the metric names it returns, so that a
+misspelt metric, an unknown parameter or a value of the wrong type (`GM = true`) is refused
+before anything runs. Workers resolve the name themselves, so a trial is never pickled, only its
+name is sent (and a --trials-from file's text, which each worker loads once).
 """
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib
 import inspect
 import math
+import re
+import sys
+import traceback
+import types
+import typing
+from collections.abc import Sequence as _SequenceABC
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping, Optional
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Optional, Union
 
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY
+from .spec import SpecError
 
 TrialFunc = Callable[[str, dict], Mapping[str, Any]]
+
+#: most communication steps (stop_time / step) one run of a built-in trial may take: a run holds
+#: its whole output in memory (about 160 MB at the limit) and must end in a sensible time
+MAX_STEPS = 1_000_000
+
+_TRIAL_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,99}")
 
 
 class TrialError(RuntimeError):
@@ -38,25 +54,111 @@ class TrialError(RuntimeError):
 
 @dataclass(frozen=True)
 class Trial:
-    """A registered trial: its function, the metrics kept by default, a parameter-name check."""
+    """A registered trial: its function, the metrics it returns and keeps by default, and the
+    checks of a spec's parameters made before any run."""
 
     name: str
     func: TrialFunc
+    #: every metric name the trial may return, or a function (spec -> names) when they depend on it
+    metrics: Union[frozenset, Callable[[Any], frozenset]] = frozenset()
     default_metrics: tuple = ()
-    #: names -> messages for parameter names the trial does not know (checked before any run)
+    #: names -> messages for parameter names the trial does not know
     check_names: Optional[Callable[[Iterable[str]], list]] = None
+    #: (name, value) -> message when the value cannot be that parameter (wrong type, out of range)
+    check_value: Optional[Callable[[str, Any], Optional[str]]] = None
+    #: params of one run -> message when the combination is unusable (e.g. too many steps)
+    check_run: Optional[Callable[[Mapping[str, Any]], Optional[str]]] = None
+    #: (file name, text) of the --trials-from file that registered it: sent to dask workers
+    source: Optional[tuple] = None
+
+    def known_metrics(self, spec=None) -> frozenset:
+        return frozenset(self.metrics(spec) if callable(self.metrics) else self.metrics)
 
 
 _REGISTRY: dict = {}
+_BUILTIN = ("turning", "zigzag")
+_loading: Optional[tuple] = None  # (file name, text) while a --trials-from file runs
 
 
 def register_trial(name: str, default_metrics: Iterable[str] = (),
-                   check_names: Optional[Callable[[Iterable[str]], list]] = None):
-    """Decorator: make `func(fmu_path, params) -> metrics` available to sweeps as `name`."""
+                   check_names: Optional[Callable[[Iterable[str]], list]] = None, *,
+                   metrics: Optional[Iterable[str]] = None,
+                   check_value: Optional[Callable[[str, Any], Optional[str]]] = None,
+                   check_run: Optional[Callable[[Mapping[str, Any]], Optional[str]]] = None):
+    """Decorator: make `func(fmu_path, params) -> metrics` available to sweeps as `name`.
+
+    `metrics`: every metric name the trial returns (required: a spec's metrics are checked
+    against it); `default_metrics`: those kept when a spec lists none (default: all).
+    `check_names(names) -> [messages]`, `check_value(name, value) -> message or None` and
+    `check_run(params) -> message or None` refuse a spec before anything runs.
+    """
+    if not isinstance(name, str) or not _TRIAL_NAME.fullmatch(name):
+        raise ValueError(f"trial name {name!r}: letters, digits and '_', starting with a letter or '_'")
+    default_metrics = tuple(default_metrics)
+    known = frozenset(metrics if metrics is not None else default_metrics)
+    if not known:
+        raise ValueError(f"trial {name!r}: declare the metric names it returns (register_trial(..., metrics=[...]))")
+    if set(default_metrics) - known:
+        raise ValueError(f"trial {name!r}: default metrics {sorted(set(default_metrics) - known)} are not in its metrics")
+
     def deco(func: TrialFunc) -> TrialFunc:
-        _REGISTRY[name] = Trial(name, func, tuple(default_metrics), check_names)
+        if not callable(func):
+            raise TypeError(f"trial {name!r} is not callable: {func!r}")
+        old = _REGISTRY.get(name)
+        if _loading is not None and (name in _BUILTIN or name in _library_names()
+                                     or old is not None and (old.source or (None, None))[1] != _loading[1]):
+            raise ValueError(f"trial name {name!r} is taken (a built-in, library or other file's trial); "
+                             "choose another")
+        _REGISTRY[name] = Trial(name, func, known, default_metrics or tuple(sorted(known)), check_names,
+                                check_value, check_run, _loading)
         return func
     return deco
+
+
+def load_trials_file(path) -> list:
+    """Run the Python file `path` (given on the command line, never named by a spec) so that it
+    registers its trials; returns their names. Raises SpecError when it cannot be read, fails,
+    or registers none."""
+    path = Path(path)
+    try:
+        source = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise SpecError(f"--trials-from {path}: {e}") from e
+    return load_trials_source(str(path), source)
+
+
+def load_trials_source(filename: str, source: str) -> list:
+    """Register the trials of a --trials-from file's text (also how dask workers load it).
+    Loading the same text again (from any path) is a no-op that returns the same names."""
+    global _loading
+    sha = hashlib.sha256(source.encode("utf-8")).hexdigest()[:16]
+    key = (filename, source)
+    mine = [n for n, t in _REGISTRY.items() if t.source is not None and t.source[1] == source]
+    if mine:
+        return mine
+    modname = f"shipfmu_user_trials_{sha}"
+    mod = types.ModuleType(modname)
+    mod.__file__ = filename
+    before = dict(_REGISTRY)
+    sys.modules[modname] = mod  # dataclasses and pickling look the module up by name
+    _loading = key
+    try:
+        exec(compile(source, filename, "exec"), mod.__dict__)
+    except Exception as e:  # the user's own file: one line that says where, not a traceback
+        sys.modules.pop(modname, None)
+        _REGISTRY.clear()
+        _REGISTRY.update(before)
+        lines = [f.lineno for f in traceback.extract_tb(e.__traceback__) if f.filename == filename]
+        where = f"line {lines[-1]}: " if lines and not isinstance(e, SyntaxError) else ""
+        raise SpecError(f"--trials-from {filename}: {where}{type(e).__name__}: {e}") from e
+    finally:
+        _loading = None
+    names = [n for n, t in _REGISTRY.items() if t.source == key]
+    if not names:
+        sys.modules.pop(modname, None)
+        raise SpecError(f"--trials-from {filename}: registers no trial (decorate a function "
+                        "fn(fmu_path, params) -> metrics with @shipfmu.sweep.register_trial(name, metrics=[...]))")
+    return names
 
 
 def _library():
@@ -69,93 +171,233 @@ def _library():
         return None
 
 
-def _wrap(name: str, func) -> Trial:
-    if isinstance(func, Trial):
-        return func
-    if not callable(func):
-        raise TypeError(f"trial {name!r} is not callable: {func!r}")
-    return Trial(name, func, tuple(getattr(func, "default_metrics", ()) or ()),
-                 getattr(func, "check_names", None))
+def _library_names() -> list:
+    """Trials of the library: its functions `<name>_trial` whose metrics are declared below."""
+    lib = _library()
+    if lib is None:
+        return []
+    return sorted(n for n in LIBRARY_METRICS if callable(getattr(lib, f"{n}_trial", None)))
 
 
+def get_trial(name: str) -> Trial:
+    """The trial called `name` (lookup in the module docstring); KeyError if there is none.
+    Nothing is imported by name: an unknown name, a module path included, is only refused."""
+    if not isinstance(name, str):
+        raise KeyError(f"unknown trial {name!r}")
+    library_only = name.startswith("trials.")
+    if name in _REGISTRY and not library_only:
+        return _REGISTRY[name]
+    short = name[len("trials."):] if library_only else name
+    if short in _library_names():
+        return _adapt(short, getattr(_library(), f"{short}_trial"), getattr(_library(), "TrialSetup", None))
+    raise KeyError(f"unknown trial {name!r}; available: {', '.join(available_trials())} ('trials.<name>': "
+                   "the library's own). A spec names a registered trial, never a module: your own trials "
+                   "come from `shipfmu sweep --trials-from FILE`")
+
+
+def available_trials() -> list:
+    """Names get_trial resolves."""
+    return sorted(set(_REGISTRY) | set(_library_names()))
+
+
+# --- value checks ---------------------------------------------------------------------------------
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _what(v: Any) -> str:
+    return {bool: "a boolean", str: "text", list: "a list", dict: "a table"}.get(
+        type(v), "a number" if _is_number(v) else type(v).__name__)
+
+
+def _expect(kind: str, v: Any) -> Optional[str]:
+    """None when `v` is of `kind`, else what was expected and what came."""
+    from ..fmi import ROLL_MODEL
+    if kind == "any":
+        return None
+    if kind in ("number", "finite", "positive"):
+        if not _is_number(v):
+            return f"expected a number, got {_what(v)}"
+        if kind == "finite" and not math.isfinite(v):
+            return "expected a finite number"
+        if kind == "positive" and not (math.isfinite(v) and v > 0):
+            return "expected a finite number > 0"
+        return None
+    if kind in ("integer", "count"):
+        if not isinstance(v, int) or isinstance(v, bool):
+            return f"expected an integer, got {_what(v)}"
+        return "expected an integer >= 1" if kind == "count" and v < 1 else None
+    if kind == "side":
+        return None if v in (1, -1) and not isinstance(v, bool) else "expected 1 (starboard first) or -1 (port)"
+    if kind == "bool":
+        return None if isinstance(v, bool) else f"expected true or false, got {_what(v)}"
+    if kind == "str":
+        return None if isinstance(v, str) else f"expected text, got {_what(v)}"
+    if kind == "roll_model":  # a name, or a raw enumeration value the FMU judges (7 is refused there)
+        if isinstance(v, str):
+            return None if v in ROLL_MODEL else f"expected one of {', '.join(ROLL_MODEL)}"
+        return None if isinstance(v, int) and not isinstance(v, bool) else \
+            f"expected one of {', '.join(ROLL_MODEL)} or an integer, got {_what(v)}"
+    if kind == "roll_model_name":
+        return None if v in ROLL_MODEL else f"expected one of {', '.join(ROLL_MODEL)}"
+    if kind == "numbers":
+        ok = isinstance(v, list) and v and all(_is_number(x) and math.isfinite(x) for x in v)
+        return None if ok else f"expected a non-empty list of finite numbers, got {_what(v)}"
+    if kind == "list":
+        return None if isinstance(v, list) else f"expected a list, got {_what(v)}"
+    raise ValueError(kind)
+
+
+def _fmu_kinds() -> dict:
+    """Parameter kinds of the FMU's inputs and parameters (and the trials' rudder_max_deg)."""
+    from ..variables import VARIABLES
+    kinds = {"Real": "number", "Boolean": "bool", "Integer": "integer", "Enumeration": "integer"}
+    out = {v.name: kinds[v.type] for v in VARIABLES if v.causality != "output"}
+    out.update(roll_model="roll_model", rudder_max_deg="number")
+    return out
+
+
+# --- the trials library, adapted ---------------------------------------------------------------------
+
+_META = ("roll_model", "GM_m", "rpm", "delta_max_deg", "rudder_rate_deg_s", "h_max_s", "L_m")
 #: keywords of library trials that are about the session, not the run: the adapter sets or leaves them
 _SESSION_KEYWORDS = {"fmu", "setup", "plot", "out", "progress", "stop", "feedback"}
+
+
+def _initial_turning_metrics(spec) -> frozenset:
+    """Its metric names carry the heading change (time_to_10deg_s): the spec's values of heading_deg."""
+    base = {"turn_direction", "heading_change_deg", "reached", *_META, "rudder_cmd_deg", "duration_s", "step_s",
+            "validity"}
+    headings = [10.0]
+    if spec is not None:
+        src = {k: v for k, _, v in spec.value_sources()}
+        if "heading_deg" in src:
+            headings = [h for h in (src["heading_deg"] or []) if _is_number(h)]
+    for h in headings:
+        k = f"{h:g}deg"
+        base |= {f"time_to_{k}_s", f"distance_run_{k}_m", f"advance_{k}_m", f"transfer_{k}_m",
+                 f"speed_at_{k}_m_s", f"distance_run_{k}_L"}
+    return frozenset(base)
+
+
+#: metric names of the library's trials (shipfmu.trials.runs and shipfmu.metrics); a test runs
+#: each trial and checks that it returns no other name
+LIBRARY_METRICS: dict = {
+    "turning": lambda spec: frozenset(TURNING_METRICS + _META + (
+        "rudder_cmd_deg", "duration_s", "step_s", "advance_90_L", "transfer_90_L", "tactical_diameter_180_L",
+        "steady_turning_diameter_L", "status", "validity")),
+    "zigzag": lambda spec: frozenset(ZIGZAG_METRICS + _META + (
+        "rudder_cmd_deg", "heading_switch_deg", "first_side", "duration_s", "step_s", "interrupted", "validity")),
+    "spiral": lambda spec: frozenset(_META + (
+        "r_zero_tol_deg_s", "n_points", "branches", "jump_down_branch_rudder_deg", "jump_up_branch_rudder_deg",
+        "hysteresis_width_deg", "loop_height_deg_s", "loop_height_at_rudder_deg",
+        "rudder_with_two_steady_turns_deg", "course_stable", "dr_ddelta_small_rudder_per_s", "rudders_deg",
+        "hold_min_s", "hold_max_s", "window_s", "settle_tol_deg_s", "settle_tol_U_m_s", "step_s", "duration_s",
+        "interrupted", "complete", "all_settled", "validity")),
+    "pullout": lambda spec: frozenset(_META + (
+        "turn_direction", "t_release_s", "r_before_deg_s", "r_residual_deg_s", "residual_ratio", "heel_before_deg",
+        "heel_residual_deg", "r_half_time_s", "r_decay_time_constant_s", "rudder_cmd_deg", "hold_s", "after_s",
+        "step_s", "course_stable", "validity")),
+    "initial_turning": _initial_turning_metrics,
+    "stopping": lambda spec: frozenset(_META + (
+        "approach_speed_m_s", "approach_rpm", "stop_rpm", "U_min_m_s", "stopped", "time_to_stop_s",
+        "track_reach_m", "head_reach_m", "lateral_deviation_m", "heading_change_deg", "reached_validity_limit",
+        "time_to_validity_limit_s", "track_reach_valid_m", "head_reach_valid_m", "distance_outside_model_m",
+        "time_shaft_reverses_s", "duration_s", "final_speed_m_s", "track_reach_L", "head_reach_L",
+        "track_reach_valid_L", "max_time_s", "step_s", "reverse_rpm", "end_reason", "validity_statement",
+        "validity")),
+}
+
+
+def _hint_kind(hint: Any, default: Any) -> str:
+    """The value kind of a keyword from its annotation (Optional[...] unwrapped), else its default."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is Union:
+        rest = [a for a in args if a is not type(None)]
+        return _hint_kind(rest[0], default) if len(rest) == 1 else "any"
+    if hint is bool:
+        return "bool"
+    if hint is float:
+        return "finite"
+    if hint is int:
+        return "integer"
+    if hint is str:
+        return "str"
+    if origin in (list, tuple, _SequenceABC):
+        return "numbers" if args and args[0] in (float, int) else "list"
+    if default is inspect.Parameter.empty or default is None or hint not in (inspect.Parameter.empty, None):
+        return "any"
+    return _hint_kind(type(default), None) if isinstance(default, (bool, int, float, str)) else "any"
 
 
 def _adapt(name: str, fn, setup_cls) -> Trial:
     """A library function ``fn(fmu, setup=..., **kw, plot=...) -> result.metrics`` as a sweep trial."""
     sig = inspect.signature(fn)
-    fields = ({f.name for f in dataclasses.fields(setup_cls)}
-              if "setup" in sig.parameters and dataclasses.is_dataclass(setup_cls) else set())
+    use_setup = "setup" in sig.parameters and dataclasses.is_dataclass(setup_cls)
+    fields = {f.name for f in dataclasses.fields(setup_cls)} if use_setup else set()
     keywords = set(sig.parameters) - _SESSION_KEYWORDS
     quiet = {k: False for k in ("plot", "progress") if k in sig.parameters}  # no PNG, no bar per run
+    try:
+        hints = typing.get_type_hints(fn)
+        hints.update({f"setup.{k}": v for k, v in typing.get_type_hints(setup_cls).items()} if use_setup else {})
+    except Exception:  # an annotation that does not resolve: fall back to the defaults' types
+        hints = {}
+    kinds = {k: _hint_kind(hints.get(k, inspect.Parameter.empty), sig.parameters[k].default) for k in keywords}
+    if use_setup:
+        kinds.update({f.name: _hint_kind(hints.get(f"setup.{f.name}", inspect.Parameter.empty), f.default)
+                      for f in dataclasses.fields(setup_cls)})
+        if "roll_model" in fields:
+            kinds["roll_model"] = "roll_model_name"
 
     def run(fmu_path: str, params: dict) -> Mapping[str, Any]:
         kw = {k: v for k, v in params.items() if k not in fields}
         if fields:
             kw["setup"] = setup_cls(**{k: v for k, v in params.items() if k in fields})
         result = fn(fmu_path, **kw, **quiet)
+        if getattr(result, "interrupted", False):  # its own Ctrl-C handler cut the run short
+            raise KeyboardInterrupt
         return getattr(result, "metrics", result)
 
     def check(names: Iterable[str]) -> list:
         return [f"unknown parameter {n!r} (shipfmu.trials.{fn.__name__} takes setup fields "
                 f"{', '.join(sorted(fields))} and keywords {', '.join(sorted(keywords))})"
                 for n in names if n not in fields | keywords]
+
+    def check_value(n: str, v: Any) -> Optional[str]:
+        return _expect(kinds.get(n, "any"), v)
     run.__doc__ = f"shipfmu.trials.{fn.__name__} adapted to (fmu_path, params) -> metrics"
-    return Trial(name, run, tuple(getattr(fn, "default_metrics", ()) or ()), check)
-
-
-def get_trial(name: str) -> Trial:
-    """The trial called `name` (lookup order in the module docstring); KeyError if none."""
-    if ":" in name:
-        mod, _, attr = name.partition(":")
-        return _wrap(name, getattr(importlib.import_module(mod), attr))
-    library_only = name.startswith("trials.")
-    if name in _REGISTRY and not library_only:
-        return _REGISTRY[name]
-    found = _from_library(name[len("trials."):] if library_only else name)
-    if found is not None:
-        return found
-    raise KeyError(f"unknown trial {name!r}; available: {', '.join(available_trials())} "
-                   "(or 'trials.<name>' for the library's own, or 'package.module:function')")
-
-
-def _from_library(name: str) -> Optional[Trial]:
-    lib = _library()
-    if lib is None:
-        return None
-    table = getattr(lib, "SWEEP_TRIALS", None) or {}
-    if name in table:
-        return _wrap(name, table[name])
-    fn = getattr(lib, f"{name}_trial", None)
-    return _adapt(name, fn, getattr(lib, "TrialSetup", None)) if callable(fn) else None
-
-
-def available_trials() -> list:
-    """Names get_trial resolves without a module path."""
-    names = set(_REGISTRY)
-    lib = _library()
-    if lib is not None:
-        names |= set(getattr(lib, "SWEEP_TRIALS", None) or {})
-        names |= {n[:-len("_trial")] for n in dir(lib) if n.endswith("_trial") and callable(getattr(lib, n))}
-    return sorted(names)
+    return Trial(name, run, LIBRARY_METRICS[name], tuple(getattr(fn, "default_metrics", ()) or ()), check,
+                 check_value)
 
 
 # --- the built-in trials, on shipfmu.fmi's drivers and shipfmu.metrics -------------------------
-
-def _fmu_names() -> set:
-    from ..variables import VARIABLES
-    return {v.name for v in VARIABLES if v.causality != "output"} | {"rudder_max_deg"}
-
 
 def _name_checker(trial_keys: Iterable[str], command: str):
     keys = set(trial_keys)
 
     def check(names: Iterable[str]) -> list:
-        known = keys | _fmu_names()
+        known = keys | set(_fmu_kinds())
         return [f"parameter 'rudder' is the trial's own command (set {command} instead)" if n == "rudder"
                 else f"unknown parameter {n!r} (trial keys: {', '.join(sorted(keys))}; or an FMU input/parameter)"
                 for n in names if n not in known or n == "rudder"]
+    return check
+
+
+def _value_checker(trial_kinds: Mapping[str, str]):
+    def check(name: str, v: Any) -> Optional[str]:
+        kind = trial_kinds.get(name) or _fmu_kinds().get(name)
+        return None if kind is None else _expect(kind, v)
+    return check
+
+
+def _steps_checker(stop_time: float, step: float):
+    def check(params: Mapping[str, Any]) -> Optional[str]:
+        n = float(params.get("stop_time", stop_time)) / float(params.get("step", step))
+        if n > MAX_STEPS:
+            return (f"stop_time / step = {params.get('stop_time', stop_time):g} / {params.get('step', step):g} "
+                    f"is {n:.3g} communication steps, more than {MAX_STEPS} per run")
+        return None
     return check
 
 
@@ -163,51 +405,36 @@ def fmu_start_values(params: Mapping[str, Any]) -> dict:
     """FMU arguments of shipfmu.fmi.start_values, typed by the FMU variable.
 
     TOML writes 1 for 1.0; passing a Python int for a Real variable would make the fmpy stepper
-    call setInteger on it, so every value is converted to its variable's type here.
+    call setInteger on it, so every value is converted to its variable's type here (a plan has
+    refused values of the wrong kind before: a boolean GM never becomes 1.0).
     """
-    from ..fmi import ROLL_MODEL
-    from ..variables import BY_NAME
+    kinds = _fmu_kinds()
     out = {}
     for k, v in params.items():
-        if k == "roll_model":
-            if isinstance(v, str):
-                if v not in ROLL_MODEL:
-                    raise TrialError(f"roll_model {v!r} is not one of {', '.join(ROLL_MODEL)}")
-                out[k] = v
-            elif isinstance(v, (int, float)) and not isinstance(v, bool) and float(v).is_integer():
-                out[k] = int(v)  # a raw enumeration value: the FMU judges it (7 is refused)
-            else:
-                raise TrialError(f"roll_model {v!r} must be a name or an integer")
-            continue
-        if k == "rudder_max_deg":
-            out[k] = float(v)
-            continue
-        var = BY_NAME.get(k)
-        if var is None or var.causality == "output":
+        kind = kinds.get(k)
+        if kind is None:
             raise TrialError(f"{k!r} is neither a trial key nor an FMU input/parameter")
-        if var.type == "Real":
-            out[k] = float(v)
-        elif var.type == "Boolean":
-            if v not in (True, False, 0, 1):
-                raise TrialError(f"{k} = {v!r} must be true or false")
-            out[k] = bool(v)
-        else:
-            out[k] = int(v)
+        problem = _expect(kind, v)
+        if problem:
+            raise TrialError(f"{k} = {v!r}: {problem}")
+        out[k] = v if kind in ("roll_model", "bool", "integer") else float(v)
     return out
 
 
 def _refusal(what: str, fmu_params: Mapping[str, Any]) -> str:
-    """`what` plus the FMU's own parameter checks on these values, to say why it refused."""
+    """`what` (the FMU's own words, from the driver) plus our reading of these values against
+    the FMU's documented ranges, for what the FMU's log did not already say."""
     try:
         from ..fmi import start_values
         from ..fmu_slave import parameter_errors
         from ..variables import INPUTS, VARIABLES
-    except ImportError:  # pythonfmu missing: the FMU's verdict alone
+        values = {v.name: v.start for v in VARIABLES if v.causality != "output"}
+        values.update(start_values(**fmu_params))
+        errs = parameter_errors(values) + [f"input {n} = {values[n]!r} is not finite" for n in INPUTS
+                                           if isinstance(values[n], float) and not math.isfinite(values[n])]
+    except Exception:  # pythonfmu missing, or the slave's checks changed: the FMU's verdict alone
         return what
-    values = {v.name: v.start for v in VARIABLES if v.causality != "output"}
-    values.update(start_values(**fmu_params))
-    errs = parameter_errors(values) + [f"input {n} = {values[n]!r} is not finite" for n in INPUTS
-                                       if isinstance(values[n], float) and not math.isfinite(values[n])]
+    errs = [e for e in errs if e not in what]
     return what + (": " + "; ".join(errs) if errs else "")
 
 
@@ -219,6 +446,25 @@ def _split(params: Mapping[str, Any], trial_keys: Iterable[str]) -> tuple:
 
 TURNING_KEYS = ("rudder_deg", "stop_time", "step", "output_interval", "window")
 ZIGZAG_KEYS = ("A_deg", "stop_time", "step", "record_every", "first")
+_TURNING_KINDS = {"rudder_deg": "finite", "stop_time": "positive", "step": "positive",
+                  "output_interval": "positive", "window": "positive"}
+_ZIGZAG_KINDS = {"A_deg": "finite", "stop_time": "positive", "step": "positive", "record_every": "count",
+                 "first": "side"}
+
+#: every name shipfmu.metrics.turning_metrics / zigzag_metrics may return (some only when the
+#: run reaches them: time_to_180deg_s, period_s, ...); a test checks them against full runs
+TURNING_METRICS = (
+    "turn_direction", "time_to_90deg_s", "advance_90_m", "transfer_90_m", "time_to_180deg_s",
+    "tactical_diameter_180_m", "advance_180_m", "steady_window_s", "r_steady_rad_s", "r_steady_deg_s",
+    "U_steady_m_s", "u_steady_m_s", "v_steady_m_s", "drift_angle_steady_deg", "steady_turning_diameter_m",
+    "steady_turning_diameter_pathfit_m", "steady_heel_deg", "heel_std_in_window_deg", "r_rel_change_prev_window",
+    "max_outward_heel_deg", "time_max_outward_heel_s", "max_inward_heel_deg", "time_max_inward_heel_s",
+    "max_transient_heel_deg", "time_max_transient_heel_s", "steady_speed_loss_frac", "steady_speed_loss_percent",
+    "max_rudder_deg")
+ZIGZAG_METRICS = (
+    "rudder_reversal_times_s", "heading_extrema", "first_overshoot_deg", "time_first_overshoot_peak_s",
+    "second_overshoot_deg", "time_to_first_execute_s", "period_s", "periods_s", "max_abs_heel_deg",
+    "max_abs_rudder_deg")
 
 
 def turning(fmu_path: str, params: dict) -> dict:
@@ -249,7 +495,7 @@ def zigzag(fmu_path: str, params: dict) -> dict:
     -1 port). Other keys are FMU start values as for `turning`. Returns shipfmu.metrics.zigzag_metrics.
     """
     from fmpy.fmi1 import FMICallException
-    from ..fmi import simulate_zigzag
+    from ..fmi import FMURefused, simulate_zigzag
     from ..metrics import zigzag_metrics
     trial, fmu = _split(params, ZIGZAG_KEYS)
     A = float(trial.get("A_deg", 20.0))
@@ -257,10 +503,12 @@ def zigzag(fmu_path: str, params: dict) -> dict:
     kw.update({k: int(trial[k]) for k in ("record_every", "first") if k in trial})
     try:
         run, reversals = simulate_zigzag(fmu_path, A_deg=A, **kw, **fmu)
-    except FMICallException as e:
+    except (FMICallException, FMURefused) as e:
         raise TrialError(_refusal(f"FMU refused the run ({e})", fmu)) from e
     return zigzag_metrics(run, reversals, A)
 
 
-register_trial("turning", TURNING_SUMMARY, _name_checker(TURNING_KEYS, "rudder_deg"))(turning)
-register_trial("zigzag", ZIGZAG_SUMMARY, _name_checker(ZIGZAG_KEYS, "A_deg"))(zigzag)
+register_trial("turning", TURNING_SUMMARY, _name_checker(TURNING_KEYS, "rudder_deg"), metrics=TURNING_METRICS,
+               check_value=_value_checker(_TURNING_KINDS), check_run=_steps_checker(1200.0, 0.1))(turning)
+register_trial("zigzag", ZIGZAG_SUMMARY, _name_checker(ZIGZAG_KEYS, "A_deg"), metrics=ZIGZAG_METRICS,
+               check_value=_value_checker(_ZIGZAG_KINDS), check_run=_steps_checker(600.0, 0.01))(zigzag)
