@@ -3,7 +3,9 @@ as a serial run, failed runs and a dying worker recorded, the FMU carried to the
 from __future__ import annotations
 
 import csv
+import json
 import os
+import re
 import sys
 import textwrap
 
@@ -12,7 +14,7 @@ import pytest
 pytest.importorskip("distributed")
 
 import dask  # noqa: E402
-from shipfmu.sweep import Spec, read_table, run_sweep  # noqa: E402
+from shipfmu.sweep import Spec, load_trials_file, read_table, run_sweep  # noqa: E402
 from shipfmu.sweep._dask import connect  # noqa: E402
 
 QUIET = {"progress": False, "log": lambda s: None}
@@ -61,8 +63,10 @@ def test_local_cluster_gives_the_serial_table(fmu, tmp_path, monkeypatch):
 CRASH = '''
 """A trial that kills its worker process when asked to, else runs a short turning circle."""
 import os
+from shipfmu.sweep import register_trial
 from shipfmu.sweep.trials import turning
 
+@register_trial("die_or_turn", metrics=["u_steady_m_s", "fmu_path"])
 def die_or_turn(fmu_path, params):
     if params["die"]:
         os._exit(3)
@@ -71,17 +75,16 @@ def die_or_turn(fmu_path, params):
 '''
 
 
-def test_dying_worker_is_recorded_and_the_fmu_reaches_new_workers(fmu, tmp_path, monkeypatch):
-    mod = tmp_path / "sweep_crash_trial.py"
+def test_dying_worker_is_recorded_and_the_fmu_reaches_new_workers(fmu, tmp_path):
+    mod = tmp_path / "sweep_crash_trials.py"
     mod.write_text(textwrap.dedent(CRASH))
-    monkeypatch.syspath_prepend(str(tmp_path))  # the client resolves the trial name too
-    spec = Spec.from_dict({"sweep": {"trial": "sweep_crash_trial:die_or_turn", "metrics": ["u_steady_m_s", "fmu_path"]},
+    load_trials_file(mod)  # as --trials-from does; run_sweep sends the file's text to the workers
+    spec = Spec.from_dict({"sweep": {"trial": "die_or_turn", "metrics": ["u_steady_m_s", "fmu_path"]},
                            "grid": {"rudder_deg": [10.0, 20.0, 30.0], "die": [False, True]}})
     # a task whose worker dies fails at once; one task per worker, so only the guilty one is blamed
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
                           "distributed.scheduler.worker-saturation": 1.0}):
         with connect(n_workers=2, dashboard_address=None) as (client, _):
-            client.upload_file(str(mod))  # the workers import the trial module too
             res = run_sweep(spec, fmu, tmp_path / "crash.csv", client=client, **QUIET)
             assert client.status == "running"  # the caller's client is left open
     rows = read_table(res.csv)
@@ -94,3 +97,40 @@ def test_dying_worker_is_recorded_and_the_fmu_reaches_new_workers(fmu, tmp_path,
             # the FMU was written into the worker's own directory from the bytes sent, not read from ours
             assert r["fmu_path"] != str(fmu) and "shipfmu-fmu" in r["fmu_path"]
     assert not os.path.exists(rows[0]["fmu_path"])  # gone with the closed workers' directories
+
+
+LISTENERS = '''
+"""Reports, from a worker, every listening socket of the sweep's processes (client and workers)."""
+import os
+import psutil
+from shipfmu.sweep import register_trial
+
+@register_trial("listeners", metrics=["addresses"])
+def listeners(fmu_path, params):
+    client = psutil.Process(os.getppid())  # LocalCluster workers are spawned by the client's nannies
+    found = []
+    for p in [client, *client.children(recursive=True)]:
+        conns = p.net_connections("inet") if hasattr(p, "net_connections") else p.connections("inet")
+        found += [f"{c.laddr.ip} {c.laddr.port}" for c in conns if c.status == psutil.CONN_LISTEN]
+    return {"addresses": sorted(found)}
+'''
+
+
+def test_local_cluster_and_its_dashboard_listen_on_loopback_only(fmu, tmp_path, capsys):
+    pytest.importorskip("psutil")
+    from shipfmu.cli import main
+    trials = tmp_path / "listeners.py"
+    trials.write_text(LISTENERS)
+    spec = tmp_path / "l.toml"
+    spec.write_text('[sweep]\ntrial = "listeners"\n[fixed]\nx = 1\n')
+    out = tmp_path / "l.csv"
+    rc = main(["sweep", str(spec), "--trials-from", str(trials), "--workers", "1", "--fmu", str(fmu), "-o", str(out),
+               "--no-progress", "--no-parquet"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    dashboard = re.search(r"dashboard http://127\.0\.0\.1:(\d+)/status", text)
+    assert dashboard, text
+    addresses = json.loads(read_table(out)[0]["addresses"])
+    assert f"127.0.0.1 {dashboard.group(1)}" in addresses  # the dashboard is on, on loopback
+    assert [a for a in addresses if not a.startswith(("127.0.0.1 ", "::1 "))] == [], addresses
+    assert len(addresses) >= 3  # scheduler, dashboard, worker (all of them seen)

@@ -321,7 +321,9 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
     if not fmu.is_file():
         raise SpecError(f"no FMU at {fmu} (build one with `shipfmu build`)")
     output = Path(output)
-    check_output(output)  # before the lock file is created next to it
+    # a refused spec leaves no trace (not even the lock file's directory); the table is then
+    # read again under the lock, where no other sweep can be changing it
+    plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
     with TableLock(output):
         p = plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
         if parquet is None:
