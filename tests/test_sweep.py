@@ -150,8 +150,10 @@ def test_run_limit_can_be_raised_and_names_come_from_the_file():
 
 
 def test_example_specs_load_and_plan(tmp_path):
+    from shipfmu.sweep import load_trials_file
+    assert load_trials_file(SWEEPS / "my_trials.py") == ["turning_in_ship_lengths"]
     files = sorted(SWEEPS.glob("*.toml"))
-    assert len(files) >= 3
+    assert len(files) >= 4
     for f in files:
         s = load_spec(f)
         p = plan(s, tmp_path / f"{f.stem}.csv")  # resolves the trial, the metrics and every parameter name
@@ -282,7 +284,8 @@ def test_registry_builtins_and_the_trials_library(monkeypatch):
     lib.pullout_trial = interrupted_trial
     lib.unlisted_trial = spiral_trial  # a function whose metrics the sweep does not know: not a sweep trial
     monkeypatch.setitem(sys.modules, "shipfmu.trials", lib)
-    assert set(available_trials()) == {"pullout", "spiral", "turning", "zigzag"}
+    names = set(available_trials())  # (plus trials other tests loaded from files)
+    assert {"pullout", "spiral", "turning", "zigzag"} <= names and not names & {"unlisted", "stopping"}
     with pytest.raises(KeyError):
         get_trial("unlisted")
     sp = get_trial("spiral")

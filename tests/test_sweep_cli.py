@@ -130,6 +130,16 @@ def test_trials_come_from_a_file_on_the_command_line(tmp_path, capsys, fmu):
     assert rc == 2 and "bad.py: line 1: ModuleNotFoundError" in one_line(err)
 
 
+def test_the_example_of_a_user_trial(tmp_path, capsys, fmu):
+    examples = Path(__file__).resolve().parent.parent / "examples" / "sweeps"
+    out = tmp_path / "lengths.csv"
+    rc, text, err = sweep(capsys, examples / "turning_in_ship_lengths.toml", "--trials-from",
+                          examples / "my_trials.py", "--serial", "--fmu", fmu, "-o", out, "--no-progress")
+    assert rc == 0 and err == "" and "3 runs, 3 ok" in text
+    td = [r["tactical_diameter_180_L"] for r in read_table(out)]
+    assert td[0] > td[1] > td[2] > 3.5  # a tighter turn with more rudder; 175 m ship
+
+
 def test_the_sweep_name_is_a_file_name_not_a_path(tmp_path, capsys, fmu, monkeypatch):
     (tmp_path / "work").mkdir()
     monkeypatch.chdir(tmp_path / "work")
@@ -246,8 +256,10 @@ def test_a_second_sweep_on_the_same_table_is_refused_while_the_first_runs(tmp_pa
     try:
         # run 0 is in the table: the first sweep is now in run 1, which waits for `go`
         wait_for(lambda: len(rows_of(out)) >= 1, "first row", first)
-        for extra in ([], ["--fresh"], ["--retry-failed"]):
-            rc, _, err = sweep(capsys, spec, "--trials-from", trials, "--serial", "--fmu", fmu, "-o", out,
+        link = tmp_path / "link.csv"
+        link.symlink_to(out)  # another name of the same table
+        for target, extra in ((out, []), (out, ["--fresh"]), (out, ["--retry-failed"]), (link, [])):
+            rc, _, err = sweep(capsys, spec, "--trials-from", trials, "--serial", "--fmu", fmu, "-o", target,
                                "--no-progress", "--no-parquet", *extra)
             line = one_line(err)
             assert rc == 2 and "is being written by another sweep" in line and f"pid {first.pid}" in line

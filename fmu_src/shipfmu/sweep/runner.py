@@ -324,7 +324,7 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
     # a refused spec leaves no trace (not even the lock file's directory); the table is then
     # read again under the lock, where no other sweep can be changing it
     plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
-    with TableLock(output):
+    with TableLock(output.resolve()):  # resolved: two names of one file (a symlink) share the lock
         p = plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
         if parquet is None:
             try:
