@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import datetime
 import importlib.util
 import math
 import os
@@ -121,6 +122,8 @@ def test_grid_points_see_the_same_random_draws():
     ({"sweep": {"trial": "turning", "seed": True}}, "seed"),
     ({"sweep": {"trial": "turning"}, "fixed": {"echo hi > x": 1}}, "parameter name(s)"),
     ({"sweep": {"trial": "turning", "metrics": ["a b"]}}, "metric name(s)"),
+    ({"sweep": {"trial": "turning"}, "fixed": {"GM": datetime.date(2026, 1, 1)}}, "not a date"),
+    ({"sweep": {"trial": "turning"}, "grid": {"GM": [0.3, datetime.time(12, 0)]}}, "not a time"),
     ({"sweep": {"trial": "turning", "name": "../../etc/x"}}, "never a path"),
     ({"sweep": {"trial": "turning", "name": "/tmp/x"}}, "never a path"),
     ({"sweep": {"trial": "turning", "name": ".hidden"}}, "never a path"),

@@ -99,6 +99,19 @@ def _value_key(x: Any) -> str:
     return f"{type(x).__name__}:{json.dumps(x, sort_keys=True)}"
 
 
+def _plain(where: str, v: Any) -> None:
+    """Refuse TOML values no table cell or run id can hold (dates and times)."""
+    if isinstance(v, list):
+        for x in v:
+            _plain(where, x)
+    elif isinstance(v, dict):
+        for k, x in v.items():
+            _plain(f"{where}.{k}", x)
+    elif not isinstance(v, (str, int, float, bool)):
+        raise SpecError(f"{where} = {v!r}: a parameter value is a number, true/false, text or a list of them "
+                        f"(not a {type(v).__name__})")
+
+
 def _refuse_repeats(name: str, vals: list, how: str) -> None:
     keys = [_value_key(x) for x in vals]
     if len(set(keys)) != len(keys):
@@ -111,7 +124,7 @@ def _refuse_repeats(name: str, vals: list, how: str) -> None:
                         f"{' ...' if len(rep) > 3 else ''} (each run must be distinct)")
 
 
-def _axis_length(name: str, v: Any, max_runs: int) -> int:
+def _axis_length(name: str, v: Any) -> int:
     """Number of values of a grid axis, checked before any list is built."""
     if isinstance(v, list):
         return len(v)
@@ -262,6 +275,9 @@ class Spec:
         if not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics):
             raise SpecError("[sweep] metrics must be a list of metric names")
         fixed, grid_in, rand_in = (dict(d.get(k, {})) for k in ("fixed", "grid", "random"))
+        for table, values in (("fixed", fixed), ("grid", grid_in), ("random", rand_in)):
+            for k, v in values.items():
+                _plain(f"{table}.{k}", v)
         for what, names in (("metric", metrics), ("parameter", [*grid_in, *rand_in, *fixed])):
             bad = [n for n in names if not _IDENT.fullmatch(n)]
             if bad:
@@ -273,7 +289,7 @@ class Spec:
             raise SpecError("[random] parameters need [sweep] samples = <integer >= 1>")
         if not rand_in and samples not in (None, 1):
             raise SpecError("[sweep] samples is set but there is no [random] table")
-        sizes = {k: _axis_length(k, v, max_runs) for k, v in grid_in.items()}
+        sizes = {k: _axis_length(k, v) for k, v in grid_in.items()}
         n_runs = math.prod(sizes.values()) * (samples if rand_in else 1)
         if n_runs > max_runs:
             shape = " x ".join([f"{k} {n}" for k, n in sizes.items()] + ([f"{samples} samples"] if rand_in else []))
