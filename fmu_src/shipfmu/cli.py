@@ -29,11 +29,14 @@ def main(argv=None) -> int:
     m.add_argument("-o", "--output", default="modeldescription/modelDescription.xml")
     t = sub.add_parser("nonaka-table", help="recompute the free-surface ratio table shipped in the FMU (needs scipy)")
     t.add_argument("-o", "--output", default=None)
-    d = sub.add_parser("demo", help="build the FMU, simulate a 35 deg turning circle with fmpy, print metrics, plot")
+    from .trials.cli import number, one_line_errors
+    d = one_line_errors(sub.add_parser("demo", help="build the FMU, simulate a 35 deg turning circle with fmpy, "
+                                                    "print metrics, plot"))
     d.add_argument("--fmu", default="dist/ship.fmu")
     d.add_argument("--plot", default="out/turning_circle.png")
-    d.add_argument("--rudder", type=float, default=35.0, help="rudder command [deg]")
-    d.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
+    d.add_argument("--rudder", type=number, default=35.0,
+                   help=f"rudder command [deg], |.| <= {DEMO_RUDDER_MAX_DEG:g} (the FMU's default rudder limit)")
+    d.add_argument("--gm", type=number, default=0.3, help="metacentric height [m]")
     from .data import ROLL_MODELS
     d.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODELS.values()))
     for plugin in _plugins():
@@ -55,6 +58,21 @@ def main(argv=None) -> int:
         from .free_surface import TABLE_FILE, write_table
         print(write_table(Path(args.output) if args.output else TABLE_FILE))
     elif args.cmd == "demo":
+        return _demo(d, args)
+    return 0
+
+
+#: the demo runs with the FMU's default rudder limit [deg]; a larger order would stop there
+DEMO_RUDDER_MAX_DEG = 35.0
+
+
+def _demo(parser, args) -> int:
+    import zipfile
+    from .fmi import FMURefused
+    if abs(args.rudder) > DEMO_RUDDER_MAX_DEG:
+        parser.error(f"argument --rudder: {args.rudder:g} deg is beyond the FMU's rudder limit "
+                     f"{DEMO_RUDDER_MAX_DEG:g} deg (the rudder would stop there)")
+    try:
         from .build import build
         from .fmi import simulate_turn
         from .metrics import TURNING_SUMMARY, format_metrics, turning_metrics
@@ -62,11 +80,19 @@ def main(argv=None) -> int:
         fmu = build(args.fmu)
         print(f"built {fmu}")
         run = simulate_turn(fmu, rudder_deg=args.rudder, GM=args.gm, roll_model=args.roll_model)
+        for w in run["fmu_warnings"]:
+            print(f"{parser.prog}: FMU warning: {w}", file=sys.stderr)
         print(f"{args.rudder:g} deg turning circle, GM {args.gm:g} m, roll model {args.roll_model} "
               "(fmpy.simulate_fmu, 1200 s, 0.1 s communication step)")
         print(format_metrics(turning_metrics(run), TURNING_SUMMARY))
         print("plot:", plot_run(run, args.plot, title=f"SR-108 {args.rudder:g}° turning circle, "
                                                       f"GM {args.gm:g} m, {args.roll_model}"))
+    except FMURefused as e:
+        print(f"{parser.prog}: error: {e}", file=sys.stderr)
+        return 1
+    except (OSError, zipfile.BadZipFile) as e:
+        print(f"{parser.prog}: error: {e}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -1,20 +1,77 @@
-"""Drive the built FMU with fmpy (tooling for the demo, examples and tests; not part of the FMU)."""
+"""Drive the built FMU with fmpy (tooling for the demo, examples and tests; not part of the FMU).
+
+Every instance is opened with FMI logging on and our own logger callback, so the FMU's reason
+for refusing a call reaches the user (with logging off, pythonfmu forwards no message at all):
+a refusal raises `FMURefused` quoting the FMU's error lines, and its warnings are returned with
+the run. Instances are released with `release()`, which also keeps pythonfmu 0.7.0's exit-time
+heap corruption out of the process (see `release`).
+"""
 from __future__ import annotations
 
 import math
 import shutil
-from pathlib import Path
+import threading
 from typing import Mapping, Optional
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
 
 from .variables import BY_NAME, OUTPUTS, value_reference
 
 ROLL_MODEL = {"sohn_kim": 1, "son_nomoto": 2, "frozen_roll": 3}
+#: FMI status codes (fmi2Status)
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+#: the log categories a driver asks for: everything but fmi2OK chatter
+HOST_CATEGORIES = ("logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal")
+#: pythonfmu's native calls that touch its process-wide interpreter holder (see `release`)
+_NATIVE = threading.Lock()
 
 
-class FMURefused(RuntimeError):
-    """The FMU refused a step (fmi2Discard) and the run ended early; carries the FMU's error log."""
+class FMURefused(FMICallException):
+    """The FMU refused a call (fmi2Discard, fmi2Error or fmi2Fatal) and the run ended.
+
+    str() is one line that quotes the FMU's reason; `messages` are its error lines, `warnings`
+    its warning lines, `time` the FMU time [s] where the run stopped, `function` and `status`
+    the refused FMI call (as fmpy's FMICallException, which callers may catch instead).
+    """
+
+    def __init__(self, what: str, log: "FMULog", time: Optional[float] = None,
+                 function: str = "fmi2DoStep", status: int = DISCARD, since: int = 0):
+        Exception.__init__(self, f"{what}: {log.reason(since)}")
+        self.function, self.status = function, status
+        self.messages, self.warnings, self.time = log.errors(since), log.warnings(), time
+
+
+class FMULog:
+    """The FMI logger callback: keeps the FMU's warning and error lines (status, message)."""
+
+    def __init__(self):
+        self.records: list = []
+
+    def __call__(self, env, instance, status, category, message):  # fmi2CallbackLogger
+        if status >= WARNING:
+            self.records.append((int(status), (message or b"").decode("utf-8", "replace")))
+
+    def mark(self) -> int:
+        """A position in the log: `errors(since=mark)` are the lines logged after it."""
+        return len(self.records)
+
+    def errors(self, since: int = 0) -> list:
+        """Distinct error lines (fmi2Discard and worse), in order."""
+        return list(dict.fromkeys(m for s, m in self.records[since:] if s >= DISCARD))
+
+    def warnings(self) -> list:
+        """Distinct warning lines, in order."""
+        return list(dict.fromkeys(m for s, m in self.records if s == WARNING))
+
+    def reason(self, since: int = 0) -> str:
+        """The error lines as one line, without repeats ("cannot step: X" after X is X)."""
+        kept: list = []
+        for m in self.errors(since):
+            m = " ".join(m.split())
+            if not any(k in m for k in kept):
+                kept.append(m)
+        return "; ".join(kept) or "the FMU logged no reason"
 
 
 def _columns(names, rows) -> dict:
@@ -32,84 +89,207 @@ def start_values(roll_model="sohn_kim", GM=0.3, rudder_max_deg=35.0, **extra) ->
     return sv
 
 
+def check_span(stop_time: float, step: float, max_steps: int = 10_000_000) -> None:
+    """Refuse a run length or communication step that is not finite and > 0, a step longer than
+    the run, and more than `max_steps` steps (a hang, not a run). Raises ValueError."""
+    for name, v in (("stop_time", stop_time), ("step", step)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} s must be finite and > 0")
+    if step > stop_time:
+        raise ValueError(f"step = {step!r} s is longer than the run, stop_time = {stop_time!r} s")
+    if stop_time / step > max_steps:
+        raise ValueError(f"stop_time / step = {stop_time / step:.3g} communication steps: more than {max_steps:g}")
+
+
+def open_instance(fmu, log: FMULog, instance_name: str = "ship"):
+    """Extract `fmu` and instantiate it as an fmpy FMU2Slave with logging on and `log` as the
+    logger (categories HOST_CATEGORIES). Returns (slave, unzipdir, model description)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+    unzipdir = extract(str(fmu))
+    try:
+        md = read_model_description(unzipdir, validate=False)
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=instance_name)
+        cb = fmi2CallbackFunctions()
+        # A plain ctypes callback, not fmpy's formatting proxy: the message arrives as the FMU wrote
+        # it (pythonfmu passes it as the format string, so a '%' in it would be read as a format).
+        cb.logger = fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        slave._shipfmu_callbacks = cb  # alive as long as the instance
+        with _NATIVE:
+            slave.instantiate(callbacks=cb, loggingOn=True)
+    except BaseException:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+        raise
+    declared = {c.name for c in md.logCategories}
+    cats = [c for c in HOST_CATEGORIES if c in declared]
+    if cats:
+        slave.setDebugLogging(True, cats)
+    return slave, unzipdir, md
+
+
+def release(slave, terminate: bool = True) -> None:
+    """fmi2Terminate (optional, errors ignored), fmi2FreeInstance, then unload.
+
+    Between the two, reset pythonfmu's process-wide interpreter holder (its exported
+    `finalizePythonInterpreter`). Why: pythonfmu 0.7.0 keeps a static std::shared_ptr<PyState>
+    in its binary, which stays loaded until exit (it is NODELETE: fmpy's dlclose does not unload
+    it). At exit, that shared_ptr's destructor frees the PyState block, and then the library's
+    destructor calls finalizePythonInterpreter(), which releases the same shared_ptr again and
+    decrements a counter inside the freed block: a write into freed heap memory that glibc
+    later reports as "corrupted double-linked list" or "free(): corrupted unsorted chunks"
+    (SIGABRT, exit code 134), depending on where that block sits in the heap. Resetting it
+    while the process runs (in a Python host the interpreter holder owns nothing: the host
+    initialised Python) leaves both exit-time calls with nothing to release.
+    """
+    try:
+        if terminate:
+            try:
+                slave.terminate()
+            except FMICallException:
+                pass
+        slave.fmi2FreeInstance(slave.component)
+    finally:
+        with _NATIVE:
+            reset = getattr(slave.dll, "finalizePythonInterpreter", None)
+            if reset is not None:
+                reset.argtypes, reset.restype = [], None
+                reset()
+        slave.freeLibrary()
+
+
 def simulate_turn(fmu, rudder_deg: float = 35.0, stop_time: float = 1200.0, step: float = 0.1,
                   output_interval: Optional[float] = None, **params) -> dict:
-    """Turning circle through fmpy.simulate_fmu: rudder command stepped at t = 0, held."""
+    """Turning circle through fmpy.simulate_fmu: rudder command stepped at t = 0, held.
+
+    Returns the output columns, `delta` (= rudder_angle) and `fmu_warnings` (the FMU's distinct
+    warning lines). Raises FMURefused, quoting the FMU's reason, when it refuses the run.
+    """
     from fmpy import simulate_fmu
+    check_span(stop_time, step)
+    if output_interval is not None:
+        check_span(stop_time, output_interval)
     sv = start_values(**params)
     sv["rudder"] = math.radians(rudder_deg)
-    errors = []
+    log = FMULog()
+    slave, unzipdir, md = open_instance(fmu, log)
+    last = {"t": -math.inf}
 
-    def logger(env, instance, status, category, message):
-        if status >= 3:  # fmi2Error and worse: the FMU's reason for refusing a step
-            errors.append(message.decode("utf-8", "replace"))
-    res = simulate_fmu(str(fmu), start_values=sv, stop_time=stop_time, step_size=step,
-                       output_interval=output_interval or step, output=list(OUTPUTS), validate=False,
-                       logger=logger)
+    def step_finished(t, recorder) -> bool:
+        # fmpy retries a discarded step for ever unless the FMU reports fmi2Terminated: stop on
+        # any error line or when time did not advance
+        moved, last["t"] = t > last["t"], t
+        return moved and not log.errors()
+    try:
+        try:
+            res = simulate_fmu(unzipdir, start_values=sv, stop_time=stop_time, step_size=step,
+                               output_interval=output_interval or step, output=list(OUTPUTS), validate=False,
+                               model_description=md, fmu_instance=slave, step_finished=step_finished)
+        except FMICallException as e:
+            raise FMURefused(f"the FMU refused {e.function} ({_STATUS.get(e.status, e.status)})", log,
+                             function=e.function, status=e.status) from None
+    finally:
+        release(slave, terminate=False)  # simulate_fmu terminated it (or it failed on the way)
+        shutil.rmtree(unzipdir, ignore_errors=True)
     out = {n: np.asarray(res[n], float) for n in res.dtype.names}
-    if out["time"][-1] < stop_time - 1e-6 * max(1.0, stop_time):  # fmpy ends quietly on a refused step
-        raise FMURefused(f"the FMU refused a step (fmi2Discard) at t = {out['time'][-1]:g} s of "
-                         f"{stop_time:g} s: {'; '.join(errors) or 'no log message'}")
+    t_end = float(out["time"][-1])
+    if t_end < stop_time - 1e-6 * max(1.0, stop_time) or log.errors():
+        raise FMURefused(f"the FMU stopped the run at t = {t_end:g} s of {stop_time:g} s", log, t_end)
     out["delta"] = out["rudder_angle"]
+    out["fmu_warnings"] = log.warnings()
     return out
 
 
+_STATUS = {OK: "fmi2OK", WARNING: "fmi2Warning", DISCARD: "fmi2Discard", ERROR: "fmi2Error", FATAL: "fmi2Fatal"}
+
+
 class Stepper:
-    """The FMU as an fmpy FMU2Slave, stepped by hand (for closed-loop drivers such as zigzags)."""
+    """The FMU as an fmpy FMU2Slave, stepped by hand (for closed-loop drivers such as zigzags).
+
+    Logging is on: a refused call raises FMURefused with the FMU's reason; `warnings()` lists
+    the FMU's warning lines so far. Use as a context manager or call close().
+    """
 
     def __init__(self, fmu, start: Optional[Mapping[str, float]] = None, instance_name: str = "ship"):
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
-        self.unzipdir = extract(str(fmu))
-        md = read_model_description(self.unzipdir)
-        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipdir,
-                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self.slave.instantiate()
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        for name, val in (start or {}).items():
-            self.set(name, val)
-        self.slave.exitInitializationMode()
+        self.log = FMULog()
         self.t = 0.0
+        self.slave, self.unzipdir, _ = open_instance(fmu, self.log, instance_name)
+        self._open = True
+        try:
+            mark = self.log.mark()
+            self._call("setupExperiment", startTime=0.0)
+            self._call("enterInitializationMode")
+            for name, val in (start or {}).items():
+                self.set(name, val)
+            self._call("exitInitializationMode")
+            if self.log.errors(mark):  # pythonfmu returns fmi2OK here whatever the slave found
+                raise FMURefused("the FMU refused its start values", self.log, 0.0,
+                                 function="fmi2ExitInitializationMode", status=ERROR, since=mark)
+        except BaseException:
+            self.close()
+            raise
         self._out_vr = [value_reference(n) for n in OUTPUTS]
+
+    def _call(self, name: str, *args, **kw):
+        mark = self.log.mark()
+        try:
+            return getattr(self.slave, name)(*args, **kw)
+        except FMICallException as e:
+            raise FMURefused(f"the FMU refused {e.function} ({_STATUS.get(e.status, e.status)}) at t = {self.t:g} s",
+                             self.log, self.t, function=e.function, status=e.status, since=mark) from None
 
     def set(self, name: str, value) -> None:
         """Set a variable with the FMI type the table declares (70 and 70.0 both set a Real)."""
         vr, kind = [value_reference(name)], BY_NAME[name].type
         if kind == "Boolean":
-            self.slave.setBoolean(vr, [bool(value)])
+            self._call("setBoolean", vr, [bool(value)])
         elif kind in ("Integer", "Enumeration"):
-            self.slave.setInteger(vr, [int(value)])
+            self._call("setInteger", vr, [int(value)])
         else:
-            self.slave.setReal(vr, [float(value)])
+            self._call("setReal", vr, [float(value)])
 
     def outputs(self) -> dict:
-        return dict(zip(OUTPUTS, self.slave.getReal(self._out_vr)))
+        return dict(zip(OUTPUTS, self._call("getReal", self._out_vr)))
 
     def step(self, h: float) -> None:
-        self.slave.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
+        self._call("doStep", currentCommunicationPoint=self.t, communicationStepSize=h)
         self.t += h
 
+    def warnings(self) -> list:
+        return self.log.warnings()
+
     def close(self) -> None:
-        self.slave.terminate()
-        self.slave.freeInstance()
-        shutil.rmtree(self.unzipdir, ignore_errors=True)
+        if getattr(self, "_open", False):
+            self._open = False
+            try:
+                release(self.slave)
+            finally:
+                shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    def __enter__(self) -> "Stepper":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def simulate_zigzag(fmu, A_deg: float = 20.0, stop_time: float = 600.0, step: float = 0.01,
                     record_every: int = 10, first: int = 1, **params) -> tuple[dict, list]:
     """A/A zigzag, switching the rudder on heading after each communication step (reference rule).
 
-    `first` = +1 starts to starboard, −1 to port. Returns the run (every `record_every` steps)
-    and the rudder reversal times.
+    `first` = +1 starts to starboard, −1 to port. Returns the run (every `record_every` steps,
+    plus `fmu_warnings`) and the rudder reversal times. Raises FMURefused when the FMU refuses.
     """
+    check_span(stop_time, step)
     A = math.radians(A_deg)
-    s = Stepper(fmu, start_values(**params))
-    cmd = first * A
-    s.set("rudder", cmd)
     names = ["time", *OUTPUTS]
     rows, reversals = [], []
-    try:
+    with Stepper(fmu, start_values(**params)) as s:
+        cmd = first * A
+        s.set("rudder", cmd)
         o = s.outputs()
         rows.append([0.0, *o.values()])
         n = int(round(stop_time / step))
@@ -124,6 +304,7 @@ def simulate_zigzag(fmu, A_deg: float = 20.0, stop_time: float = 600.0, step: fl
                 reversals.append(t)
             if k % record_every == 0:
                 rows.append([t, *o.values()])
-    finally:
-        s.close()
-    return _columns(names, rows), reversals
+        warnings = s.warnings()
+    out = _columns(names, rows)
+    out["fmu_warnings"] = warnings
+    return out, reversals

@@ -5,13 +5,22 @@ import argparse
 import json
 import math
 import sys
+import zipfile
 from pathlib import Path
 
+from ..fmi import FMURefused
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY, format_metrics
-from .common import StopToken, TrialSetup, interruptible, to_jsonable
+from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, interruptible, to_jsonable
+from .imo import IMO_RUDDER_MIN_DEG
 
 ROLL_MODELS = ["sohn_kim", "son_nomoto", "frozen_roll"]
 EXIT_INTERRUPTED = 130  # the shell's code for "ended by SIGINT"
+EXIT_USAGE, EXIT_FAILED = 2, 1  # argparse's code for bad options; a run the FMU refused
+#: default communication steps [s] and the turning trial's steady window [s]
+STEP = {"turning": 0.1, "zigzag": 0.01, "spiral": 1.0, "pullout": 0.5, "initial-turning": 0.1, "stopping": 0.5}
+TURNING_WINDOW, PULLOUT_WINDOW = 100.0, 100.0
+#: the most communication steps one run may take (shipfmu.fmi.check_span's default)
+MAX_STEPS = 10_000_000
 
 SUMMARY = {
     "turning": TURNING_SUMMARY + ("advance_90_L", "tactical_diameter_180_L"),
@@ -28,16 +37,145 @@ SUMMARY = {
 }
 
 
+def number(text: str) -> float:
+    """argparse type: a finite number ("nan", "inf" and words are refused)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+def numbers(text: str) -> list:
+    """argparse type: comma-separated finite numbers, at least one."""
+    vals = [number(x) for x in text.replace(" ", "").split(",") if x]
+    if not vals:
+        raise argparse.ArgumentTypeError(f"{text!r} holds no number")
+    return vals
+
+
+def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make `parser` report bad options as one line on stderr (exit 2), without the usage text."""
+    parser.error = lambda message: parser.exit(EXIT_USAGE, f"{parser.prog}: error: {message}\n")
+    return parser
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+class UsageError(ValueError):
+    """An option value the command refuses (reported like argparse's errors, exit 2)."""
+
+
+def _opt(name: str, value, *a, **kw) -> float:
+    try:
+        return check(name, value, *a, **kw)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+
+
+def _span(dur_name: str, duration: float, step_name: str, step: float) -> None:
+    _opt(dur_name, duration, 0.0, low_open=True, unit="s")
+    _opt(step_name, step, 0.0, low_open=True, unit="s")
+    if step > duration:
+        raise UsageError(f"{step_name} = {step:g} s is longer than {dur_name} = {duration:g} s")
+    if duration / step > MAX_STEPS:
+        raise UsageError(f"{dur_name} {duration:g} s / {step_name} {step:g} s = {duration / step:.3g} communication "
+                         f"steps, more than {MAX_STEPS:.0e}: a hang, not a run")
+
+
+def _rudder(a, name: str, value: float, allow_zero: bool = True) -> None:
+    if abs(value) > a.rudder_max + 1e-9:
+        raise UsageError(f"{name} = {value:g} deg is beyond --rudder-max {a.rudder_max:g} deg: the rudder would "
+                         f"stop at {a.rudder_max:g} deg (raise --rudder-max, up to {RUDDER_LIMIT_DEG:g})")
+    if not allow_zero and value == 0.0:
+        raise UsageError(f"{name} = 0 deg: this trial needs a rudder angle")
+
+
+def _validate(a) -> None:
+    """Refuse option values that would not run as asked, or not end (UsageError)."""
+    _opt("--rpm", a.rpm, 0.0, RPM_MAX, low_open=True, unit="rpm",
+         why=f"the approach runs ahead, and the FMU saturates the order at {RPM_MAX:g} rpm")
+    _opt("--rudder-max", a.rudder_max, 0.0, RUDDER_LIMIT_DEG, low_open=True, unit="deg")
+    _opt("--rudder-rate", a.rudder_rate, 0.0, low_open=True, unit="deg/s")
+    _opt("--h-max", a.h_max, 0.0, low_open=True, unit="s")
+    name = getattr(a, "trial_name", "report")
+    step = a.step if a.step is not None else STEP.get(name, 0.01)
+    if name == "turning":
+        _rudder(a, "--rudder", a.rudder)
+        _opt("--duration", a.duration, TURNING_WINDOW, unit="s", why=f"the steady window is the last {TURNING_WINDOW:g} s")
+        _span("--duration", a.duration, "--step", step)
+    elif name == "zigzag":
+        _opt("--rudder", a.rudder, 0.0, low_open=True, unit="deg", why="use --first port for a port-first zigzag")
+        _rudder(a, "--rudder", a.rudder)
+        if a.switch is not None:
+            _opt("--switch", a.switch, 0.0, 90.0, low_open=True, unit="deg")
+        _span("--duration", a.duration, "--step", step)
+    elif name == "spiral":
+        for d in a.rudders or ():
+            _rudder(a, "--rudders", d)
+        _opt("--hold-min", a.hold_min, 0.0, low_open=True, unit="s")
+        _opt("--hold-max", a.hold_max, a.hold_min, unit="s", why="at least --hold-min")
+        _opt("--window", a.window, 0.0, a.hold_max, low_open=True, unit="s", why="at most --hold-max")
+        _opt("--tol", a.tol, 0.0, low_open=True, unit="deg/s")
+        _opt("--tol-u", a.tol_u, 0.0, low_open=True, unit="m/s")
+        from .runs import SPIRAL_RUDDERS
+        n = 2 * len(a.rudders or SPIRAL_RUDDERS) - 1
+        _opt("--step", step, 0.0, a.window, low_open=True, unit="s", why="at most --window")
+        _span("the spiral's longest run (points x --hold-max)", n * a.hold_max + a.window, "--step", step)
+    elif name == "pullout":
+        _rudder(a, "--rudder", a.rudder, allow_zero=False)
+        _opt("--hold", a.hold, PULLOUT_WINDOW, unit="s", why=f"the yaw rate is averaged over {PULLOUT_WINDOW:g} s")
+        _opt("--after", a.after, PULLOUT_WINDOW, unit="s", why=f"the yaw rate is averaged over {PULLOUT_WINDOW:g} s")
+        _opt("--step", step, 0.0, PULLOUT_WINDOW, low_open=True, unit="s")
+        _span("--hold + --after", a.hold + a.after, "--step", step)
+    elif name == "initial-turning":
+        _rudder(a, "--rudder", a.rudder, allow_zero=False)
+        _opt("--heading", a.heading, 0.0, 90.0, low_open=True, unit="deg")
+        _span("--duration", a.duration, "--step", step)
+    elif name == "stopping":
+        if a.stop_rpm is not None:
+            _opt("--stop-rpm", a.stop_rpm, -RPM_MAX, a.rpm, high_open=True, unit="rpm",
+                 why=f"below --rpm {a.rpm:g} (else the ship does not stop); the FMU saturates at ±{RPM_MAX:g} rpm")
+        _span("--max-time", a.max_time, "--step", step)
+    else:  # report
+        if a.rudder_max < IMO_RUDDER_MIN_DEG:
+            raise UsageError(f"--rudder-max = {a.rudder_max:g} deg: the IMO trials need at least "
+                             f"{IMO_RUDDER_MIN_DEG:g} deg (the 20°/20° zigzag)")
+        if a.astern_rpm is not None:
+            _opt("--astern-rpm", a.astern_rpm, -RPM_MAX, 0.0, high_open=True, unit="rpm",
+                 why=f"a full-astern order; the FMU saturates at -{RPM_MAX:g} rpm")
+        _span("the longest zigzag", 400.0, "--step", step)
+    fmu = Path(a.fmu)
+    if fmu.exists() and not fmu.is_file():
+        raise UsageError(f"--fmu {a.fmu}: not a file")
+
+
+def _fail(a, text: str) -> int:
+    print(f"{a.prog_name}: error: {text}", file=sys.stderr)
+    return EXIT_FAILED
+
+
+def _warn(a, warnings, where: str = "") -> None:
+    """The FMU's warning lines, each once, on stderr (stdout stays the metrics or JSON)."""
+    for w in dict.fromkeys(warnings):
+        print(f"{a.prog_name}: FMU warning{where}: {w}", file=sys.stderr)
+
+
 def _common(p: argparse.ArgumentParser, step_help: str) -> None:
     g = p.add_argument_group("FMU parameters and steps")
     g.add_argument("--fmu", default="dist/ship.fmu", help="the FMU (built when missing or stale)")
-    g.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
+    g.add_argument("--gm", type=number, default=0.3, help="metacentric height [m]")
     g.add_argument("--roll-model", default="sohn_kim", choices=ROLL_MODELS)
-    g.add_argument("--rpm", type=float, default=70.0, help="approach propeller speed [rpm]")
-    g.add_argument("--rudder-max", type=float, default=35.0, help="rudder angle limit [deg]")
-    g.add_argument("--rudder-rate", type=float, default=5.0, help="rudder rate limit [deg/s]")
-    g.add_argument("--h-max", type=float, default=0.05, help="largest internal RK4 step of the FMU [s]")
-    g.add_argument("--step", type=float, default=None, help=step_help)
+    g.add_argument("--rpm", type=number, default=70.0, help=f"approach propeller speed [rpm], (0, {RPM_MAX:g}]")
+    g.add_argument("--rudder-max", type=number, default=35.0, help="rudder angle limit [deg], (0, 90]")
+    g.add_argument("--rudder-rate", type=number, default=5.0, help="rudder rate limit [deg/s]")
+    g.add_argument("--h-max", type=number, default=0.05, help="largest internal RK4 step of the FMU [s]")
+    g.add_argument("--step", type=number, default=None, help=step_help)
     g.add_argument("--json", action="store_true", help="print the metrics as JSON (key names as metrics.json)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -52,16 +190,34 @@ def _fmu(a) -> Path:
     return ensure_fmu(a.fmu)
 
 
-def _floats(text: str) -> list:
-    return [float(x) for x in text.replace(" ", "").split(",") if x]
-
-
 def _kw(a, **names) -> dict:
     """Trial keyword arguments from the parsed options that were given (None: trial default)."""
     return {k: getattr(a, v) for k, v in names.items() if getattr(a, v) is not None}
 
 
+def _checked(a) -> None:
+    """Option values first (one line, exit 2), before the FMU is built or run."""
+    try:
+        _validate(a)
+        _setup(a)
+    except (UsageError, ValueError) as e:
+        print(f"{a.prog_name}: error: {e}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
+
+
 def _run_trial(a) -> int:
+    _checked(a)
+    try:
+        return _trial(a)
+    except FMURefused as e:
+        return _fail(a, str(e))
+    except zipfile.BadZipFile:
+        return _fail(a, f"--fmu {a.fmu}: not an FMU (not a zip file)")
+    except OSError as e:
+        return _fail(a, str(e))
+
+
+def _trial(a) -> int:
     from . import runs
     setup, fmu = _setup(a), _fmu(a)
     out = Path(a.out) if a.out else Path("out") / "trials" / f"{a.trial_name}.png"
@@ -76,7 +232,7 @@ def _run_trial(a) -> int:
                 res = runs.zigzag_trial(fmu, setup, a.rudder, a.switch, first=a.first, duration=a.duration,
                                         out=out, stop=stop, **step)
             elif name == "spiral":
-                res = runs.spiral_trial(fmu, setup, _floats(a.rudders) if a.rudders else runs.SPIRAL_RUDDERS,
+                res = runs.spiral_trial(fmu, setup, a.rudders or runs.SPIRAL_RUDDERS,
                                         hold_min=a.hold_min, hold_max=a.hold_max, window=a.window, tol_deg_s=a.tol,
                                         tol_U_m_s=a.tol_u,
                                         out=out, progress=not a.no_progress, stop=stop, **step)
@@ -93,6 +249,7 @@ def _run_trial(a) -> int:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     m = res.metrics
+    _warn(a, m.get("fmu_warnings", ()))
     if a.json:
         print(json.dumps(to_jsonable({**m, "trial": name, "plot": res.plot}), indent=1))
     else:
@@ -123,6 +280,18 @@ def _run_trial(a) -> int:
 
 
 def _report(a) -> int:
+    _checked(a)
+    try:
+        return _report_run(a)
+    except FMURefused as e:
+        return _fail(a, str(e))
+    except zipfile.BadZipFile:
+        return _fail(a, f"--fmu {a.fmu}: not an FMU (not a zip file)")
+    except OSError as e:
+        return _fail(a, str(e))
+
+
+def _report_run(a) -> int:
     from .imo import report_json, run_imo_trials, write_report
     setup, fmu = _setup(a), _fmu(a)
     out = Path(a.output)
@@ -135,6 +304,9 @@ def _report(a) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    for key, res in results.items():
+        if key != "interrupted":
+            _warn(a, res.metrics.get("fmu_warnings", ()), f" ({key})")
     path = write_report(results, setup, out, fmt=fmt, fmu=fmu)
     data = report_json(results, setup)
     if a.json:
@@ -155,57 +327,62 @@ def _report(a) -> int:
 
 def register(subparsers) -> None:
     """Add `trial <name>` (turning, zigzag, spiral, pullout, initial-turning, stopping) and `report`."""
-    t = subparsers.add_parser("trial", help="run a standard manoeuvring trial through the FMU (metrics + PNG)")
-    ts = t.add_subparsers(dest="trial_name", required=True, metavar="TRIAL")
+    t = one_line_errors(subparsers.add_parser("trial", help="run a standard manoeuvring trial through the FMU "
+                                                          "(metrics + PNG)"))
+    ts = t.add_subparsers(dest="trial_name", required=True, metavar="TRIAL", parser_class=_OneLineParser)
 
     def add(name, help_, step_help):
         p = ts.add_parser(name, help=help_, description=help_)
         _common(p, step_help)
         p.add_argument("--out", default=None, help=f"PNG to write (default out/trials/{name}.png)")
-        p.set_defaults(func=_run_trial)
+        p.set_defaults(func=_run_trial, prog_name=p.prog)
         return p
 
     p = add("turning", "turning circle: advance, transfer, tactical diameter, steady diameter, heel, speed loss, drift",
             "communication step [s] (default 0.1)")
-    p.add_argument("--rudder", type=float, default=35.0, help="rudder angle [deg] (negative: port)")
+    p.add_argument("--rudder", type=number, default=35.0, help="rudder angle [deg] (negative: port), |.| <= --rudder-max")
     p.add_argument("--side", choices=["starboard", "port"], default=None, help="turn side (overrides the sign)")
-    p.add_argument("--duration", type=float, default=1200.0, help="run length [s] (steady window: last 100 s)")
+    p.add_argument("--duration", type=number, default=1200.0, help="run length [s] (steady window: last 100 s)")
     p = add("zigzag", "zigzag A/B: overshoots, time to first execute, period, heel",
             "communication step [s]; the rudder is switched after the step where |heading| reaches B (default 0.01)")
-    p.add_argument("--rudder", type=float, default=20.0, help="rudder angle A [deg]")
-    p.add_argument("--switch", type=float, default=None, help="heading change B that reverses the rudder [deg] (default A)")
+    p.add_argument("--rudder", type=number, default=20.0, help="rudder angle A [deg], (0, --rudder-max]")
+    p.add_argument("--switch", type=number, default=None, help="heading change B that reverses the rudder [deg], "
+                                                               "(0, 90] (default A)")
     p.add_argument("--first", choices=["starboard", "port"], default="starboard", help="side of the first rudder order")
-    p.add_argument("--duration", type=float, default=600.0, help="run length [s]")
+    p.add_argument("--duration", type=number, default=600.0, help="run length [s]")
     p = add("spiral", "Dieudonné direct spiral: steady r and phi against rudder, hysteresis-loop width",
             "communication step [s] (default 1)")
-    p.add_argument("--rudders", default=None, help="rudder angles of the down branch [deg], comma separated "
-                                                   "(default 20,15,10,5,3,2,1,0.5,0,-0.5,...,-20)")
-    p.add_argument("--hold-min", type=float, default=300.0, help="shortest hold per angle [s]")
-    p.add_argument("--hold-max", type=float, default=1500.0, help="longest hold per angle [s]")
-    p.add_argument("--window", type=float, default=60.0, help="averaging window of the steadiness test [s]")
-    p.add_argument("--tol", type=float, default=5e-4, help="steady when three window means of r differ less [deg/s]")
-    p.add_argument("--tol-u", type=float, default=2e-3, help="... and those of the speed U less [m/s]")
+    p.add_argument("--rudders", type=numbers, default=None, help="rudder angles of the down branch [deg], comma "
+                                                                 "separated (default 20,15,10,5,3,2,1,0.5,0,-0.5,...,-20)")
+    p.add_argument("--hold-min", type=number, default=300.0, help="shortest hold per angle [s]")
+    p.add_argument("--hold-max", type=number, default=1500.0, help="longest hold per angle [s]")
+    p.add_argument("--window", type=number, default=60.0, help="averaging window of the steadiness test [s]")
+    p.add_argument("--tol", type=number, default=5e-4, help="steady when three window means of r differ less [deg/s]")
+    p.add_argument("--tol-u", type=number, default=2e-3, help="... and those of the speed U less [m/s]")
     p = add("pullout", "pull-out: rudder to midships from a steady turn; residual yaw rate", "communication step [s] (default 0.5)")
-    p.add_argument("--rudder", type=float, default=20.0, help="rudder angle of the turn [deg] (negative: port)")
+    p.add_argument("--rudder", type=number, default=20.0, help="rudder angle of the turn [deg] (negative: port)")
     p.add_argument("--side", choices=["starboard", "port"], default=None)
-    p.add_argument("--hold", type=float, default=900.0, help="time in the turn before the release [s]")
-    p.add_argument("--after", type=float, default=900.0, help="time after the release [s]")
+    p.add_argument("--hold", type=number, default=900.0, help="time in the turn before the release [s], >= 100")
+    p.add_argument("--after", type=number, default=900.0, help="time after the release [s], >= 100")
     p = add("initial-turning", "initial turning: distance run with 10 deg rudder to a 10 deg heading change",
             "communication step [s] (default 0.1)")
-    p.add_argument("--rudder", type=float, default=10.0, help="rudder angle [deg] (negative: port)")
+    p.add_argument("--rudder", type=number, default=10.0, help="rudder angle [deg] (negative: port)")
     p.add_argument("--side", choices=["starboard", "port"], default=None)
-    p.add_argument("--heading", type=float, default=10.0, help="heading change [deg]")
-    p.add_argument("--duration", type=float, default=200.0, help="run length [s]")
+    p.add_argument("--heading", type=number, default=10.0, help="heading change [deg], (0, 90]")
+    p.add_argument("--duration", type=number, default=200.0, help="run length [s]")
     p = add("stopping", "stopping: rpm to --stop-rpm (default full astern = -rpm; 0 = coast); track and head reach",
             "communication step [s] (default 0.5)")
-    p.add_argument("--stop-rpm", type=float, default=None, help="propeller order at t = 0 [rpm] (default: -rpm)")
-    p.add_argument("--max-time", type=float, default=7200.0, help="longest run [s]")
+    p.add_argument("--stop-rpm", type=number, default=None, help="propeller order at t = 0 [rpm], "
+                                                                 f"[-{RPM_MAX:g}, --rpm) (default: -rpm)")
+    p.add_argument("--max-time", type=number, default=7200.0, help="longest run [s]")
 
-    r = subparsers.add_parser("report", help="run the IMO MSC.137(76) trials and write a report with pass/fail and margins")
+    r = one_line_errors(subparsers.add_parser("report", help="run the IMO MSC.137(76) trials and write a report "
+                                                             "with pass/fail and margins"))
     _common(r, "zigzag communication step [s] (default 0.01, the reference rule)")
     r.add_argument("-o", "--output", default="out/report/report.md",
                    help="report file (.md: Markdown + PNGs beside it; .html: self-contained) or a directory")
     r.add_argument("--format", choices=["md", "html"], default=None, help="override the format chosen by the suffix")
-    r.add_argument("--astern-rpm", type=float, default=None, help="full-astern order of the stopping test [rpm] (default -rpm)")
+    r.add_argument("--astern-rpm", type=number, default=None, help="full-astern order of the stopping test [rpm], "
+                                                                   f"[-{RPM_MAX:g}, 0) (default -rpm)")
     r.add_argument("--check", action="store_true", help="exit 1 when a criterion fails")
-    r.set_defaults(func=_report)
+    r.set_defaults(func=_report, prog_name=r.prog)

@@ -19,7 +19,7 @@ from typing import Callable, Mapping, Optional
 import numpy as np
 
 from ..data import DEFAULT_LIMITS, MainParticulars
-from ..fmi import ROLL_MODEL, Stepper, start_values
+from ..fmi import ROLL_MODEL, Stepper, check_span, start_values
 from ..variables import OUTPUTS
 
 #: ship length between perpendiculars [m] (IMO criteria are in ship lengths)
@@ -28,6 +28,33 @@ L = MainParticulars().L
 U_MIN = DEFAULT_LIMITS.U_min
 #: shaft time constant at low shaft speed [s] (MODEL.md §8): the shaft spins down / reverses slowly
 TM_LOW = DEFAULT_LIMITS.Tm_low
+#: the FMU saturates the propeller order at this speed [rpm]: a larger order would not run as asked
+RPM_MAX = DEFAULT_LIMITS.n_max_rpm
+#: the FMU's largest rudder limit [deg]
+RUDDER_LIMIT_DEG = 90.0
+
+
+def check(name: str, value, low: float = -math.inf, high: float = math.inf, low_open: bool = False,
+          high_open: bool = False, unit: str = "", why: str = "") -> float:
+    """`value` as a float when it is a finite number in [low, high] (`*_open`: bound excluded);
+    else ValueError naming `name`, the value and the range (and `why`)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} = {value!r} is not a number")
+    v = float(value)
+    u = f" {unit}" if unit else ""
+    if not math.isfinite(v):
+        raise ValueError(f"{name} = {v!r}{u} is not finite")
+    lo_ok = v > low if low_open else v >= low
+    hi_ok = v < high if high_open else v <= high
+    if not (lo_ok and hi_ok):
+        if math.isinf(high):
+            rng = f"> {low:g}" if low_open else f">= {low:g}"
+        elif math.isinf(low):
+            rng = f"< {high:g}" if high_open else f"<= {high:g}"
+        else:
+            rng = f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        raise ValueError(f"{name} = {v:g}{u} must be {rng}{': ' + why if why else ''}")
+    return v
 
 
 @dataclass(frozen=True)
@@ -45,6 +72,27 @@ class TrialSetup:
     def __post_init__(self):
         if self.roll_model not in ROLL_MODEL:
             raise ValueError(f"roll_model {self.roll_model!r} is not one of {sorted(ROLL_MODEL)}")
+        # the FMU has the last word on the model's ranges (GM > 0 unless frozen_roll, h_max's
+        # bounds); what is refused here would run as something other than asked, or not end
+        check("GM", self.GM, unit="m")
+        check("rpm", self.rpm, 0.0, RPM_MAX, low_open=True, unit="rpm",
+              why=f"the approach runs ahead and the FMU saturates the order at {RPM_MAX:g} rpm")
+        check("rudder_max_deg", self.rudder_max_deg, 0.0, RUDDER_LIMIT_DEG, low_open=True, unit="deg")
+        check("rudder_rate_deg_s", self.rudder_rate_deg_s, 0.0, low_open=True, unit="deg/s")
+        check("h_max", self.h_max, 0.0, low_open=True, unit="s")
+        check("U_min", self.U_min, 0.0, low_open=True, unit="m/s")
+
+    def check_rudder(self, name: str, rudder_deg: float, allow_zero: bool = True) -> float:
+        """A rudder order [deg] the steering gear can reach: |rudder| <= rudder_max_deg (a larger
+        one would stop at the limit while titles and metrics said otherwise)."""
+        d = check(name, rudder_deg, unit="deg")
+        if abs(d) > self.rudder_max_deg + 1e-9:
+            raise ValueError(f"{name} = {d:g} deg is beyond the rudder limit rudder_max_deg = "
+                             f"{self.rudder_max_deg:g} deg: the rudder would stop at {self.rudder_max_deg:g} deg "
+                             f"(raise the limit, up to {RUDDER_LIMIT_DEG:g} deg)")
+        if not allow_zero and d == 0.0:
+            raise ValueError(f"{name} = 0 deg: this trial needs a rudder angle")
+        return d
 
     def fmi_params(self) -> dict:
         """Keyword arguments of the `shipfmu.fmi` drivers (start_values, simulate_turn)."""
@@ -170,9 +218,12 @@ def closed_loop(fmu, setup: TrialSetup, controller: Controller, stop_time: float
     `inputs` are set at t = 0 (after initialisation: the FMU has started steady at setup.rpm);
     after every step `controller(t, outputs)` may set inputs or return STOP. Every
     `record_every`-th step is recorded (plus t = 0 and the last step). Returns columns time,
-    the FMU outputs, `delta` (= rudder_angle, the metrics' name), `rudder_cmd`, `rpm_cmd`, and
-    the scalar flags `interrupted` (a stop request, i.e. Ctrl-C) and `stopped_by_controller`.
+    the FMU outputs, `delta` (= rudder_angle, the metrics' name), `rudder_cmd`, `rpm_cmd`, the
+    scalar flags `interrupted` (a stop request, i.e. Ctrl-C) and `stopped_by_controller`, and
+    `fmu_warnings` (the FMU's distinct warning lines). Raises shipfmu.fmi.FMURefused, quoting
+    the FMU's reason, when the FMU refuses a call.
     """
+    check_span(stop_time, step)
     s = Stepper(fmu, setup.start(**(start or {})))
     cmd = {"rudder": 0.0, "rpm": float(setup.rpm)}
     rows = []
@@ -207,6 +258,7 @@ def closed_loop(fmu, setup: TrialSetup, controller: Controller, stop_time: float
                 if not recorded:
                     rows.append([t, *o.values(), cmd["rudder"], cmd["rpm"]])
                 break
+        warnings = s.warnings()
     finally:
         s.close()
     a = np.asarray(rows, float)
@@ -215,6 +267,7 @@ def closed_loop(fmu, setup: TrialSetup, controller: Controller, stop_time: float
     out["delta"] = out["rudder_angle"]
     out["interrupted"] = interrupted
     out["stopped_by_controller"] = ended
+    out["fmu_warnings"] = warnings
     return out
 
 

@@ -23,7 +23,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Optional
 
-from .common import L, Progress, StopToken, TrialSetup, interruptible, to_jsonable
+from ..fmi import check_span
+from .common import L, RPM_MAX, Progress, StopToken, TrialSetup, check, interruptible, to_jsonable
 from .runs import initial_turning_trial, stopping_trial, turning_trial, zigzag_trial
 
 SOURCES = (
@@ -35,6 +36,8 @@ SOURCES = (
      "https://imorules.com/GUID-473D586F-3097-437C-9F6D-6388BAE7C2AA.html"),
 )
 STOPPING_LIMIT_L, STOPPING_LIMIT_MAX_L = 15.0, 20.0
+#: the largest rudder angle the trials order (20°/20° zigzag) [deg]
+IMO_RUDDER_MIN_DEG = 20.0
 
 
 def zigzag_10_limits(L_over_V: float) -> tuple[float, float]:
@@ -86,6 +89,14 @@ def run_imo_trials(fmu, setup: Optional[TrialSetup] = None, out_dir="out/report"
     Returns {trial key: TrialResult}; on Ctrl-C the trials done so far (key "interrupted": True).
     """
     setup = setup or TrialSetup()
+    # refused before anything runs, not after an hour of trials
+    if setup.rudder_max_deg < IMO_RUDDER_MIN_DEG:
+        raise ValueError(f"rudder_max_deg = {setup.rudder_max_deg:g} deg: the IMO trials need at least "
+                         f"{IMO_RUDDER_MIN_DEG:g} deg (the 20°/20° zigzag)")
+    if astern_rpm is not None:
+        check("astern_rpm", astern_rpm, -RPM_MAX, 0.0, high_open=True, unit="rpm",
+              why=f"a full-astern order (the FMU saturates at -{RPM_MAX:g} rpm)")
+    check_span(400.0, zigzag_step)
     out = Path(out_dir)
     d_turn = min(35.0, setup.rudder_max_deg)  # "35° or the maximum rudder angle permissible"
     plan = []  # (key, job(stop token) -> TrialResult)

@@ -15,10 +15,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..fmi import simulate_turn
+from ..fmi import check_span, simulate_turn
 from ..metrics import turning_metrics, zigzag_metrics
 from . import plots
-from .common import L, STOP, Progress, StopToken, TrialResult, TrialSetup, TM_LOW, closed_loop, interruptible
+from .common import (L, RPM_MAX, STOP, Progress, StopToken, TrialResult, TrialSetup, TM_LOW, check, closed_loop,
+                     interruptible)
 from ..metrics import (initial_turning_metrics, pullout_metrics, spiral_metrics, stopping_metrics,
                        validity_notes)
 
@@ -59,10 +60,13 @@ def turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 3
     180°, steady diameter, steady/max heel, speed loss, drift) plus the same in ship lengths.
     """
     setup = setup or TrialSetup()
-    d = side_sign(rudder_deg, side)
+    d = setup.check_rudder("rudder_deg", side_sign(rudder_deg, side))
+    check_span(duration, step)
+    check("window", window, 0.0, duration, low_open=True, unit="s")
     run = simulate_turn(fmu, rudder_deg=d, stop_time=duration, step=step, **setup.fmi_params())
     m = turning_metrics(run, window=window)
     m.update(_meta(setup, rudder_cmd_deg=d, duration_s=duration, step_s=step))
+    m["fmu_warnings"] = run["fmu_warnings"]
     for k in ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_m"):
         if k in m:
             m[k[:-2] + "_L"] = m[k] / L
@@ -83,6 +87,8 @@ def zigzag_run(fmu, setup: TrialSetup, rudder_deg: float, switch_deg: float, fir
 
     `record_every` defaults to 0.1 s of steps, the sampling the reference metrics use.
     """
+    setup.check_rudder("rudder_deg", rudder_deg, allow_zero=False)
+    check("switch_deg", abs(switch_deg), 0.0, 90.0, low_open=True, unit="deg")
     A, B = math.radians(abs(rudder_deg)), math.radians(abs(switch_deg))
     record_every = record_every or max(1, int(round(0.1 / step)))
     state = {"cmd": first * A, "psi0": 0.0}  # the trials start at the FMU's default psi0 = 0
@@ -112,6 +118,9 @@ def zigzag_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 20
     if first not in ("starboard", "port"):
         raise ValueError(f"first must be 'starboard' or 'port', not {first!r}")
     setup = setup or TrialSetup()
+    check("rudder_deg", rudder_deg, 0.0, low_open=True, unit="deg", why="the side is `first`")
+    if switch_deg is not None:
+        check("switch_deg", switch_deg, 0.0, 90.0, low_open=True, unit="deg")
     B = abs(rudder_deg) if switch_deg is None else abs(switch_deg)
     s = 1 if first == "starboard" else -1
     with interruptible(stop) as tok:
@@ -119,6 +128,7 @@ def zigzag_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 20
     m = zigzag_metrics(run, rev, B)
     m.update(_meta(setup, rudder_cmd_deg=abs(rudder_deg), heading_switch_deg=B, first_side=first,
                    duration_s=float(run["time"][-1]), step_s=step))
+    m["fmu_warnings"] = run["fmu_warnings"]
     m["interrupted"] = bool(run["interrupted"])
     m["validity"] = validity_notes(run, setup.U_min)
     png = None if not plot else plots.plot_zigzag(run, m, out or OUT / "zigzag.png", abs(rudder_deg), B,
@@ -148,7 +158,15 @@ def spiral_trial(fmu, setup: Optional[TrialSetup] = None, rudders_deg: Sequence[
     appended to the plot title. Metrics: `spiral_metrics` (branches, loop width, stability).
     """
     setup = setup or TrialSetup()
-    down = [float(d) for d in rudders_deg]
+    down = [setup.check_rudder(f"rudders_deg[{i}]", d) for i, d in enumerate(rudders_deg)]
+    if not down:
+        raise ValueError("rudders_deg is empty: the spiral needs at least one rudder angle")
+    check("hold_min", hold_min, 0.0, low_open=True, unit="s")
+    check("hold_max", hold_max, hold_min, unit="s", why="at least hold_min")
+    check("window", window, step, hold_max, unit="s", why="at least one step, at most hold_max")
+    check("tol_deg_s", tol_deg_s, 0.0, low_open=True, unit="deg/s")
+    check("tol_U_m_s", tol_U_m_s, 0.0, low_open=True, unit="m/s")
+    check("r_zero_tol_deg_s", r_zero_tol_deg_s, 0.0, low_open=True, unit="deg/s")
     seq = [("down", d) for d in down] + [("up", d) for d in reversed(down[:-1])]
     bar = Progress(len(seq), "spiral " + setup.label(), unit="pts", enable=progress)
     st = {"i": 0, "t0": 0.0, "tw": 0.0, "sums": np.zeros(4), "n": 0, "means": []}
@@ -196,6 +214,7 @@ def spiral_trial(fmu, setup: Optional[TrialSetup] = None, rudders_deg: Sequence[
     m = spiral_metrics(points, r_zero_tol_deg_s=r_zero_tol_deg_s)
     m.update(_meta(setup, rudders_deg=down, hold_min_s=hold_min, hold_max_s=hold_max, window_s=window,
                    settle_tol_deg_s=tol_deg_s, settle_tol_U_m_s=tol_U_m_s, step_s=step, duration_s=float(run["time"][-1])))
+    m["fmu_warnings"] = run["fmu_warnings"]
     m["interrupted"] = bool(run["interrupted"])
     m["complete"] = len(points) == len(seq)
     m["all_settled"] = all(p["settled"] for p in points)
@@ -214,7 +233,11 @@ def pullout_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 2
     """Pull-out: steady turn with `rudder_deg` for `hold` [s], then rudder to midships for
     `after` [s]. A course-stable ship's yaw rate decays to zero (metrics: `pullout_metrics`)."""
     setup = setup or TrialSetup()
-    d = side_sign(rudder_deg, side)
+    d = setup.check_rudder("rudder_deg", side_sign(rudder_deg, side), allow_zero=False)
+    check("window", window, 0.0, low_open=True, unit="s")
+    check("hold", hold, window, unit="s", why=f"at least the averaging window, {window:g} s")
+    check("after", after, window, unit="s", why=f"at least the averaging window, {window:g} s")
+    check("step", step, 0.0, window, low_open=True, unit="s", why="at most the averaging window")
     done = {"released": False}
 
     def controller(t, o):
@@ -226,6 +249,7 @@ def pullout_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 2
     run = closed_loop(fmu, setup, controller, hold + after, step=step, inputs={"rudder": math.radians(d)})
     m = pullout_metrics(run, t_release=hold, window=window)
     m.update(_meta(setup, rudder_cmd_deg=d, hold_s=hold, after_s=after, step_s=step))
+    m["fmu_warnings"] = run["fmu_warnings"]
     m["course_stable"] = bool(abs(m["r_residual_deg_s"]) < 0.01 * abs(m["r_before_deg_s"]))
     m["validity"] = validity_notes(run, setup.U_min)
     png = None if not plot else plots.plot_pullout(run, m, out or OUT / "pullout.png",
@@ -241,10 +265,13 @@ def initial_turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: f
     """Initial turning ability (MSC.137(76) 5.3.2): distance run with 10° rudder before the
     heading has changed by 10°."""
     setup = setup or TrialSetup()
-    d = side_sign(rudder_deg, side)
+    d = setup.check_rudder("rudder_deg", side_sign(rudder_deg, side), allow_zero=False)
+    check("heading_deg", heading_deg, 0.0, 90.0, low_open=True, unit="deg")
+    check_span(duration, step)
     run = simulate_turn(fmu, rudder_deg=d, stop_time=duration, step=step, **setup.fmi_params())
     m = initial_turning_metrics(run, heading_deg=heading_deg, L=L)
     m.update(_meta(setup, rudder_cmd_deg=d, duration_s=duration, step_s=step))
+    m["fmu_warnings"] = run["fmu_warnings"]
     m["validity"] = validity_notes(run, setup.U_min)
     png = None if not plot else plots.plot_initial_turning(run, m, out or OUT / "initial_turning.png",
                                      title=f"SR-108 initial turning, rudder {d:+g}°, {setup.label()}")
@@ -273,7 +300,10 @@ def stopping_trial(fmu, setup: Optional[TrialSetup] = None, stop_rpm: Optional[f
     Metrics: `stopping_metrics` (track reach, head reach, reach inside the model's validity).
     """
     setup = setup or TrialSetup()
-    n_stop = -float(setup.rpm) if stop_rpm is None else float(stop_rpm)
+    n_stop = -float(setup.rpm) if stop_rpm is None else check(
+        "stop_rpm", stop_rpm, -RPM_MAX, setup.rpm, high_open=True, unit="rpm",
+        why=f"below the approach rpm ({setup.rpm:g}: else the ship does not stop); the FMU saturates at "
+            f"±{RPM_MAX:g} rpm")
 
     def controller(t, o):
         if o["u"] <= 0.0 or n_stop >= 0.0 and o["U"] < setup.U_min:
@@ -283,6 +313,7 @@ def stopping_trial(fmu, setup: Optional[TrialSetup] = None, stop_rpm: Optional[f
     run = closed_loop(fmu, setup, controller, max_time, step=step, inputs={"rpm": n_stop})
     m = stopping_metrics(run, setup.U_min, L=L)
     m.update(_meta(setup, stop_rpm=n_stop, max_time_s=max_time, step_s=step))
+    m["fmu_warnings"] = run["fmu_warnings"]
     m["reverse_rpm"] = n_stop < 0
     m["end_reason"] = ("ahead speed changed sign (stopped)" if m["stopped"] else
                        "U fell below U_min (end of the model)" if m["reached_validity_limit"] else
