@@ -5,6 +5,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 
+from shipfmu.fmi import release
 from shipfmu.variables import BY_NAME, OUTPUTS, value_reference as vr
 
 _UNZIPPED: dict = {}
@@ -57,5 +58,8 @@ class Host:
         return self.out()
 
     def close(self):
-        self.s.terminate()
-        self.s.freeInstance()
+        """fmi2Terminate, then free and unload with pythonfmu's exit-time bug defused (shipfmu.fmi.release)."""
+        try:
+            self.s.terminate()
+        finally:
+            release(self.s, terminate=False)

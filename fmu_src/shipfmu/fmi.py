@@ -197,7 +197,7 @@ def simulate_turn(fmu, rudder_deg: float = 35.0, stop_time: float = 1200.0, step
     out = {n: np.asarray(res[n], float) for n in res.dtype.names}
     t_end = float(out["time"][-1])
     if t_end < stop_time - 1e-6 * max(1.0, stop_time) or log.errors():
-        raise FMURefused(f"the FMU stopped the run at t = {t_end:g} s of {stop_time:g} s", log, t_end)
+        raise FMURefused(f"the FMU refused a step (fmi2Discard) at t = {t_end:g} s of {stop_time:g} s", log, t_end)
     out["delta"] = out["rudder_angle"]
     out["fmu_warnings"] = log.warnings()
     return out
