@@ -65,11 +65,13 @@ def check_metrics(ours: dict, ref: dict, rel: float) -> int:
     return n
 
 
-# pythonfmu 0.7.0's native layer stays loaded in this process after hundreds of instantiations;
-# its C++ static destructors run after Python's finalisation at exit, and a helper session saw
-# that abort a process after all its output was written ("corrupted double-linked list", 3 of
-# about 70 processes; not reproduced in 70 more). Once pytest has reported, leave without that
-# teardown so its verdict is the exit code. SHIPFMU_HARD_EXIT=0 turns this off.
+# pythonfmu 0.7.0 writes into freed heap memory at process exit whenever its binary created an
+# instance and pyState was not reset (README "Known pythonfmu exit crash"): its static
+# shared_ptr<PyState> is released by its C++ static destructor and again by the library destructor.
+# shipfmu.fmi.release (our drivers, tests/fmihost.py) resets it, but tests that call fmpy directly
+# do not, and glibc may then abort the process after all its output was written ("corrupted
+# double-linked list"). Once pytest has reported, leave without the C exit handlers so its verdict is
+# the exit code. SHIPFMU_HARD_EXIT=0 turns this off.
 def pytest_sessionfinish(session, exitstatus):
     session.config._shipfmu_exitstatus = int(exitstatus)
 
