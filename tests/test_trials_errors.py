@@ -29,6 +29,8 @@ def cli(*args, timeout=300):
 def assert_clean_exit(r, rc=0):
     assert r.returncode == rc, r.stderr
     assert "Traceback" not in r.stderr
+    for tag in ("[OK]", "[WARNING]", "[ERROR]", "[FMI]"):  # fmpy's own log printing stays off
+        assert tag not in r.stdout and tag not in r.stderr
     for w in HEAP_WORDS:
         assert w not in r.stderr, r.stderr
 
@@ -88,8 +90,10 @@ def test_log_reason_is_one_line_without_repeats():
     log(None, b"ship", 3, b"logStatusError", b"input GM = 0.0 m\nmust be > 0")
     log(None, b"ship", 3, b"logStatusError", b"cannot step: input GM = 0.0 m must be > 0")
     log(None, b"ship", 0, b"logAll", b"chatter")
+    log(None, b"ship", 1, b"logStatusWarning", b"speed loss 54 %% of the approach speed")
     assert log.reason() == "input GM = 0.0 m must be > 0"
-    assert log.warnings() == ["t = 1 s: roll |phi| = 31 deg beyond 30 deg"] and len(log.errors()) == 2
+    assert log.warnings() == ["t = 1 s: roll |phi| = 31 deg beyond 30 deg", "speed loss 54 % of the approach speed"]
+    assert len(log.errors()) == 2
     assert FMULog().reason() == "the FMU logged no reason"
 
 

@@ -43,14 +43,21 @@ class FMURefused(FMICallException):
 
 
 class FMULog:
-    """The FMI logger callback: keeps the FMU's warning and error lines (status, message)."""
+    """The FMI logger callback: keeps the FMU's warning and error lines (status, message), the
+    first `limit` of them (a host that retries refused steps for hours keeps a bounded log)."""
 
-    def __init__(self):
+    def __init__(self, limit: int = 10_000):
         self.records: list = []
+        self.limit, self.dropped = limit, 0
 
     def __call__(self, env, instance, status, category, message):  # fmi2CallbackLogger
         if status >= WARNING:
-            self.records.append((int(status), (message or b"").decode("utf-8", "replace")))
+            if len(self.records) < self.limit:
+                # FMI 2.0 messages are printf formats: a literal % is written %%
+                text = (message or b"").decode("utf-8", "replace").replace("%%", "%")
+                self.records.append((int(status), text))
+            else:
+                self.dropped += 1
 
     def mark(self) -> int:
         """A position in the log: `errors(since=mark)` are the lines logged after it."""
