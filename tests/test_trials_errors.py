@@ -181,6 +181,9 @@ def test_a_path_that_is_not_an_fmu_is_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["trial", "turning", "--fmu", str(tmp_path)])
     assert capsys.readouterr().err.strip().endswith(f"--fmu {tmp_path}: not a file")
+    with pytest.raises(SystemExit):
+        main(["report", "--fmu", str(bad), "-o", str(bad / "report.md")])
+    assert capsys.readouterr().err.strip().endswith(f"--output {bad / 'report.md'}: {bad} is not a directory")
 
 
 def test_the_rudder_that_ran_is_the_rudder_in_the_labels(fmu, tmp_path, capsys):

@@ -153,6 +153,13 @@ def _validate(a) -> None:
     fmu = Path(a.fmu)
     if fmu.exists() and not fmu.is_file():
         raise UsageError(f"--fmu {a.fmu}: not a file")
+    out = getattr(a, "out", None) or getattr(a, "output", None)
+    if out:  # found now, not after an hour of trials
+        for parent in Path(out).parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise UsageError(f"{'--out' if name != 'report' else '--output'} {out}: {parent} is not a directory")
+                break
 
 
 def _fail(a, text: str) -> int:
