@@ -2,25 +2,32 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 import sys
 import zipfile
 from pathlib import Path
 
-from ..fmi import FMURefused
+from ..fmi import FMURefused, check_span
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY, format_metrics
 from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, interruptible, to_jsonable
-from .imo import IMO_RUDDER_MIN_DEG
+from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS, run_imo_trials
+from .runs import SPIRAL_RUDDERS, TRIALS
 
 ROLL_MODELS = ["sohn_kim", "son_nomoto", "frozen_roll"]
 EXIT_INTERRUPTED = 130  # the shell's code for "ended by SIGINT"
 EXIT_USAGE, EXIT_FAILED = 2, 1  # argparse's code for bad options; a run the FMU refused
-#: default communication steps [s] and the turning trial's steady window [s]
-STEP = {"turning": 0.1, "zigzag": 0.01, "spiral": 1.0, "pullout": 0.5, "initial-turning": 0.1, "stopping": 0.5}
-TURNING_WINDOW, PULLOUT_WINDOW = 100.0, 100.0
-#: the most communication steps one run may take (shipfmu.fmi.check_span's default)
-MAX_STEPS = 10_000_000
+
+
+def _default(fn, name: str):
+    return inspect.signature(fn).parameters[name].default
+
+
+#: the turning circle's steady window and the pull-out's averaging window [s] (the CLI keeps them)
+TURNING_WINDOW, PULLOUT_WINDOW = _default(TRIALS["turning"], "window"), _default(TRIALS["pullout"], "window")
+#: the most communication steps one run may take
+MAX_STEPS = _default(check_span, "max_steps")
 
 SUMMARY = {
     "turning": TURNING_SUMMARY + ("advance_90_L", "tactical_diameter_180_L"),
@@ -104,7 +111,8 @@ def _validate(a) -> None:
     _opt("--rudder-rate", a.rudder_rate, 0.0, low_open=True, unit="deg/s")
     _opt("--h-max", a.h_max, 0.0, low_open=True, unit="s")
     name = getattr(a, "trial_name", "report")
-    step = a.step if a.step is not None else STEP.get(name, 0.01)
+    step = a.step if a.step is not None else _default(TRIALS[name] if name in TRIALS else run_imo_trials,
+                                                      "step" if name in TRIALS else "zigzag_step")
     if name == "turning":
         _rudder(a, "--rudder", a.rudder)
         _opt("--duration", a.duration, TURNING_WINDOW, unit="s", why=f"the steady window is the last {TURNING_WINDOW:g} s")
@@ -123,7 +131,6 @@ def _validate(a) -> None:
         _opt("--window", a.window, 0.0, a.hold_max, low_open=True, unit="s", why="at most --hold-max")
         _opt("--tol", a.tol, 0.0, low_open=True, unit="deg/s")
         _opt("--tol-u", a.tol_u, 0.0, low_open=True, unit="m/s")
-        from .runs import SPIRAL_RUDDERS
         n = 2 * len(a.rudders or SPIRAL_RUDDERS) - 1
         _opt("--step", step, 0.0, a.window, low_open=True, unit="s", why="at most --window")
         _span("the spiral's longest run (points x --hold-max)", n * a.hold_max + a.window, "--step", step)
@@ -149,7 +156,7 @@ def _validate(a) -> None:
         if a.astern_rpm is not None:
             _opt("--astern-rpm", a.astern_rpm, -RPM_MAX, 0.0, high_open=True, unit="rpm",
                  why=f"a full-astern order; the FMU saturates at -{RPM_MAX:g} rpm")
-        _span("the longest zigzag", 400.0, "--step", step)
+        _span("the longest zigzag", max(d for _, d in IMO_ZIGZAGS), "--step", step)
     fmu = Path(a.fmu)
     if fmu.exists() and not fmu.is_file():
         raise UsageError(f"--fmu {a.fmu}: not a file")
@@ -299,14 +306,14 @@ def _report(a) -> int:
 
 
 def _report_run(a) -> int:
-    from .imo import report_json, run_imo_trials, write_report
+    from .imo import report_json, write_report
     setup, fmu = _setup(a), _fmu(a)
     out = Path(a.output)
     fmt = a.format or ("html" if out.suffix.lower() in (".html", ".htm") else "md")
     if out.suffix == "":
         out = out / f"report.{fmt}"
     try:
-        results = run_imo_trials(fmu, setup, out_dir=out.parent, zigzag_step=a.step or 0.01,
+        results = run_imo_trials(fmu, setup, out_dir=out.parent, **_kw(a, zigzag_step="step"),
                                  astern_rpm=a.astern_rpm, progress=not a.no_progress)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -38,6 +38,8 @@ SOURCES = (
 STOPPING_LIMIT_L, STOPPING_LIMIT_MAX_L = 15.0, 20.0
 #: the largest rudder angle the trials order (20°/20° zigzag) [deg]
 IMO_RUDDER_MIN_DEG = 20.0
+#: the zigzags (A [deg], run length [s]): long enough for the overshoots MSC.137 asks for
+IMO_ZIGZAGS = ((10.0, 400.0), (20.0, 300.0))
 
 
 def zigzag_10_limits(L_over_V: float) -> tuple[float, float]:
@@ -96,7 +98,7 @@ def run_imo_trials(fmu, setup: Optional[TrialSetup] = None, out_dir="out/report"
     if astern_rpm is not None:
         check("astern_rpm", astern_rpm, -RPM_MAX, 0.0, high_open=True, unit="rpm",
               why=f"a full-astern order (the FMU saturates at -{RPM_MAX:g} rpm)")
-    check_span(400.0, zigzag_step)
+    check_span(max(d for _, d in IMO_ZIGZAGS), zigzag_step)
     out = Path(out_dir)
     d_turn = min(35.0, setup.rudder_max_deg)  # "35° or the maximum rudder angle permissible"
     plan = []  # (key, job(stop token) -> TrialResult)
@@ -106,7 +108,7 @@ def run_imo_trials(fmu, setup: Optional[TrialSetup] = None, out_dir="out/report"
     for side in ("starboard", "port"):
         plan.append((f"initial_turning_{side}", lambda tok, side=side: initial_turning_trial(
             fmu, setup, 10.0, side=side, out=out / f"initial_turning_{side}.png")))
-    for A, dur in ((10.0, 400.0), (20.0, 300.0)):  # long enough for the overshoots MSC.137 asks for
+    for A, dur in IMO_ZIGZAGS:
         for side in ("starboard", "port"):
             plan.append((f"zigzag_{A:g}_{side}", lambda tok, A=A, dur=dur, side=side: zigzag_trial(
                 fmu, setup, A, A, first=side, duration=dur, step=zigzag_step,
