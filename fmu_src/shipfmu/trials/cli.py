@@ -12,7 +12,8 @@ from pathlib import Path
 from ..fmi import FMURefused, check_span
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY, format_metrics
 from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, interruptible, to_jsonable
-from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS, run_imo_trials
+from . import imo
+from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS
 from .runs import SPIRAL_RUDDERS, TRIALS
 
 ROLL_MODELS = ["sohn_kim", "son_nomoto", "frozen_roll"]
@@ -28,6 +29,7 @@ def _default(fn, name: str):
 TURNING_WINDOW, PULLOUT_WINDOW = _default(TRIALS["turning"], "window"), _default(TRIALS["pullout"], "window")
 #: the most communication steps one run may take
 MAX_STEPS = _default(check_span, "max_steps")
+_RUN_IMO_TRIALS = imo.run_imo_trials  # its defaults (the command looks the function up when it runs)
 
 SUMMARY = {
     "turning": TURNING_SUMMARY + ("advance_90_L", "tactical_diameter_180_L"),
@@ -111,7 +113,7 @@ def _validate(a) -> None:
     _opt("--rudder-rate", a.rudder_rate, 0.0, low_open=True, unit="deg/s")
     _opt("--h-max", a.h_max, 0.0, low_open=True, unit="s")
     name = getattr(a, "trial_name", "report")
-    step = a.step if a.step is not None else _default(TRIALS[name] if name in TRIALS else run_imo_trials,
+    step = a.step if a.step is not None else _default(TRIALS[name] if name in TRIALS else _RUN_IMO_TRIALS,
                                                       "step" if name in TRIALS else "zigzag_step")
     if name == "turning":
         _rudder(a, "--rudder", a.rudder)
@@ -306,7 +308,7 @@ def _report(a) -> int:
 
 
 def _report_run(a) -> int:
-    from .imo import report_json, write_report
+    from .imo import report_json, run_imo_trials, write_report
     setup, fmu = _setup(a), _fmu(a)
     out = Path(a.output)
     fmt = a.format or ("html" if out.suffix.lower() in (".html", ".htm") else "md")
