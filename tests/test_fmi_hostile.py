@@ -460,3 +460,18 @@ def test_random_call_sequences_never_crash_nor_return_garbage(fmu, seq):
             s.freeFMUstate(state)
         s.terminate()
         s.freeInstance()
+
+
+def test_plain_fmpy_process_exits_without_touching_freed_memory(fmu):
+    """pythonfmu's exit-time double release (fmu_slave._defuse_pythonfmu_exit_crash): a plain fmpy
+    run under valgrind shows no invalid access in finalizePythonInterpreter."""
+    import shutil
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed (Debian: apt-get install valgrind)")
+    code = ("from fmpy import simulate_fmu\n"
+            "r = simulate_fmu(__import__('sys').argv[1], start_values={'rudder': 0.6}, stop_time=5)\n"
+            "print('x', r['x'][-1])\n")
+    r = subprocess.run(["valgrind", "--error-exitcode=0", sys.executable, "-c", code, str(fmu)],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0 and r.stdout.startswith("x "), (r.returncode, r.stderr[-3000:])
+    assert "ERROR SUMMARY" in r.stderr and "finalizePythonInterpreter" not in r.stderr, r.stderr[-3000:]

@@ -49,7 +49,7 @@ def test_trial_with_a_refused_parameter_says_why_in_one_line(fmu, tmp_path):
     r = cli("trial", "turning", "--fmu", fmu, "--gm", "-0.5", "--out", tmp_path / "t.png")
     assert_clean_exit(r, 1)
     line, = r.stderr.strip().splitlines()
-    assert line.startswith("shipfmu trial turning: error: ") and "input GM = -0.5 m must be > 0" in line
+    assert line.startswith("shipfmu trial turning: error: ") and "input GM = -0.5 m must be in (0, 10] m" in line
 
 
 @pytest.mark.parametrize("args", [["trial", "zigzag", "--duration", "50"],
@@ -59,15 +59,16 @@ def test_every_command_quotes_the_fmu_for_a_parameter_it_refuses(fmu, tmp_path, 
     out = ["--out", str(tmp_path / "x.png")] if args[0] == "trial" else ["-o", str(tmp_path / "r.md")]
     rc = main([*args, "--fmu", str(fmu), "--gm", "0", *out, "--no-progress"])
     err = capsys.readouterr().err.strip().splitlines()
-    assert rc == 1 and len(err) == 1 and "GM = 0.0 m must be > 0" in err[0], err
+    assert rc == 1 and len(err) == 1 and "GM = 0.0 m must be in (0, 10] m" in err[0], err
 
 
 def test_drivers_raise_the_fmus_reason(fmu):
-    with pytest.raises(FMURefused, match=r"refused a step \(fmi2Discard\) at t = 0 s of 60 s: parameter h_max = 0.0 s "
-                                         r"must be > 0$") as e:
+    with pytest.raises(FMURefused, match=r"refused a step \(fmi2Discard\) at t = 0 s of 60 s: initialisation refused, "
+                                         r"every doStep will be refused: parameter h_max = 0.0 s must be in "
+                                         r"\[0.0001, 0.5\] s \(RK4 accuracy") as e:
         simulate_turn(fmu, stop_time=60.0, h_max=0.0)
     assert isinstance(e.value, FMICallException) and e.value.time == 0.0  # callers of fmpy's exception still catch it
-    with pytest.raises(FMURefused, match="refused its start values: input GM = -0.5 m must be > 0"):
+    with pytest.raises(FMURefused, match=r"refused its start values: .*input GM = -0.5 m must be in \(0, 10\] m"):
         Stepper(fmu, {"GM": -0.5})
     with Stepper(fmu) as s:
         s.step(1.0)

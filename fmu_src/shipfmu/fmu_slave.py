@@ -22,9 +22,13 @@ refused with fmi2Discard; a bad input, or a step the model cannot take, refuses 
 (fmi2Discard) with the state kept, so that it can be retried.
 """
 import _thread
+import atexit
+import ctypes
 import functools
 import math
+import os
 import struct
+import sys
 import zlib
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -38,6 +42,28 @@ from .variables import BY_NAME, GM_MAX, INPUTS, PARAMETERS, VARIABLES, value_err
 # The table is read now, while the FMU's resources/ exist: a host may delete its extraction
 # folder after the first instance, and this module stays cached in the process.
 _free_surface.free_surface(0.177)
+
+
+
+def _defuse_pythonfmu_exit_crash() -> None:
+    """pythonfmu 0.7.0 keeps a static shared_ptr to its interpreter holder; at exit its C++
+    destructor frees the holder, and then the library's destructor releases it again through
+    the dead shared_ptr (finalizePythonInterpreter): a write into freed heap that glibc reports
+    as "corrupted double-linked list" or "free(): corrupted unsorted chunks" (SIGABRT). In a
+    Python host the holder owns nothing (the host started Python), so releasing it while Python
+    shuts down leaves both exit-time calls nothing to do. Not in a host where pythonfmu started
+    Python itself (sys.orig_argv is empty there): its holder is what shuts Python down."""
+    if not sys.platform.startswith("linux") or not getattr(sys, "orig_argv", None):
+        return
+    try:
+        reset = ctypes.CDLL("libpythonfmu-export.so", mode=os.RTLD_NOLOAD).finalizePythonInterpreter
+    except (OSError, AttributeError):
+        return
+    reset.argtypes, reset.restype = [], None
+    atexit.register(reset)
+
+
+_defuse_pythonfmu_exit_crash()
 
 _TYPES = {"Real": Real, "Integer": Integer, "Enumeration": Integer, "Boolean": Boolean}
 _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
@@ -196,6 +222,10 @@ class Ship(Fmi2Slave):
 
     def _error(self, msg: str) -> None:
         self.log(msg, Fmi2Status.error)
+
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        # pythonfmu hands the message to the host's logger as its printf format
+        super().log(str(msg).replace("%", "%%"), status, category)
 
     def _setup(self, p=None) -> Setup:
         p = self.values if p is None else p

@@ -357,7 +357,9 @@ def _adapt(name: str, fn, setup_cls) -> Trial:
         result = fn(fmu_path, **kw, **quiet)
         if getattr(result, "interrupted", False):  # its own Ctrl-C handler cut the run short
             raise KeyboardInterrupt
-        return getattr(result, "metrics", result)
+        metrics = dict(getattr(result, "metrics", result))
+        metrics.pop("fmu_warnings", None)  # the FMU's warning lines, a list: not a metric
+        return metrics
 
     def check(names: Iterable[str]) -> list:
         return [f"unknown parameter {n!r} (shipfmu.trials.{fn.__name__} takes setup fields "
@@ -421,23 +423,6 @@ def fmu_start_values(params: Mapping[str, Any]) -> dict:
     return out
 
 
-def _refusal(what: str, fmu_params: Mapping[str, Any]) -> str:
-    """`what` (the FMU's own words, from the driver) plus our reading of these values against
-    the FMU's documented ranges, for what the FMU's log did not already say."""
-    try:
-        from ..fmi import start_values
-        from ..fmu_slave import parameter_errors
-        from ..variables import INPUTS, VARIABLES
-        values = {v.name: v.start for v in VARIABLES if v.causality != "output"}
-        values.update(start_values(**fmu_params))
-        errs = parameter_errors(values) + [f"input {n} = {values[n]!r} is not finite" for n in INPUTS
-                                           if isinstance(values[n], float) and not math.isfinite(values[n])]
-    except Exception:  # pythonfmu missing, or the slave's checks changed: the FMU's verdict alone
-        return what
-    errs = [e for e in errs if e not in what]
-    return what + (": " + "; ".join(errs) if errs else "")
-
-
 def _split(params: Mapping[str, Any], trial_keys: Iterable[str]) -> tuple:
     keys = set(trial_keys)
     trial = {k: v for k, v in params.items() if k in keys}
@@ -483,7 +468,7 @@ def turning(fmu_path: str, params: dict) -> dict:
     try:
         run = simulate_turn(fmu_path, **kw, **fmu)
     except (FMICallException, FMURefused) as e:
-        raise TrialError(_refusal(f"FMU refused the run ({e})", fmu)) from e
+        raise TrialError(f"FMU refused the run: {e}") from e
     return turning_metrics(run, window=float(trial.get("window", 100.0)))
 
 
@@ -504,7 +489,7 @@ def zigzag(fmu_path: str, params: dict) -> dict:
     try:
         run, reversals = simulate_zigzag(fmu_path, A_deg=A, **kw, **fmu)
     except (FMICallException, FMURefused) as e:
-        raise TrialError(_refusal(f"FMU refused the run ({e})", fmu)) from e
+        raise TrialError(f"FMU refused the run: {e}") from e
     return zigzag_metrics(run, reversals, A)
 
 
