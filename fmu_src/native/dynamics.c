@@ -1,0 +1,153 @@
+/* Equations of motion of the 4-DOF (surge, sway, roll, yaw) model (MODEL.md §3): shipfmu/dynamics.py.
+ *
+ * State x = [u, v, r, x_N, y_E, psi, p, phi, delta, n], dimensional (MSS container.m order).
+ * Inputs held over a step: delta_c [rad], n_c [rpm], GM [m], loads X_ext, Y_ext [N], K_ext, N_ext [N·m].
+ */
+#include <math.h>
+
+#include "ship.h"
+
+/* inverse of the (v', p', r') mass matrix; (v', r') only when roll is frozen */
+static void mass_matrix_inverse(const Coefficients *c, int frozen, double Mi[3][3]) {
+    double m22 = c->m + c->m_y;
+    double m32 = -c->m_y * c->l_y;
+    double m42 = c->m_y * c->alpha_y;
+    double m33 = c->I_x + c->J_x;
+    double m44 = c->I_z + c->J_z;
+    int i, j;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) Mi[i][j] = 0.0;
+    if (frozen) {
+        double det = m22 * m44 - m42 * m42;
+        Mi[0][0] = m44 / det; Mi[0][1] = -m42 / det;
+        Mi[1][0] = -m42 / det; Mi[1][1] = m22 / det;
+        return;
+    }
+    double det = m22 * m33 * m44 - m32 * m32 * m44 - m42 * m42 * m33;
+    Mi[0][0] = m33 * m44 / det; Mi[0][1] = -m32 * m44 / det; Mi[0][2] = -m42 * m33 / det;
+    Mi[1][0] = -m32 * m44 / det; Mi[1][1] = (m22 * m44 - m42 * m42) / det; Mi[1][2] = m32 * m42 / det;
+    Mi[2][0] = -m42 * m33 / det; Mi[2][1] = m32 * m42 / det; Mi[2][2] = (m22 * m33 - m32 * m32) / det;
+}
+
+int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const Limits *lim,
+                    int free_surface, double Fn_ref) {
+    if (roll_model < SOHN_KIM || roll_model > FROZEN_ROLL) return -1;
+    m->roll_model = roll_model;
+    m->P = SR108;
+    m->c = *c;
+    m->lim = *lim;
+    m->free_surface = free_surface;
+    if (free_surface) free_surface_init(&m->fs, Fn_ref);
+    mass_matrix_inverse(c, roll_model == FROZEN_ROLL, m->M_inv);
+    m->base_linear[0] = c->Y_v; m->base_linear[1] = c->Y_r;
+    m->base_linear[2] = c->N_v; m->base_linear[3] = c->N_r;
+    return 0;
+}
+
+/* (Y_v, Y_r, N_v, N_r) at Froude number Fn: scaled by the free-surface factors when on */
+void model_linear(const ShipModel *m, double Fn, double lin[4]) {
+    int q;
+    if (!m->free_surface) {
+        for (q = 0; q < 4; q++) lin[q] = m->base_linear[q];
+        return;
+    }
+    double k[4];
+    free_surface_factors(&m->fs, Fn, k);
+    for (q = 0; q < 4; q++) lin[q] = m->base_linear[q] * k[q];
+}
+
+/* U/√(gL) with U floored at U_min as in the right-hand side */
+double froude(const ShipModel *m, const double x[N_STATES]) {
+    return speed(x[0], x[1], m->lim.U_min) / sqrt(m->P.g * m->P.L);
+}
+
+/* U = √(u² + v²), floored at U_min [m/s] */
+double speed(double u, double v, double U_min) { return py_max(sqrt(u * u + v * v), U_min); }
+
+/* ẋ for state x, the right-hand side of MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
+void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
+                 const double loads[N_LOADS], const double *lin, double dx[N_STATES]) {
+    const MainParticulars *P = &m->P;
+    const Coefficients *c = &m->c;
+    const Limits *lim = &m->lim;
+    double L = P->L;
+    double u_d = x[0], v_d = x[1], r_d = x[2], psi = x[5], p_d = x[6], phi = x[7], delta = x[8];
+    double n_rpm = x[9];
+    int frozen = m->roll_model == FROZEN_ROLL;
+    if (frozen) p_d = phi = 0.0;
+    double U = speed(u_d, v_d, lim->U_min);
+    double u = u_d / U, v = v_d / U, r = r_d * L / U, p = p_d * L / U;
+    double n = n_rpm / 60.0; /* rev/s */
+
+    double lin_here[4];
+    if (lin == NULL) {
+        model_linear(m, U / sqrt(P->g * L), lin_here);
+        lin = lin_here;
+    }
+    double H[4];
+    hull_forces(c, u, v, r, p, phi, m->roll_model, lin[0], lin[1], lin[2], lin[3], H);
+    double XH = H[0], YH = H[1], KH = H[2], NH = H[3];
+
+    /* propeller and rudder (dimensional inflow, then back to primes) */
+    double uP = u_P(c, u, v, r) * U;
+    double KTn2 = KT_n2(c, n, uP, P->D);
+    double q = 0.5 * P->rho * L * L * U * U; /* force scale ½ρL²U² */
+    double XP = (1.0 - c->t) * thrust(c, n, uP, P->D, P->rho) / q;
+    double R[4];
+    rudder_forces(c, P, delta, u_R(c, uP, KTn2, P->D) / U, v_R(c, v, r), R);
+    double XR = R[0], YR = R[1], KR = R[2], NR = R[3];
+
+    double X = XH + XP + XR + (c->m + c->m_y) * v * r + loads[0] / q;
+    double Y = YH + YR - (c->m + c->m_x) * u * r + loads[1] / q;
+    double N = NH + NR + loads[3] / (q * L);
+
+    double Ms = U * U / L; /* v̇ = (U²/L) v̇', ṙ = (U²/L²) ṙ' */
+    double du = X / (c->m + c->m_x) * Ms;
+    const double (*Mi)[3] = m->M_inv;
+    double dv, dr, dp, dphi;
+    if (frozen) {
+        dv = (Mi[0][0] * Y + Mi[0][1] * N) * Ms;
+        dr = (Mi[1][0] * Y + Mi[1][1] * N) * Ms / L;
+        dp = dphi = 0.0;
+    } else {
+        double W = P->rho * P->g * P->nabla / q;
+        double K = KH + KR + c->m_x * c->l_x * u * r - W * (GM / L) * phi + loads[2] / (q * L);
+        dv = (Mi[0][0] * Y + Mi[0][1] * K + Mi[0][2] * N) * Ms;
+        dp = (Mi[1][0] * Y + Mi[1][1] * K + Mi[1][2] * N) * Ms / L;
+        dr = (Mi[2][0] * Y + Mi[2][1] * K + Mi[2][2] * N) * Ms / L;
+        dphi = p_d;
+    }
+
+    double cpsi = cos(psi), spsi = sin(psi), cphi = cos(phi);
+    dx[0] = du;
+    dx[1] = dv;
+    dx[2] = dr;
+    dx[3] = u_d * cpsi - v_d * cphi * spsi;
+    dx[4] = u_d * spsi + v_d * cphi * cpsi;
+    dx[5] = r_d * cphi;
+    dx[6] = dp;
+    dx[7] = dphi;
+    dx[8] = delta_dot(delta, delta_c, lim->rudder_max, lim->rudder_rate_max);
+    dx[9] = 60.0 * n_dot(n, n_c_rpm / 60.0, lim);
+}
+
+static double surge_accel(const ShipModel *m, double u, double n_rpm) {
+    static const double no_loads[N_LOADS] = {0.0, 0.0, 0.0, 0.0};
+    double x[N_STATES] = {u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, n_rpm}, dx[N_STATES];
+    derivatives(m, x, 0.0, n_rpm, 0.3, no_loads, NULL, dx);
+    return dx[0];
+}
+
+/* steady straight-running speed u [m/s] at n [rpm], zero rudder: X(u) = 0 by bisection on [0, 40] */
+double steady_straight_speed(const ShipModel *m, double n_rpm) {
+    double lo = 0.0, hi = 40.0;
+    int it;
+    if (surge_accel(m, lo + 1e-9, n_rpm) <= 0.0) return 0.0;
+    for (it = 0; it < 200; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (mid == lo || mid == hi) break;
+        if (surge_accel(m, mid, n_rpm) > 0.0) lo = mid;
+        else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}

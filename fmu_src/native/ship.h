@@ -1,0 +1,129 @@
+/* The C core of shipfmu: prototypes of the physics modules, one section per Python module.
+ *
+ * hull.c, propeller.c, rudder.c, actuators.c, dynamics.c, integrator.c, free_surface.c and
+ * simulator.c are the twins of shipfmu/hull.py ... simulator.py: the same functions in the
+ * same order with the same order of floating-point operations, so that compiled with
+ * -ffp-contract=off (no fused multiply-add) they give the Python results to the last bit.
+ * No FMI here: fmi2.c is the only file that knows about FMI.
+ */
+#ifndef SHIP_H
+#define SHIP_H
+
+#include <stddef.h>
+
+#include "data.h"
+
+#define N_STATES 10 /* u, v, r, x, y, psi, p, phi, delta, n (MSS container.m order) */
+#define N_LOADS 4   /* X_ext, Y_ext, K_ext, N_ext */
+
+/* pycompat.c: the few CPython float operations whose C spelling differs */
+double py_hypot(double x, double y);             /* math.hypot (CPython's vector_norm, not libm's) */
+double py_floordiv(double a, double b);          /* a // b for floats */
+double py_max(double a, double b);               /* max(a, b): a unless b > a */
+char *py_repr(double x, char *buf, size_t size); /* repr(float): shortest round-trip */
+
+/* hull.py */
+double X_H(const Coefficients *c, double u, double v, double r, double phi);
+void roll_coupling(const Coefficients *c, double v, double r, double phi, int roll_model,
+                   double *Y_roll, double *N_roll);
+double Y_H_sway(const Coefficients *c, double v, double r, double Y_v, double Y_r);
+double N_H_sway(const Coefficients *c, double v, double r, double N_v, double N_r);
+double K_H_son_nomoto(const Coefficients *c, double v, double r, double p, double phi);
+void hull_forces(const Coefficients *c, double u, double v, double r, double p, double phi, int roll_model,
+                 double Y_v, double Y_r, double N_v, double N_r, double out[4]);
+
+/* propeller.py */
+double u_P(const Coefficients *c, double u, double v, double r);
+double KT_n2(const Coefficients *c, double n, double uP, double D);
+double thrust(const Coefficients *c, double n, double uP, double D, double rho);
+
+/* rudder.py */
+double v_R(const Coefficients *c, double v, double r);
+double u_R(const Coefficients *c, double uP, double KTn2, double D);
+double F_N(const MainParticulars *P, double uR, double vR, double alpha_R);
+void rudder_forces(const Coefficients *c, const MainParticulars *P, double delta, double uR, double vR,
+                   double out[4]);
+
+/* actuators.py */
+double sat(double x, double limit);
+double delta_dot(double delta, double delta_c, double delta_max, double delta_rate_max);
+double n_dot(double n, double n_c, const Limits *lim);
+
+/* free_surface.py: the table is compiled in (nonaka_table.h, generated from nonaka_table.json) */
+typedef struct {
+    double Fn_ref;
+    double ref[4]; /* R_SL, R_SM, R_TL, R_TM at Fn_ref */
+    double low[4]; /* 1/R_SL, 1/R_TL, 1/R_SM, 1/R_TM at Fn_ref */
+} FreeSurface;
+void table_ratios(double Fn, double out[4]);          /* RatioTable.ratios: R_SL, R_SM, R_TL, R_TM */
+void free_surface_init(FreeSurface *fs, double Fn_ref);
+void free_surface_factors(const FreeSurface *fs, double Fn, double k[4]); /* k_Yv, k_Yr, k_Nv, k_Nr */
+double free_surface_fn_min(void);
+double free_surface_fn_max(void);
+
+/* dynamics.py */
+typedef struct {
+    int roll_model;
+    MainParticulars P;
+    Coefficients c;
+    Limits lim;
+    int free_surface; /* scale_linear is not None */
+    FreeSurface fs;
+    double M_inv[3][3];     /* 2x2 in the top-left corner for frozen_roll */
+    double base_linear[4];  /* Y_v, Y_r, N_v, N_r */
+} ShipModel;
+int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const Limits *lim,
+                    int free_surface, double Fn_ref);
+void model_linear(const ShipModel *m, double Fn, double lin[4]);
+double froude(const ShipModel *m, const double x[N_STATES]);
+double speed(double u, double v, double U_min);
+void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
+                 const double loads[N_LOADS], const double *lin, double dx[N_STATES]);
+double steady_straight_speed(const ShipModel *m, double n_rpm);
+
+/* integrator.py */
+typedef void (*RhsFn)(void *ctx, const double y[N_STATES], double dy[N_STATES]);
+void rk_step(RhsFn f, void *ctx, const double y[N_STATES], double h, double out[N_STATES]);
+int substeps(double H, double h_max, long max_steps, long *n, double *h);
+
+/* simulator.py */
+#define FN_DEADBAND 2e-5
+#define MAX_SUBSTEPS 100000L
+#define PHI_CAPSIZE SHIP_RADIANS(90.0)
+enum { WARN_U_MIN = 1, WARN_PHI = 2, WARN_REVERSE = 4 };
+
+typedef struct {
+    int roll_model;
+    double rudder_max, rudder_rate_max, h_max, U_min, x0, y0, psi0;
+    int start_steady;
+    double u0, rudder0, Y_vphi, Y_rphi, N_vphi, N_rphi;
+    int free_surface;
+    double Fn_ref;
+} Setup;
+
+typedef struct {
+    Setup setup;
+    ShipModel model;
+    double state[N_STATES];
+    double rudder, rpm, GM;
+    double loads[N_LOADS];
+    int warned;    /* WARN_* bits: each validity warning is issued once per run */
+    double lin[4]; /* (Y_v, Y_r, N_v, N_r) of the current internal step */
+    double Fn_lin; /* the Froude number lin was evaluated at (free surface on) */
+} Simulator;
+
+enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_CAPSIZE = 3 };
+#define SIM_MSG 512
+
+void setup_defaults(Setup *s);
+int simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM);
+void simulator_rhs(void *sim, const double x[N_STATES], double dx[N_STATES]);
+/* Integrate over H with the inputs held. Returns SIM_*; on failure the state is kept and msg says why.
+   new_warnings gets the WARN_* bits raised by this step (texts: simulator_warning). */
+int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size);
+void simulator_warning(const Simulator *sim, int which, char *buf, size_t size);
+enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_angle, OUT_shaft_rpm,
+       OUT_U, OUT_beta, OUT_Fn, N_OUTPUTS };
+void simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]);
+
+#endif

@@ -1,0 +1,161 @@
+/* A stateful, FMI-free simulation core: shipfmu/simulator.py.
+ *
+ * The state, the held inputs, fixed-step RK4 between communication points, the output
+ * quantities and the validity warnings of MODEL.md §9 (each issued once per run).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "ship.h"
+
+void setup_defaults(Setup *s) {
+    const Limits lim = SHIP_DEFAULT_LIMITS;
+    s->roll_model = 1;
+    s->rudder_max = lim.rudder_max;
+    s->rudder_rate_max = lim.rudder_rate_max;
+    s->h_max = 0.05;
+    s->U_min = lim.U_min;
+    s->x0 = 0.0;
+    s->y0 = 0.0;
+    s->psi0 = 0.0;
+    s->start_steady = 1;
+    s->u0 = 7.3;
+    s->rudder0 = 0.0;
+    s->Y_vphi = SR108_COEFFICIENTS.Y_vphi;
+    s->Y_rphi = SR108_COEFFICIENTS.Y_rphi;
+    s->N_vphi = SR108_COEFFICIENTS.N_vphi;
+    s->N_rphi = SR108_COEFFICIENTS.N_rphi;
+    s->free_surface = 0;
+    s->Fn_ref = 0.177;
+}
+
+/* Setup.model(): the coefficients and limits with the setup's values replaced */
+static int setup_model(const Setup *s, ShipModel *m) {
+    Coefficients c = SR108_COEFFICIENTS;
+    Limits lim = SHIP_DEFAULT_LIMITS;
+    c.Y_vphi = s->Y_vphi;
+    c.Y_rphi = s->Y_rphi;
+    c.N_vphi = s->N_vphi;
+    c.N_rphi = s->N_rphi;
+    lim.rudder_max = s->rudder_max;
+    lim.rudder_rate_max = s->rudder_rate_max;
+    lim.U_min = s->U_min;
+    return ship_model_init(m, s->roll_model, &c, &lim, s->free_surface, s->Fn_ref);
+}
+
+/* initial state from the setup: steady straight running at rpm when start_steady, else u0 */
+int simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM) {
+    memset(sim, 0, sizeof *sim);
+    sim->setup = *setup;
+    if (setup_model(setup, &sim->model) != 0) return -1;
+    double u0 = setup->start_steady ? steady_straight_speed(&sim->model, rpm) : setup->u0;
+    double x[N_STATES] = {u0, 0.0, 0.0, setup->x0, setup->y0, setup->psi0, 0.0, 0.0, setup->rudder0, rpm};
+    memcpy(sim->state, x, sizeof x);
+    sim->rudder = rudder;
+    sim->rpm = rpm;
+    sim->GM = GM;
+    sim->warned = 0;
+    memcpy(sim->lin, sim->model.base_linear, sizeof sim->lin);
+    sim->Fn_lin = -1.0;
+    return 0;
+}
+
+void simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]) {
+    const Simulator *sim = (const Simulator *)ctx;
+    derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, sim->loads, sim->lin, dx);
+}
+
+static int check_validity(Simulator *sim) {
+    const double *s = sim->state;
+    double u = s[0], v = s[1], phi = s[7], n = s[9];
+    const Limits *lim = &sim->model.lim;
+    int bad = 0, fresh;
+    if (py_hypot(u, v) < lim->U_min) bad |= WARN_U_MIN;
+    if (fabs(phi) > lim->phi_valid) bad |= WARN_PHI;
+    if (sim->rpm < 0.0 || n < 0.0) bad |= WARN_REVERSE;
+    fresh = bad & ~sim->warned;
+    sim->warned |= fresh;
+    return fresh;
+}
+
+/* the texts of simulator.py's _check_validity */
+void simulator_warning(const Simulator *sim, int which, char *buf, size_t size) {
+    const double *s = sim->state;
+    const Limits *lim = &sim->model.lim;
+    char a[40];
+    if (which == WARN_U_MIN)
+        snprintf(buf, size, "speed U = %.3g m/s below U_min = %s m/s: outside the manoeuvring model's data "
+                 "(U floored in the non-dimensionalisation)", py_hypot(s[0], s[1]), py_repr(lim->U_min, a, sizeof a));
+    else if (which == WARN_PHI)
+        snprintf(buf, size, "roll |phi| = %.1f deg beyond %.0f deg: outside the model's validity",
+                 fabs(s[7]) * (180.0 / SHIP_PI), lim->phi_valid * (180.0 / SHIP_PI));
+    else
+        snprintf(buf, size, "reverse propeller speed (rpm = %g): outside the K_T data (ahead running only)", sim->rpm);
+}
+
+int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size) {
+    long n, i;
+    double h, x[N_STATES], y[N_STATES];
+    char a[40], b[40];
+    *new_warnings = 0;
+    if (substeps(H, sim->setup.h_max, MAX_SUBSTEPS, &n, &h) != 0) {
+        snprintf(msg, msg_size, "communicationStepSize = %s s needs more than %ld internal steps of at most "
+                 "h_max = %s s (the cap MAX_SUBSTEPS); use shorter communication steps or a larger h_max",
+                 py_repr(H, a, sizeof a), MAX_SUBSTEPS, py_repr(sim->setup.h_max, b, sizeof b));
+        return SIM_TOO_MANY_STEPS;
+    }
+    memcpy(x, sim->state, sizeof x);
+    if (!sim->model.free_surface) {
+        for (i = 0; i < n; i++) {
+            rk_step(simulator_rhs, sim, x, h, y);
+            memcpy(x, y, sizeof x);
+        }
+    } else {
+        /* free-surface factors at the start of an internal step, only when Fn has moved by more than
+           FN_DEADBAND (as the Python: they stay updated even when the step is then refused) */
+        for (i = 0; i < n; i++) {
+            double Fn = froude(&sim->model, x);
+            if (fabs(Fn - sim->Fn_lin) > FN_DEADBAND) {
+                model_linear(&sim->model, Fn, sim->lin);
+                sim->Fn_lin = Fn;
+            }
+            rk_step(simulator_rhs, sim, x, h, y);
+            memcpy(x, y, sizeof x);
+        }
+    }
+    for (i = 0; i < N_STATES; i++) {
+        if (!isfinite(x[i])) {
+            snprintf(msg, msg_size, "the state became non-finite within the step of %s s; state kept",
+                     py_repr(H, a, sizeof a));
+            return SIM_NONFINITE;
+        }
+    }
+    if (fabs(x[7]) > PHI_CAPSIZE) {
+        snprintf(msg, msg_size, "roll |phi| = %.1f deg beyond 90 deg at the end of the step (capsize, outside "
+                 "the model); state kept", fabs(x[7]) * (180.0 / SHIP_PI));
+        return SIM_CAPSIZE;
+    }
+    memcpy(sim->state, x, sizeof x);
+    *new_warnings = check_validity(sim);
+    return SIM_OK;
+}
+
+void simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
+    const double *s = sim->state;
+    double u = s[0], v = s[1];
+    double U = py_hypot(u, v);
+    out[OUT_x] = s[3];
+    out[OUT_y] = s[4];
+    out[OUT_psi] = s[5];
+    out[OUT_phi] = s[7];
+    out[OUT_u] = u;
+    out[OUT_v] = v;
+    out[OUT_r] = s[2];
+    out[OUT_p] = s[6];
+    out[OUT_rudder_angle] = s[8];
+    out[OUT_shaft_rpm] = s[9];
+    out[OUT_U] = U;
+    out[OUT_beta] = (u != 0.0 || v != 0.0) ? atan2(-v, u) : 0.0;
+    out[OUT_Fn] = U / sqrt(sim->model.P.g * sim->model.P.L);
+}

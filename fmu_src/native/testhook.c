@@ -1,0 +1,69 @@
+/* A flat interface to the C core for the agreement tests (ctypes); not part of the FMU. */
+#include <string.h>
+
+#include "ship.h"
+
+#if defined(_WIN32)
+#define HOOK __declspec(dllexport)
+#else
+#define HOOK __attribute__((visibility("default")))
+#endif
+
+/* p = roll_model, free_surface, Fn_ref, Y_vphi, Y_rphi, N_vphi, N_rphi, rudder_max, rudder_rate_max, U_min */
+static int model_from(const double p[10], ShipModel *m) {
+    Coefficients c = SR108_COEFFICIENTS;
+    Limits lim = SHIP_DEFAULT_LIMITS;
+    c.Y_vphi = p[3]; c.Y_rphi = p[4]; c.N_vphi = p[5]; c.N_rphi = p[6];
+    lim.rudder_max = p[7]; lim.rudder_rate_max = p[8]; lim.U_min = p[9];
+    return ship_model_init(m, (int)p[0], &c, &lim, (int)p[1], p[2]);
+}
+
+/* derivatives(); lin may be NULL (then model.linear at the state's Fn) */
+HOOK int ship_test_derivatives(const double p[10], const double x[N_STATES], double delta_c, double n_c, double GM,
+                               const double loads[N_LOADS], const double *lin, double dx[N_STATES]) {
+    ShipModel m;
+    if (model_from(p, &m) != 0) return -1;
+    derivatives(&m, x, delta_c, n_c, GM, loads, lin, dx);
+    return 0;
+}
+
+HOOK int ship_test_linear(const double p[10], double Fn, double lin[4]) {
+    ShipModel m;
+    if (model_from(p, &m) != 0) return -1;
+    model_linear(&m, Fn, lin);
+    return 0;
+}
+
+HOOK double ship_test_steady_speed(const double p[10], double n_rpm) {
+    ShipModel m;
+    if (model_from(p, &m) != 0) return -1.0;
+    return steady_straight_speed(&m, n_rpm);
+}
+
+HOOK void ship_test_mass_inverse(const double p[10], double Mi[9]) {
+    ShipModel m;
+    model_from(p, &m);
+    memcpy(Mi, m.M_inv, 9 * sizeof(double));
+}
+
+HOOK void ship_test_limits(double out[8]) {
+    const Limits lim = SHIP_DEFAULT_LIMITS;
+    memcpy(out, &lim, sizeof lim);
+}
+
+HOOK double ship_test_hypot(double x, double y) { return py_hypot(x, y); }
+HOOK double ship_test_floordiv(double a, double b) { return py_floordiv(a, b); }
+HOOK void ship_test_repr(double x, char *buf, size_t size) { py_repr(x, buf, size); }
+HOOK int ship_test_substeps(double H, double h_max, long *n, double *h) {
+    return substeps(H, h_max, MAX_SUBSTEPS, n, h);
+}
+HOOK void ship_test_rk_step(const double p[10], const double x[N_STATES], double delta_c, double n_c, double GM,
+                            const double loads[N_LOADS], double h, double out[N_STATES]) {
+    Simulator sim;
+    memset(&sim, 0, sizeof sim);
+    model_from(p, &sim.model);
+    sim.rudder = delta_c; sim.rpm = n_c; sim.GM = GM;
+    memcpy(sim.loads, loads, sizeof sim.loads);
+    memcpy(sim.lin, sim.model.base_linear, sizeof sim.lin);
+    rk_step(simulator_rhs, &sim, x, h, out);
+}

@@ -1,0 +1,409 @@
+"""Build the native FMU (dist/ship-native.fmu): the C twin of the Python core behind an FMI 2.0
+layer in C, Co-Simulation and Model Exchange in one FMU, no Python at run time.
+
+The C sources are in fmu_src/native/ (a source checkout). Two headers are generated here at
+build time, never committed, so that the C code and the modelDescription come from the same
+tables as the pythonfmu FMU: `variables.h` (value references, types, causalities, starts, the
+range rules of the hardening design) from shipfmu.variables, and `nonaka_table.h` (the
+free-surface table) from nonaka_table.json.
+
+Compilers: the system `cc` for linux64; the `ziglang` wheel (`pip install ziglang`, the extra
+`native`) cross-compiles win64 and darwin64 (x86_64 + arm64 in one universal dylib) and, when
+there is no system cc, linux64 too. FMI headers come from fmpy's package (fmpy/c-code).
+"""
+from __future__ import annotations
+
+import html
+import json
+import math
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from typing import Optional
+
+from . import __version__
+from .variables import ENUMERATIONS, VARIABLES
+
+PKG = Path(__file__).resolve().parent
+NATIVE_SRC = PKG.parent / "native"
+MODEL_IDENTIFIER = "ShipNative"
+#: compiled into the FMU, in link order (generated headers aside)
+C_SOURCES = ("pycompat.c", "hull.c", "propeller.c", "rudder.c", "actuators.c", "free_surface.c",
+             "dynamics.c", "integrator.c", "simulator.c", "fmi2.c")
+C_HEADERS = ("data.h", "ship.h")
+CORE_SOURCES = C_SOURCES[:-1] + ("testhook.c",)  # the test library: the core without FMI
+#: no fused multiply-add (it would change the last bits against CPython) and no fast-math
+CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
+          "-Wall", "-Wextra")
+#: state order of the C core (and of dynamics.STATE_NAMES) and the output each state is
+STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm")
+STATE_UNITS = ("m/s2", "rad/s2", "rad/s2", "m/s", "m/s", "rad/s", "rad/s2", "rad/s", "rad/s", "rpm/s")
+OUTPUT_ENUM = {"x": "OUT_x", "y": "OUT_y", "psi": "OUT_psi", "phi": "OUT_phi", "u": "OUT_u", "v": "OUT_v",
+               "r": "OUT_r", "p": "OUT_p", "rudder_angle": "OUT_rudder_angle", "shaft_rpm": "OUT_shaft_rpm",
+               "U": "OUT_U", "beta": "OUT_beta", "Fn": "OUT_Fn"}
+
+#: Ranges of the hardening design (notes/hardening.md, issue 10): name -> (lo, hi, lo_open, hi_open, text).
+#: Checked at fmi2ExitInitializationMode for parameters and start values, inputs at every step.
+#: rudder0 is in [-rudder_max, rudder_max] and GM's range does not apply to frozen_roll (in fmi2.c).
+RANGES = {
+    "rudder_max": (0.0, math.pi / 2, True, False, "(0, pi/2]"),
+    "rudder_rate_max": (0.0, math.pi / 2, True, False, "(0, pi/2]"),
+    "h_max": (1e-4, 0.5, False, False, "[0.0001, 0.5]"),
+    "U_min": (0.01, 3.0, False, False, "[0.01, 3]"),
+    "u0": (0.0, 20.0, False, False, "[0, 20]"),
+    "x0": (-1e7, 1e7, False, False, "[-1e7, 1e7]"),
+    "y0": (-1e7, 1e7, False, False, "[-1e7, 1e7]"),
+    "psi0": (-2 * math.pi, 2 * math.pi, False, False, "[-2pi, 2pi]"),
+    "Y_vphi": (-0.1, 0.1, False, False, "[-0.1, 0.1]"),
+    "Y_rphi": (-0.1, 0.1, False, False, "[-0.1, 0.1]"),
+    "N_vphi": (-0.1, 0.1, False, False, "[-0.1, 0.1]"),
+    "N_rphi": (-0.1, 0.1, False, False, "[-0.1, 0.1]"),
+    "Fn_ref": (0.05, 0.6, False, False, "[0.05, 0.6]"),
+    "GM": (0.0, 10.0, True, False, "(0, 10]"),
+    "X_ext": (-1e8, 1e8, False, False, "[-1e8, 1e8]"),
+    "Y_ext": (-1e8, 1e8, False, False, "[-1e8, 1e8]"),
+    "K_ext": (-1e11, 1e11, False, False, "[-1e11, 1e11]"),
+    "N_ext": (-1e11, 1e11, False, False, "[-1e11, 1e11]"),
+}
+#: (platform directory, zig target(s), file name); darwin64 is a universal x86_64 + arm64 dylib
+PLATFORMS = {
+    "linux64": (("x86_64-linux-gnu.2.17",), f"{MODEL_IDENTIFIER}.so"),
+    "win64": (("x86_64-windows-gnu",), f"{MODEL_IDENTIFIER}.dll"),
+    "darwin64": (("x86_64-macos.11.0", "aarch64-macos.11.0"), f"{MODEL_IDENTIFIER}.dylib"),
+}
+
+
+class NativeBuildError(RuntimeError):
+    """The native FMU cannot be built here (a missing compiler, header or source)."""
+
+
+# --------------------------------------------------------------------------- generated headers
+
+def _c(x) -> str:
+    """A C literal of a Python number that reads back to the same double (repr is round-trip)."""
+    if isinstance(x, bool):
+        return "1.0" if x else "0.0"
+    x = float(x)
+    if math.isinf(x):
+        return "HUGE_VAL" if x > 0 else "-HUGE_VAL"
+    r = repr(x)
+    return r if ("." in r or "e" in r) else r + ".0"
+
+
+def _cstr(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def variables_header(guid: str) -> str:
+    """variables.h: the variable table of shipfmu.variables and the range rules, as C data."""
+    names = [v.name for v in VARIABLES]
+    for n in STATES + tuple(OUTPUT_ENUM) + tuple(RANGES):
+        if n not in names:
+            raise NativeBuildError(f"variable {n} of the native FMU is not in shipfmu.variables")
+    L = ["/* Generated by shipfmu.native from shipfmu/variables.py; do not edit. */",
+         "#ifndef SHIP_VARIABLES_H", "#define SHIP_VARIABLES_H", "#include <math.h>", "",
+         f"#define SHIP_MODEL_IDENTIFIER {_cstr(MODEL_IDENTIFIER)}",
+         f"#define SHIP_GUID {_cstr(guid)}",
+         f"#define SHIP_VERSION {_cstr(__version__)}",
+         f"#define N_VARIABLES {len(VARIABLES)}",
+         f"#define VR_DER0 {len(VARIABLES)} /* der(state i) has value reference VR_DER0 + i */", "",
+         "enum {"]
+    L += [f"    VR_{v.name} = {i}," for i, v in enumerate(VARIABLES)]
+    L += ["};", "", "enum { VT_REAL, VT_INTEGER, VT_BOOLEAN, VT_ENUMERATION };",
+          "enum { VC_INPUT, VC_OUTPUT, VC_PARAMETER };",
+          "typedef struct { const char *name; int type; int causality; double start; const char *unit; "
+          "int output; int has_range; double lo, hi; int lo_open, hi_open; const char *interval; } VarInfo;",
+          "/* output: 1 + OUT_* index for outputs, 0 otherwise */",
+          "static const VarInfo VARIABLES[N_VARIABLES] = {"]
+    types = {"Real": "VT_REAL", "Integer": "VT_INTEGER", "Boolean": "VT_BOOLEAN", "Enumeration": "VT_ENUMERATION"}
+    caus = {"input": "VC_INPUT", "output": "VC_OUTPUT", "parameter": "VC_PARAMETER"}
+    for v in VARIABLES:
+        start = "0.0" if v.start is None else _c(v.start)
+        out = f"1 + {OUTPUT_ENUM[v.name]}" if v.causality == "output" else "0"
+        lo, hi, lo_open, hi_open, text = RANGES.get(v.name, (0.0, 0.0, False, False, ""))
+        L.append(f"    {{{_cstr(v.name)}, {types[v.type]}, {caus[v.causality]}, {start}, {_cstr(v.unit or '')}, "
+                 f"{out}, {int(v.name in RANGES)}, {_c(lo)}, {_c(hi)}, {int(lo_open)}, {int(hi_open)}, "
+                 f"{_cstr(text)}}},")
+    L += ["};", "", "/* roll_model items */", "static const char *const ROLL_MODEL_NAMES[] = {\"\", " +
+          ", ".join(_cstr(n) for n, _ in ENUMERATIONS["RollModel"].values()) + "};", "", "#endif", ""]
+    return "\n".join(L)
+
+
+def nonaka_header(path: Path = PKG / "nonaka_table.json") -> str:
+    """nonaka_table.h: the free-surface table of nonaka_table.json as C arrays (the same doubles)."""
+    d = json.loads(Path(path).read_text(encoding="utf-8"))
+    n = len(d["SL"])
+    L = ["/* Generated by shipfmu.native from shipfmu/nonaka_table.json; do not edit. */",
+         "#ifndef NONAKA_TABLE_H", "#define NONAKA_TABLE_H",
+         f"#define NONAKA_N {n}L", f"#define NONAKA_KAPPA0 {_c(d['kappa0'])}",
+         f"#define NONAKA_DKAPPA {_c(d['dkappa'])}", f"#define NONAKA_FN_MIN {_c(d['fn_min'])}",
+         f"#define NONAKA_FN_MAX {_c(d['fn_max'])}"]
+    for k in ("SL", "SM", "TL", "TM"):
+        if len(d[k]) != n:
+            raise NativeBuildError(f"{path}: column {k} has {len(d[k])} entries, SL has {n}")
+        L.append(f"static const double NONAKA_{k}[{n}] = {{")
+        vals = [_c(x) for x in d[k]]
+        L += ["    " + ", ".join(vals[i:i + 6]) + "," for i in range(0, n, 6)]
+        L.append("};")
+    L += ["#endif", ""]
+    return "\n".join(L)
+
+
+# --------------------------------------------------------------------------- modelDescription
+
+def guid() -> str:
+    """UUID-5 of the native interface (changes with any variable, the version or the C layer's XML)."""
+    from .modeldescription import render
+    payload = json.dumps([MODEL_IDENTIFIER, __version__, render()], sort_keys=True)
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "urn:shipfmu-native:" + payload)) + "}"
+
+
+def render_xml() -> str:
+    """modelDescription.xml of the native FMU: shipfmu.modeldescription.render() (the same variables,
+    value references, units, starts and structure as dist/ship.fmu) turned into CS + ME: a distinct
+    modelIdentifier, no execution tool, the state derivatives appended, SourceFiles."""
+    from .modeldescription import render
+    xml = render()
+    g = guid()
+    xml, n = re.subn(r'guid="\{[^"]*\}"', f'guid="{g}"', xml, count=1)
+    xml = re.sub(r'generationTool="[^"]*"', f'generationTool="shipfmu {__version__} (native C)"', xml, count=1)
+    m = re.search(r"  <CoSimulation ([^>]*)/>\n", xml)
+    if n != 1 or m is None:
+        raise NativeBuildError("shipfmu.modeldescription.render() changed shape: no guid or CoSimulation element")
+    attrs = dict(re.findall(r'(\w+)="([^"]*)"', m.group(1)))
+    attrs.update(modelIdentifier=MODEL_IDENTIFIER, needsExecutionTool="false",
+                 canNotUseMemoryManagementFunctions="false", providesDirectionalDerivative="false",
+                 canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUstate="true",
+                 canSerializeFMUstate="true")
+    files = "".join(f'      <File name="{f}"/>\n' for f in C_SOURCES)
+    src = f"    <SourceFiles>\n{files}    </SourceFiles>\n"
+    cs = " ".join(f'{k}="{v}"' for k, v in attrs.items())
+    me_keys = ("modelIdentifier", "needsExecutionTool", "completedIntegratorStepNotNeeded",
+               "canBeInstantiatedOnlyOncePerProcess", "canNotUseMemoryManagementFunctions",
+               "canGetAndSetFMUstate", "canSerializeFMUstate", "providesDirectionalDerivative")
+    me_attrs = dict(attrs, completedIntegratorStepNotNeeded="false")
+    me = " ".join(f'{k}="{me_attrs[k]}"' for k in me_keys)
+    xml = xml.replace(m.group(0), f"  <ModelExchange {me}>\n{src}  </ModelExchange>\n"
+                                  f"  <CoSimulation {cs}>\n{src}  </CoSimulation>\n")
+    # the state derivatives: der(<state>) after the table's variables (value references from N)
+    index = {v.name: i + 1 for i, v in enumerate(VARIABLES)}
+    N = len(VARIABLES)
+    der = []
+    for i, s in enumerate(STATES):
+        der.append(f"    <!-- index {N + i + 1} -->\n"
+                   f'    <ScalarVariable name="der({s})" valueReference="{N + i}" '
+                   f'description="Time derivative of {s}" causality="local" variability="continuous">\n'
+                   f'      <Real derivative="{index[s]}"/>\n    </ScalarVariable>')
+    xml = xml.replace("  </ModelVariables>", "\n".join(der) + "\n  </ModelVariables>", 1)
+    ders = "".join(f'      <Unknown index="{N + i + 1}"/>\n' for i in range(len(STATES)))
+    xml = xml.replace("    <InitialUnknowns>\n", f"    <Derivatives>\n{ders}    </Derivatives>\n"
+                                                   "    <InitialUnknowns>\n", 1)
+    xml = xml.replace("    </InitialUnknowns>", ders + "    </InitialUnknowns>", 1)
+    return xml
+
+
+def documentation_html(binaries: dict) -> str:
+    """documentation/index.html: the pythonfmu FMU's page with the runtime section of this one."""
+    from .build import documentation_html as python_doc
+    doc = python_doc()
+    rows = "".join(f"<li><code>binaries/{p}/{PLATFORMS[p][1]}</code>: {html.escape(need)}</li>"
+                   for p, need in binaries.items())
+    runtime = f"""<h2>Runtime</h2>
+<p>This is the native build (modelIdentifier <code>{MODEL_IDENTIFIER}</code>): the same model compiled from C99
+(<code>sources/</code>, the twin of the Python core, tested against it to the last bit on the build platform),
+Co-Simulation and Model Exchange. No Python and nothing but the C runtime's math library is needed. The
+free-surface table is compiled in. Binaries:</p>
+<ul>{rows}</ul>
+<p>Any other platform: compile <code>sources/</code> (the files listed in SourceFiles; FMI 2.0 headers on the
+include path, e.g. <code>fmpy.util.compile_platform_binary</code>). Use <code>-ffp-contract=off</code> for results
+identical to the Python core.</p>
+<p>Model Exchange: the rudder and rpm saturations and the rudder rate limit are inside the right-hand side
+(continuous, piecewise smooth), so there are no event indicators; validity warnings are checked in
+fmi2CompletedIntegratorStep. Directional derivatives are not provided.</p>
+"""
+    return re.sub(r"<h2>Runtime</h2>.*?(?=<h2>References</h2>)", lambda _: runtime, doc, count=1, flags=re.S)
+
+
+# --------------------------------------------------------------------------- compilers
+
+def fmi_headers() -> Path:
+    """fmpy's copy of the FMI 2.0 headers (fmi2Functions.h ...)."""
+    try:
+        import fmpy
+    except ImportError as e:  # pragma: no cover - fmpy is a dependency
+        raise NativeBuildError("the FMI 2.0 headers come from fmpy (pip install fmpy)") from e
+    d = Path(fmpy.__file__).parent / "c-code"
+    if not (d / "fmi2Functions.h").is_file():
+        raise NativeBuildError(f"fmpy's FMI headers are missing: {d / 'fmi2Functions.h'}")
+    return d
+
+
+def system_cc() -> Optional[str]:
+    """The system C compiler for linux64 builds on Linux x86_64, if there is one."""
+    if not (sys.platform.startswith("linux") and os.uname().machine == "x86_64"):
+        return None
+    for name in (os.environ.get("CC") or "cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def zig_cc() -> Optional[list]:
+    """`python -m ziglang cc` when the ziglang wheel is installed."""
+    try:
+        import ziglang  # noqa: F401
+    except ImportError:
+        return None
+    return [sys.executable, "-m", "ziglang", "cc"]
+
+
+def _run(cmd: list, what: str) -> None:
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise NativeBuildError(f"{what} failed ({' '.join(map(str, cmd[:4]))} ...):\n{r.stderr.strip()}")
+
+
+def _sources_dir(gen: Path, files=C_SOURCES) -> Path:
+    """A directory with the C sources, headers and both generated headers (what goes into sources/)."""
+    gen.mkdir(parents=True, exist_ok=True)
+    for f in tuple(files) + C_HEADERS:
+        if not (NATIVE_SRC / f).is_file():
+            raise NativeBuildError(f"C source {NATIVE_SRC / f} is missing (the native FMU builds from a source checkout)")
+        shutil.copy2(NATIVE_SRC / f, gen / f)
+    (gen / "variables.h").write_text(variables_header(guid()), encoding="utf-8")
+    (gen / "nonaka_table.h").write_text(nonaka_header(), encoding="utf-8")
+    return gen
+
+
+def compile_shared(cc: list, src: Path, files, out: Path, target: Optional[str] = None, fmi=True) -> Path:
+    """Compile `files` of `src` into the shared library `out` (target: a zig target triple)."""
+    cmd = list(cc)
+    if target:
+        cmd += ["-target", target]
+    cmd += list(CFLAGS) + ["-shared", "-I", str(src)]
+    if fmi:
+        cmd += ["-I", str(fmi_headers())]
+    if target and "windows" in target:
+        cmd = [c for c in cmd if c != "-fPIC"]
+    cmd += [str(src / f) for f in files] + ["-o", str(out)]
+    if not (target and ("windows" in target or "macos" in target)):
+        cmd += ["-lm"]
+    _run(cmd, f"compiling {out.name}" + (f" for {target}" if target else ""))
+    return out
+
+
+def _lipo(slices: list, out: Path) -> None:
+    """A universal (fat) Mach-O from thin dylibs: the fat header, then each slice 2^14-aligned."""
+    datas = [p.read_bytes() for p in slices]
+    align = 14
+    header = struct.pack(">II", 0xCAFEBABE, len(datas))
+    offset = (len(header) + 20 * len(datas) + (1 << align) - 1) & ~((1 << align) - 1)
+    archs, body, pos = b"", b"", offset
+    for d in datas:
+        cputype, cpusubtype = struct.unpack("<ii", d[4:12])
+        archs += struct.pack(">iiIII", cputype, cpusubtype & 0x00FFFFFF, pos, len(d), align)
+        pad = ((pos + len(d) + (1 << align) - 1) & ~((1 << align) - 1)) - (pos + len(d))
+        body += d + b"\0" * pad
+        pos += len(d) + pad
+    first = header + archs
+    out.write_bytes(first + b"\0" * (offset - len(first)) + body)
+
+
+def glibc_floor(so: Path) -> str:
+    """The newest GLIBC_x.y symbol version a Linux binary needs (from its dynamic symbol table)."""
+    data = so.read_bytes()
+    vers = {tuple(int(p) for p in m.group(1).split(b".")) for m in re.finditer(rb"GLIBC_(\d+(?:\.\d+)+)", data)}
+    return "glibc " + ".".join(map(str, max(vers))) if vers else "no versioned glibc symbols"
+
+
+def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
+    """Compile binaries/<platform>/ for each platform a compiler is there for.
+
+    Returns {platform: what the binary needs}. linux64 uses the system cc (else zig); win64 and
+    darwin64 need the ziglang wheel. Asked-for platforms without a compiler raise NativeBuildError.
+    """
+    cc, zig = system_cc(), zig_cc()
+    wanted = list(platforms) if platforms else list(PLATFORMS)
+    done, missing = {}, []
+    for plat in wanted:
+        targets, name = PLATFORMS[plat]
+        d = out / "binaries" / plat
+        d.mkdir(parents=True, exist_ok=True)
+        if plat == "linux64" and cc:
+            lib = compile_shared([cc], src, C_SOURCES, d / name)
+            done[plat] = f"x86_64 Linux, {glibc_floor(lib)} (libc, libm), built with {Path(cc).name}"
+        elif zig is None:
+            missing.append(plat)
+            shutil.rmtree(d)
+            continue
+        elif plat == "darwin64":
+            with tempfile.TemporaryDirectory() as tmp:
+                thin = [compile_shared(zig, src, C_SOURCES, Path(tmp) / f"{i}.dylib", t) for i, t in enumerate(targets)]
+                _lipo(thin, d / name)
+            done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
+        else:
+            lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
+            done[plat] = ({"win64": "64-bit Windows, msvcrt/UCRT (always present), built with zig cc (mingw-w64)",
+                           "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
+        log(f"  binaries/{plat}/{name}: {done[plat]}")
+    if missing:
+        which = ("no system C compiler (cc) and " if "linux64" in missing else "") + \
+                "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"
+        msg = f"cannot build binaries for {', '.join(missing)}: {which}"
+        if platforms or not done:
+            raise NativeBuildError(msg)
+        log(f"  skipped {', '.join(missing)}: {which}")
+    return done
+
+
+def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=print) -> Path:
+    """Build the native FMU at `dest` with every platform a compiler is there for; return its path.
+
+    platforms: e.g. ["linux64"]; by default all of linux64, win64, darwin64 that can be built
+    (at least one must). Raises NativeBuildError saying what is missing.
+    """
+    dest = Path(dest).resolve()
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="shipfmu_native_") as tmp:
+        tmp = Path(tmp)
+        src = _sources_dir(tmp / "sources")
+        stage = tmp / "fmu"
+        binaries = build_binaries(src, stage, platforms, log)
+        xml = render_xml()
+        with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("modelDescription.xml", xml)
+            for plat, (_, name) in PLATFORMS.items():
+                if plat in binaries:
+                    z.write(stage / "binaries" / plat / name, f"binaries/{plat}/{name}")
+            for f in C_SOURCES + C_HEADERS + ("variables.h", "nonaka_table.h"):
+                z.write(src / f, f"sources/{f}")
+            z.writestr("documentation/index.html", documentation_html(binaries))
+    return dest
+
+
+def build_core_library(dest: str | Path) -> Path:
+    """The C core without the FMI layer, plus testhook.c, as a shared library for ctypes tests
+    (system cc, else zig for this machine)."""
+    cc = system_cc()
+    cmd = [cc] if cc else zig_cc()
+    if cmd is None:
+        raise NativeBuildError("no C compiler: neither a system cc nor the ziglang wheel (pip install ziglang)")
+    dest = Path(dest)
+    with tempfile.TemporaryDirectory(prefix="shipfmu_core_") as tmp:
+        src = _sources_dir(Path(tmp) / "sources", CORE_SOURCES)
+        return compile_shared(cmd, src, CORE_SOURCES, dest, fmi=False)
+
+
+def have_compiler() -> Optional[str]:
+    """None when a linux64 (this machine) build is possible, else the reason."""
+    if system_cc() or zig_cc():
+        return None
+    return "no C compiler: neither a system cc nor the ziglang wheel (pip install ziglang)"

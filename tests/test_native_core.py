@@ -1,0 +1,187 @@
+"""The C core (fmu_src/native) against the Python core, through ctypes: the same doubles.
+
+The requirement is agreement to 1e-12 relative; what the tests find is bit-identity (they
+assert both: the tolerance, and that every component is the same double).
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from shipfmu import native
+from shipfmu.dynamics import derivatives, steady_straight_speed
+from shipfmu.integrator import RK4, rk_step, substeps
+from shipfmu.simulator import Setup
+
+REASON = native.have_compiler()
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"native core not buildable: {REASON}")
+
+D = ctypes.c_double
+P = ctypes.POINTER(D)
+
+
+@pytest.fixture(scope="module")
+def core(tmp_path_factory):
+    lib = ctypes.CDLL(str(native.build_core_library(tmp_path_factory.mktemp("core") / "libshipcore.so")))
+    lib.ship_test_derivatives.argtypes = [P, P, D, D, D, P, P, P]
+    lib.ship_test_linear.argtypes = [P, D, P]
+    lib.ship_test_steady_speed.argtypes = [P, D]
+    lib.ship_test_steady_speed.restype = D
+    lib.ship_test_mass_inverse.argtypes = [P, P]
+    lib.ship_test_limits.argtypes = [P]
+    lib.ship_test_hypot.argtypes = [D, D]
+    lib.ship_test_hypot.restype = D
+    lib.ship_test_floordiv.argtypes = [D, D]
+    lib.ship_test_floordiv.restype = D
+    lib.ship_test_repr.argtypes = [D, ctypes.c_char_p, ctypes.c_size_t]
+    lib.ship_test_substeps.argtypes = [D, D, ctypes.POINTER(ctypes.c_long), P]
+    lib.ship_test_rk_step.argtypes = [P, P, D, D, D, P, D, P]
+    return lib
+
+
+def arr(values):
+    return (D * len(values))(*values)
+
+
+def params(setup: Setup):
+    return arr([setup.roll_model, float(setup.free_surface), setup.Fn_ref, setup.Y_vphi, setup.Y_rphi,
+                setup.N_vphi, setup.N_rphi, setup.rudder_max, setup.rudder_rate_max, setup.U_min])
+
+
+def bits(x: float) -> int:
+    return struct.unpack("<q", struct.pack("<d", x))[0]
+
+
+def assert_same(c_vals, py_vals, what):
+    c_vals, py_vals = list(c_vals), list(py_vals)
+    for i, (a, b) in enumerate(zip(c_vals, py_vals)):
+        assert abs(a - b) <= 1e-12 * max(abs(a), abs(b)) or (math.isnan(a) and math.isnan(b)), (what, i, a, b)
+    assert [bits(a) for a in c_vals] == [bits(b) for b in py_vals], f"{what}: not bit-identical"
+
+
+def random_case(rng, k):
+    """A random state, inputs and loads; every 10th case starts at rest or with the shaft stopped."""
+    x = [rng.uniform(-2, 15), rng.uniform(-3, 3), rng.uniform(-0.05, 0.05), rng.uniform(-1e4, 1e4),
+         rng.uniform(-1e4, 1e4), rng.uniform(-10, 10), rng.uniform(-0.1, 0.1), rng.uniform(-0.6, 0.6),
+         rng.uniform(-0.8, 0.8), rng.uniform(-170, 170)]
+    if k % 10 == 1:
+        x[0] = x[1] = 0.0
+    if k % 10 == 2:
+        x[9] = 0.0
+    delta_c, n_c, GM = rng.uniform(-1.2, 1.2), rng.uniform(-200, 200), rng.uniform(0.05, 5.0)
+    loads = [rng.uniform(-3e5, 3e5), rng.uniform(-3e5, 3e5), rng.uniform(-1e8, 1e8), rng.uniform(-1e8, 1e8)]
+    return x, delta_c, n_c, GM, loads
+
+
+SETUPS = [Setup(roll_model=rm, free_surface=fs) for rm in (1, 2, 3) for fs in (False, True)] + [
+    Setup(roll_model=1, free_surface=True, Fn_ref=0.3, Y_vphi=0.004, N_rphi=-0.003, rudder_max=0.3,
+          rudder_rate_max=0.2, U_min=1.5),
+    Setup(roll_model=2, free_surface=True, Fn_ref=0.05, U_min=0.01),
+]
+
+
+@pytest.mark.parametrize("setup", SETUPS, ids=lambda s: f"rm{s.roll_model}-fs{int(s.free_surface)}-Fn{s.Fn_ref}")
+def test_rhs_agrees_to_the_last_bit(core, setup):
+    model, p = setup.model(), params(setup)
+    rng = np.random.default_rng(1000 * setup.roll_model + int(setup.free_surface) + int(setup.Fn_ref * 100))
+    out = (D * 10)()
+    n = 0
+    for k in range(1500):
+        x, dc, nc, GM, loads = random_case(rng, k)
+        # lin=None: the rhs finds Y_v ... at the state's Fn (the free-surface table when on)
+        assert core.ship_test_derivatives(p, arr(x), dc, nc, GM, arr(loads), None, out) == 0
+        assert_same(out, derivatives(model, x, dc, nc, GM, loads), f"derivatives case {k}")
+        # lin given, as the simulator passes it
+        lin = [v * rng.uniform(0.8, 1.2) for v in model.base_linear]
+        core.ship_test_derivatives(p, arr(x), dc, nc, GM, arr(loads), arr(lin), out)
+        assert_same(out, derivatives(model, x, dc, nc, GM, loads, lin=lin), f"derivatives(lin) case {k}")
+        n += 20
+    assert n == 30000
+
+
+@pytest.mark.parametrize("setup", SETUPS[:2] + SETUPS[-2:], ids=lambda s: f"fs{int(s.free_surface)}-Fn{s.Fn_ref}")
+def test_free_surface_factors_agree_over_the_whole_table(core, setup):
+    """model.linear(Fn) from below fn_min (the ramp) through the table to beyond fn_max (held)."""
+    model, p = setup.model(), params(setup)
+    out = (D * 4)()
+    for Fn in list(np.linspace(0.0, 0.7, 7001)) + [0.05, 0.6, 0.05 + 1e-17, 0.6 - 1e-16, 1e-300, 5.0]:
+        core.ship_test_linear(p, float(Fn), out)
+        assert_same(out, model.linear(float(Fn)), f"linear({Fn!r})")
+
+
+@pytest.mark.parametrize("setup", SETUPS, ids=lambda s: f"rm{s.roll_model}-fs{int(s.free_surface)}-Fn{s.Fn_ref}")
+def test_rk4_step_agrees(core, setup):
+    model, p = setup.model(), params(setup)
+    rng = np.random.default_rng(7 + setup.roll_model)
+    out = (D * 10)()
+    for k in range(200):
+        x, dc, nc, GM, loads = random_case(rng, k)
+        h = rng.uniform(1e-4, 0.5)
+        core.ship_test_rk_step(p, arr(x), dc, nc, GM, arr(loads), h, out)
+        py = rk_step(lambda y: derivatives(model, y, dc, nc, GM, loads, lin=model.base_linear), x, h, RK4)
+        assert_same(out, py, f"rk_step case {k}")
+
+
+@pytest.mark.parametrize("setup", SETUPS, ids=lambda s: f"rm{s.roll_model}-fs{int(s.free_surface)}-Fn{s.Fn_ref}")
+def test_steady_start_speed_agrees(core, setup):
+    model, p = setup.model(), params(setup)
+    for rpm in (-60.0, 0.0, 1.0, 20.0, 70.0, 100.0, 160.0, 200.0):
+        assert_same([core.ship_test_steady_speed(p, rpm)], [steady_straight_speed(model, rpm)], f"rpm {rpm}")
+
+
+def test_data_tables_agree(core):
+    from shipfmu.data import DEFAULT_LIMITS
+    for setup in (Setup(roll_model=1), Setup(roll_model=3)):
+        Mi = (D * 9)()
+        core.ship_test_mass_inverse(params(setup), Mi)
+        M = setup.model().M_inv
+        k = len(M)
+        assert_same([Mi[3 * i + j] for i in range(k) for j in range(k)], [v for row in M for v in row], "M_inv")
+    lim = (D * 8)()
+    core.ship_test_limits(lim)
+    assert_same(lim, [DEFAULT_LIMITS.rudder_max, DEFAULT_LIMITS.rudder_rate_max, DEFAULT_LIMITS.n_max_rpm,
+                      DEFAULT_LIMITS.n_Tm, DEFAULT_LIMITS.Tm_low, DEFAULT_LIMITS.Tm_k, DEFAULT_LIMITS.U_min,
+                      DEFAULT_LIMITS.phi_valid], "Limits")
+
+
+def test_data_h_has_the_python_coefficients():
+    """data.h lists every Coefficients and MainParticulars field with the Python value."""
+    import dataclasses
+    import re
+    from shipfmu.data import SR108, SR108_COEFFICIENTS
+    text = (native.NATIVE_SRC / "data.h").read_text()
+    for obj in (SR108, SR108_COEFFICIENTS):
+        for f in dataclasses.fields(obj):
+            m = re.search(rf"\.{f.name} = ([-0-9.eE]+)", text)
+            assert m, f"{f.name} missing in data.h"
+            assert float(m.group(1)) == getattr(obj, f.name), f.name
+
+
+def test_pycompat_hypot_floordiv_repr_substeps(core):
+    rng = np.random.default_rng(3)
+    pairs = [(float(a), float(b)) for a, b in rng.normal(0, 5, (20000, 2))]
+    pairs += [(0.0, 0.0), (3.0, 4.0), (1e-310, 2e-310), (1e300, 1e300), (math.inf, math.nan), (math.nan, 1.0),
+              (-7.3, 0.0), (7.329588345, -1e-9)]
+    for a, b in pairs:
+        got, want = core.ship_test_hypot(a, b), math.hypot(a, b)
+        assert bits(got) == bits(want) or (math.isnan(got) and math.isnan(want)), (a, b, got, want)
+    for a, b in [(-0.1, 0.05), (-0.3, 0.1), (-600.0, 0.05), (-1e-9, 0.05), (-0.07, 0.05), (-5.0, 0.0001)]:
+        assert core.ship_test_floordiv(a, b) == a // b, (a, b)
+    buf = ctypes.create_string_buffer(64)
+    for x in [0.0, -0.0, 0.1, 1.0, 100.0, 1e16, 1e15, 123456789012345.6, 1e-5, 0.0001, 2.5e-7, math.pi,
+              -math.inf, math.nan, 5e-324, 1.7976931348623157e308, 0.6108652381980153, 70.0, -60.5]:
+        core.ship_test_repr(x, buf, 64)
+        assert buf.value.decode() == repr(x)
+    for x in rng.normal(0, 1, 2000) * 10.0 ** rng.integers(-20, 20, 2000):
+        core.ship_test_repr(float(x), buf, 64)
+        assert buf.value.decode() == repr(float(x))
+    n, h = ctypes.c_long(), D()
+    for H, hm in [(0.1, 0.05), (0.07, 0.05), (0.01, 0.05), (600.0, 0.05), (0.15, 0.05), (0.3, 0.1), (5.0, 0.05),
+                  (1.0, 0.001), (12.3456, 0.0137)]:
+        assert core.ship_test_substeps(H, hm, ctypes.byref(n), ctypes.byref(h)) == 0
+        assert (n.value, h.value) == substeps(H, hm)
+    assert core.ship_test_substeps(100.0, 1e-4, ctypes.byref(n), ctypes.byref(h)) == -1  # 10^6 > the cap
