@@ -121,6 +121,8 @@ void simulator_rhs(void *sim, const double x[N_STATES], double dx[N_STATES]);
 /* Integrate over H with the inputs held. Returns SIM_*; on failure the state is kept and msg says why.
    new_warnings gets the WARN_* bits raised by this step (texts: simulator_warning). */
 int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size);
+/* the validity warnings newly raised by the current state (WARN_* bits; each once per run) */
+int simulator_check_validity(Simulator *sim);
 void simulator_warning(const Simulator *sim, int which, char *buf, size_t size);
 enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_angle, OUT_shaft_rpm,
        OUT_U, OUT_beta, OUT_Fn, N_OUTPUTS };

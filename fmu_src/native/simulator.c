@@ -66,7 +66,7 @@ void simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]) {
     derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, sim->loads, sim->lin, dx);
 }
 
-static int check_validity(Simulator *sim) {
+int simulator_check_validity(Simulator *sim) {
     const double *s = sim->state;
     double u = s[0], v = s[1], phi = s[7], n = s[9];
     const Limits *lim = &sim->model.lim;
@@ -137,7 +137,7 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         return SIM_CAPSIZE;
     }
     memcpy(sim->state, x, sizeof x);
-    *new_warnings = check_validity(sim);
+    *new_warnings = simulator_check_validity(sim);
     return SIM_OK;
 }
 
