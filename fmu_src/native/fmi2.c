@@ -414,8 +414,9 @@ static int check_vr(Instance *inst, const char *fn, fmi2ValueReference vr, int w
     const VarInfo *vi = &VARIABLES[vr];
     int t = vi->type == VT_ENUMERATION ? VT_INTEGER : vi->type;
     if (t != want) {
-        logf_(inst, fmi2Error, "%s: variable %s (value reference %u) is %s %s, not %s", fn, vi->name, vr,
-              vi->type == VT_INTEGER ? "an" : "a", type_name(vi->type), type_name(want));
+        logf_(inst, fmi2Error, "%s: variable %s (value reference %u) is %s %s, not %s %s", fn, vi->name, vr,
+              vi->type == VT_INTEGER || vi->type == VT_ENUMERATION ? "an" : "a", type_name(vi->type),
+              want == VT_INTEGER ? "an" : "a", type_name(want));
         return -1;
     }
     if (!set) return 0;
@@ -758,7 +759,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     MachineState ms;
     if (deserialize(inst, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState, size, &tmp, &ms) != 0)
         return fmi2Error;
-    unsigned char *blob = (unsigned char *)alloc(inst, BLOB_SIZE);
+    unsigned char *blob = (unsigned char *)*FMUstate; /* re-use a state of ours when given one */
+    if (blob == NULL || memcmp(blob, BLOB_MAGIC, 8) != 0) blob = (unsigned char *)alloc(inst, BLOB_SIZE);
     if (!blob) { logf_(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory"); return fmi2Error; }
     memcpy(blob, serializedState, BLOB_SIZE);
     *FMUstate = blob;

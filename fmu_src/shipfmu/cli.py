@@ -24,7 +24,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="shipfmu", description="SR-108 4-DOF manoeuvring FMU")
     sub = ap.add_subparsers(dest="cmd", required=True)
     b = sub.add_parser("build", help="build the FMU (default dist/ship.fmu)")
-    b.add_argument("-o", "--output", default="dist/ship.fmu")
+    b.add_argument("-o", "--output", default=None, help="default dist/ship.fmu, with --native dist/ship-native.fmu")
+    b.add_argument("--native", action="store_true",
+                   help="build the native C FMU (CS + ME, no Python at run time): needs a system cc or ziglang")
+    b.add_argument("--platform", action="append", choices=["linux64", "win64", "darwin64"],
+                   help="with --native: only these platforms (repeatable; default every one a compiler is there for)")
     m = sub.add_parser("modeldescription", help="write modeldescription/modelDescription.xml from the variables")
     m.add_argument("-o", "--output", default="modeldescription/modelDescription.xml")
     t = sub.add_parser("nonaka-table", help="recompute the free-surface ratio table shipped in the FMU (needs scipy)")
@@ -42,9 +46,16 @@ def main(argv=None) -> int:
     if hasattr(args, "func"):
         return int(args.func(args) or 0)
 
-    if args.cmd == "build":
+    if args.cmd == "build" and args.native:
+        from .native import NativeBuildError, build_native
+        try:
+            print(build_native(args.output or "dist/ship-native.fmu", platforms=args.platform))
+        except NativeBuildError as e:
+            print(f"shipfmu build --native: {e}", file=sys.stderr)
+            return 1
+    elif args.cmd == "build":
         from .build import build
-        print(build(args.output))
+        print(build(args.output or "dist/ship.fmu"))
     elif args.cmd == "modeldescription":
         from .modeldescription import render
         out = Path(args.output)

@@ -351,7 +351,8 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
             done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
         else:
             lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
-            done[plat] = ({"win64": "64-bit Windows, msvcrt/UCRT (always present), built with zig cc (mingw-w64)",
+            done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its update), kernel32 only "
+                                      "besides; built with zig cc (mingw-w64)",
                            "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
         log(f"  binaries/{plat}/{name}: {done[plat]}")
     if missing:
