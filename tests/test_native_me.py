@@ -1,0 +1,105 @@
+"""Model Exchange of the native FMU: CVode through fmpy reproduces the reference turning circle, no events."""
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from conftest import load_reference
+from native_helpers import Host, build_once, needs_compiler
+from shipfmu.dynamics import derivatives
+from shipfmu.simulator import Setup
+from shipfmu.variables import OUTPUTS, VARIABLES, value_reference as vr
+
+pytestmark = needs_compiler
+
+
+@pytest.fixture(scope="module")
+def native_fmu(tmp_path_factory):
+    return build_once(tmp_path_factory)
+
+
+def test_cvode_turning_circle_matches_reference_without_events(native_fmu):
+    """35 deg, son_nomoto, GM 0.3: within 0.5 m and 0.01 deg of the reference over 1200 s. The saturations
+    and the rudder rate limiter are inside the right-hand side, so there is no event to chatter on: one
+    fmi2NewDiscreteStates (initialisation), no fmi2EnterEventMode, and CVode needs few evaluations."""
+    from fmpy import simulate_fmu
+    calls: dict = {}
+
+    def count(msg):
+        name = msg.split("(")[0]
+        calls[name] = calls.get(name, 0) + 1
+    ref = load_reference("turn_d35_gm0.3")
+    res = simulate_fmu(str(native_fmu), fmi_type="ModelExchange", solver="CVode",
+                       start_values={"roll_model": 2, "GM": 0.3, "rudder": math.radians(35.0),
+                                     "rudder_max": math.radians(35.0)},
+                       stop_time=1200.0, output_interval=0.1, output=list(OUTPUTS), fmi_call_logger=count)
+    assert np.allclose(res["time"], ref["time"], atol=1e-9)
+    for k in ("x", "y"):
+        assert np.max(np.abs(res[k] - ref[k])) < 0.5, k
+    for k in ("psi", "phi"):
+        assert np.degrees(np.max(np.abs(res[k] - ref[k]))) < 0.01, k
+    assert calls.get("fmi2NewDiscreteStates") == 1 and "fmi2EnterEventMode" not in calls
+    assert calls["fmi2GetDerivatives"] < 12000  # fewer than one per output point
+
+
+@pytest.mark.parametrize("setup", [Setup(), Setup(roll_model=2), Setup(roll_model=3),
+                                   Setup(free_surface=True, Fn_ref=0.25)], ids=["sk", "sn", "frozen", "fs"])
+def test_me_derivatives_are_the_python_right_hand_side(native_fmu, setup):
+    params = {k: getattr(setup, k) for k in ("roll_model", "free_surface", "Fn_ref")}
+    h = Host(native_fmu, params, me=True)
+    try:
+        h.s.enterContinuousTimeMode()
+        rng = np.random.default_rng(5)
+        model = setup.model()
+        for _ in range(50):
+            x = [rng.uniform(1, 12), rng.uniform(-2, 2), rng.uniform(-0.03, 0.03), 100.0, -50.0,
+                 rng.uniform(-3, 3), rng.uniform(-0.05, 0.05), rng.uniform(-0.3, 0.3), rng.uniform(-0.6, 0.6),
+                 rng.uniform(0, 160)]
+            ins = {"rudder": rng.uniform(-0.7, 0.7), "rpm": rng.uniform(0, 160), "GM": rng.uniform(0.1, 3),
+                   "X_ext": rng.uniform(-1e5, 1e5), "Y_ext": 0.0, "K_ext": rng.uniform(-1e6, 1e6), "N_ext": 0.0}
+            for k, v in ins.items():
+                h.set(k, v)
+            h.s.setContinuousStates((ctypes.c_double * 10)(*x), 10)
+            buf = (ctypes.c_double * 10)()
+            h.s.getDerivatives(buf, 10)
+            dx = list(buf)
+            want = derivatives(model, x, ins["rudder"], ins["rpm"], ins["GM"],
+                               [ins[k] for k in ("X_ext", "Y_ext", "K_ext", "N_ext")])
+            assert dx == want
+            assert h.s.getReal(list(range(len(VARIABLES), len(VARIABLES) + 10))) == want  # der(...) variables
+            assert h.out()["u"] == x[0] and h.out()["rudder_angle"] == x[8]
+    finally:
+        h.close()
+
+
+def test_me_state_machine(native_fmu):
+    h = Host(native_fmu, me=True)
+    try:
+        with pytest.raises(FMICallException, match="error"):
+            h.s.setContinuousStates((ctypes.c_double * 10)(), 10)  # event mode: not yet
+        assert "fmi2SetContinuousStates called in state event mode" in h.errors()[-1]
+        h.s.enterContinuousTimeMode()
+        with pytest.raises(FMICallException, match="error"):
+            h.s.getDerivatives((ctypes.c_double * 10)(), 9)
+        assert "nx = 9" in h.errors()[-1]
+        lib = h.s.dll
+        lib.fmi2DoStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+        assert lib.fmi2DoStep(h.s.component, 0.0, 1.0, 1) == 3
+        assert "fmi2DoStep called in state continuous-time mode" in h.errors()[-1]
+        h.set("rudder", math.nan)
+        with pytest.raises(FMICallException, match="error"):
+            h.s.getDerivatives((ctypes.c_double * 10)(), 10)
+        assert "input rudder = nan is not finite" in h.errors()[-1]
+    finally:
+        h.close()
+    cs = Host(native_fmu)
+    try:
+        cs.s.dll.fmi2EnterContinuousTimeMode.argtypes = [ctypes.c_void_p]
+        assert cs.s.dll.fmi2EnterContinuousTimeMode(cs.s.component) == 3
+        assert "is a Model Exchange function; this instance is Co-Simulation" in cs.errors()[-1]
+    finally:
+        cs.close()
