@@ -2,10 +2,12 @@
  *
  *   host UNZIPPED_FMU_DIR GUID STOP_TIME STEP RUDDER_VR RUDDER_RAD OUT_VR... > out.csv
  *
- * Loads binaries/linux64/Ship.so with dlopen, instantiates twice in a row (instantiate, run, free,
- * instantiate again: the second run must equal the first), steps at a fixed communication step and
+ * Loads binaries/linux64/<modelIdentifier>.so (read from modelDescription.xml) with dlopen,
+ * instantiates twice in a row (instantiate, run, free, instantiate again: the second run must
+ * equal the first), steps at a fixed communication step and
  * prints time and the requested outputs as CSV every 10 s. The FMI 2.0 types are declared here
- * from the standard's definitions; a pythonfmu FMU needs libpython in the process (see README).
+ * from the standard's definitions; a pythonfmu FMU needs libpython in the process (see README),
+ * the native FMU (dist/ship-native.fmu) needs nothing.
  */
 #include <dlfcn.h>
 #include <stdarg.h>
@@ -102,8 +104,19 @@ int main(int argc, char **argv) {
     size_t nout = (size_t)(argc - 7);
     fmi2ValueReference *ovr = malloc(nout * sizeof *ovr);
     for (size_t i = 0; i < nout; i++) ovr[i] = (fmi2ValueReference)atoi(argv[7 + i]);
-    char so[4096];
-    snprintf(so, sizeof so, "%s/binaries/linux64/Ship.so", dir);
+    /* the binary is binaries/linux64/<modelIdentifier>.so: Ship for dist/ship.fmu, ShipNative for the native FMU */
+    char md[4096], id[256] = "Ship", so[4096];
+    snprintf(md, sizeof md, "%s/modelDescription.xml", dir);
+    FILE *f = fopen(md, "rb");
+    if (f) {
+        static char xml[1 << 16];
+        size_t n = fread(xml, 1, sizeof xml - 1, f);
+        xml[n] = '\0';
+        fclose(f);
+        const char *p = strstr(xml, "modelIdentifier=\"");
+        if (p && sscanf(p + 17, "%255[^\"]", id) != 1) strcpy(id, "Ship");
+    }
+    snprintf(so, sizeof so, "%s/binaries/linux64/%s.so", dir, id);
     void *lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
     if (!lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 1; }
     /* first instance: run and print; second instance after freeing the first: run, print again */

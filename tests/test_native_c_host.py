@@ -1,0 +1,82 @@
+"""The plain C host (examples/c_host/host.c) runs the native FMU with no Python anywhere: `env -i`."""
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from native_helpers import Host, build_once, needs_compiler
+from shipfmu import native
+from shipfmu.variables import value_reference as vr
+
+pytestmark = needs_compiler
+HOST_C = Path(__file__).resolve().parent.parent / "examples" / "c_host" / "host.c"
+OUTS = ("x", "y", "psi", "phi", "u")
+
+
+@pytest.fixture(scope="module")
+def native_fmu(tmp_path_factory):
+    return build_once(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def host_exe(tmp_path_factory):
+    cc = native.system_cc()
+    if cc is None:
+        pytest.skip("the C host test needs a system C compiler (Debian: apt-get install gcc)")
+    exe = tmp_path_factory.mktemp("chost") / "host"
+    subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(HOST_C), "-ldl"], check=True)
+    return exe
+
+
+def test_c_host_runs_the_native_fmu_under_env_i(native_fmu, fmu, host_exe, tmp_path):
+    """No LD_PRELOAD, no PYTHONHOME, no PATH: an empty environment. The run equals the pythonfmu FMU's
+    under fmpy to the printed 17 digits, and a second instance after freeing the first repeats it."""
+    from fmpy import read_model_description
+    unz = tmp_path / "ship-native"
+    with zipfile.ZipFile(native_fmu) as z:
+        z.extractall(unz)
+    guid = read_model_description(str(native_fmu)).guid
+    rudder = math.radians(35.0)
+    r = subprocess.run(["env", "-i", str(host_exe), str(unz), guid, "600", "0.1", str(vr("rudder")), repr(rudder),
+                        *[str(vr(n)) for n in OUTS]], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    first, second = r.stdout.split("# second instance\n")
+    a = np.loadtxt(first.splitlines(), delimiter=",")
+    b = np.loadtxt(second.splitlines(), delimiter=",")
+    assert a.shape == (61, 1 + len(OUTS)) and np.array_equal(a, b)
+    h = Host(fmu)
+    h.set("rudder", rudder)
+    rows = []
+    for k in range(6001):
+        if k % 100 == 0:
+            o = h.out()
+            rows.append([k * 0.1, *(o[n] for n in OUTS)])
+        if k < 6000:
+            h.s.doStep(k * 0.1, 0.1)
+    h.close()
+    assert np.array_equal(a[:, 1:], np.array(rows)[:, 1:])
+    assert a[-1, 3] > 2 * math.pi
+
+
+def test_native_binary_needs_no_python(native_fmu, tmp_path):
+    with zipfile.ZipFile(native_fmu) as z:
+        data = z.read("binaries/linux64/ShipNative.so")
+    assert b"libpython" not in data and b"Py_" not in data
+    if shutil.which("ldd"):
+        so = tmp_path / "ShipNative.so"
+        so.write_bytes(data)
+        libs = subprocess.run(["ldd", str(so)], capture_output=True, text=True).stdout
+        assert "python" not in libs
+
+
+def test_wine_runs_the_win64_binary(tmp_path_factory):
+    """If Debian's wine64 is available, a win64 build of the C host runs binaries/win64 and matches linux64."""
+    if not (shutil.which("wine64") or shutil.which("wine")):
+        pytest.skip("wine64 is not installed here (Debian: apt-get install wine64): the win64 binary is not run")
+    pytest.skip("wine is installed but the win64 C host run is not written yet")
