@@ -221,10 +221,19 @@ def test_null_component_and_wrong_guid(native_fmu):
                      ("fmi2GetDerivatives", (None, 10)), ("fmi2SetFMUstate", (None,))]:
         assert getattr(lib, fn)(None, *args) == 3, fn
     lib.fmi2FreeInstance(None)  # no crash
-    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+    # own callbacks, kept alive: fmpy's default ones go through one process-wide logger proxy that an
+    # earlier fmpy.simulate_fmu(logger=...) leaves pointing at a freed callback (an fmpy bug)
+    msgs = []
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, st, cat, msg: msgs.append(msg.decode()))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     s = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=d, modelIdentifier="ShipNative")
     with pytest.raises(Exception):
-        s.instantiate()
+        s.instantiate(callbacks=cb)
+    assert "GUID {00000000-0000-0000-0000-000000000000} does not match" in msgs[0]
 
 
 def test_errors_reach_the_logger_without_logging_on_warnings_do_not(native_fmu):
