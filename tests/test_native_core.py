@@ -32,7 +32,7 @@ def core(tmp_path_factory):
     lib.ship_test_steady_speed.argtypes = [P, D]
     lib.ship_test_steady_speed.restype = D
     lib.ship_test_mass_inverse.argtypes = [P, P]
-    lib.ship_test_limits.argtypes = [P]
+    lib.ship_test_limits.argtypes, lib.ship_test_limits.restype = [P, ctypes.c_int], ctypes.c_int
     lib.ship_test_hypot.argtypes = [D, D]
     lib.ship_test_hypot.restype = D
     lib.ship_test_floordiv.argtypes = [D, D]
@@ -141,11 +141,11 @@ def test_data_tables_agree(core):
         M = setup.model().M_inv
         k = len(M)
         assert_same([Mi[3 * i + j] for i in range(k) for j in range(k)], [v for row in M for v in row], "M_inv")
-    lim = (D * 8)()
-    core.ship_test_limits(lim)
-    assert_same(lim, [DEFAULT_LIMITS.rudder_max, DEFAULT_LIMITS.rudder_rate_max, DEFAULT_LIMITS.n_max_rpm,
-                      DEFAULT_LIMITS.n_Tm, DEFAULT_LIMITS.Tm_low, DEFAULT_LIMITS.Tm_k, DEFAULT_LIMITS.U_min,
-                      DEFAULT_LIMITS.phi_valid], "Limits")
+    import dataclasses
+    names = [f.name for f in dataclasses.fields(DEFAULT_LIMITS)]
+    lim = (D * len(names))()
+    assert core.ship_test_limits(lim, len(names)) == len(names), "data.h Limits has other fields than data.Limits"
+    assert_same(lim, [getattr(DEFAULT_LIMITS, n) for n in names], "Limits")
 
 
 def test_data_h_has_the_python_coefficients():

@@ -70,50 +70,60 @@ def test_bad_step_size_and_time_mismatch_same_messages_as_pythonfmu(native_fmu, 
 
 
 @pytest.mark.parametrize("params, needle", [
-    ({"h_max": 0.0}, "parameter h_max = 0.0 s must be in [0.0001, 0.5] s"),
+    ({"h_max": 0.0}, "parameter h_max = 0.0 s must be in [0.0001, 0.5] s (RK4 accuracy"),
     ({"h_max": 0.6}, "parameter h_max = 0.6 s must be in [0.0001, 0.5] s"),
-    ({"rudder_max": 2.0}, "parameter rudder_max = 2.0 rad must be in (0, pi/2] rad"),
-    ({"rudder_rate_max": 0.0}, "parameter rudder_rate_max = 0.0 rad/s must be in (0, pi/2] rad/s"),
+    ({"rudder_max": 2.0}, "parameter rudder_max = 2.0 rad must be in (0, 1.570796327] rad"),
+    ({"rudder_rate_max": 0.0}, "parameter rudder_rate_max = 0.0 rad/s must be in (0, 1.570796327] rad/s"),
     ({"u0": -1.0}, "parameter u0 = -1.0 m/s must be in [0, 20] m/s"),
     ({"U_min": 0.0}, "parameter U_min = 0.0 m/s must be in [0.01, 3] m/s"),
-    ({"psi0": 7.0}, "parameter psi0 = 7.0 rad must be in [-2pi, 2pi] rad"),
-    ({"x0": 2e7}, "parameter x0 = 20000000.0 m must be in [-1e7, 1e7] m"),
-    ({"Y_vphi": 0.5}, "parameter Y_vphi = 0.5 must be in [-0.1, 0.1]"),
+    ({"psi0": 7.0}, "parameter psi0 = 7.0 rad must be in [-6.283185307, 6.283185307] rad"),
+    ({"x0": 2e7}, "parameter x0 = 20000000.0 m must be in [-10000000, 10000000] m"),
+    ({"Y_vphi": 0.5}, "parameter Y_vphi = 0.5 must be in [-0.03, 0.03]"),
     ({"Fn_ref": 0.7}, "parameter Fn_ref = 0.7 must be in [0.05, 0.6]"),
-    ({"roll_model": 7}, "parameter roll_model = 7 must be 1 (sohn_kim), 2 (son_nomoto) or 3 (frozen_roll)"),
-    ({"rudder0": 1.0}, "parameter rudder0 = 1.0 rad must be in [-rudder_max, rudder_max]"),
-    ({"h_max": math.nan}, "parameter h_max = nan is not finite"),
-    ({"GM": 0.0}, "input GM = 0.0 m must be > 0"),
+    ({"roll_model": 7}, "parameter roll_model = 7 must be one of 1 (sohn_kim), 2 (son_nomoto), 3 (frozen_roll)"),
+    ({"rudder0": 2.0}, "parameter rudder0 = 2.0 rad must be in [-1.570796327, 1.570796327] rad"),
+    ({"rudder0": 0.7}, "parameter rudder0 = 0.7 rad must be within +-rudder_max = 0.6108652381980153 rad"),
+    ({"h_max": math.nan, "u0": 99.0, "GM": -1.0}, "parameter h_max = nan is not finite; parameter u0 = 99.0 m/s"),
+    ({"GM": 0.0}, "input GM = 0.0 m must be in (0, 10] m with roll"),
     ({"rpm": math.nan}, "input rpm = nan is not finite"),
 ])
-def test_bad_parameters_are_refused_at_initialisation(native_fmu, params, needle):
-    """fmi2ExitInitializationMode returns fmi2Error (the native FMU can say so), every doStep is refused with
-    fmi2Discard naming the reason, and fmi2Reset gives a working instance again."""
-    h = Host(native_fmu, init=False)
-    try:
-        h.s.setupExperiment(startTime=0.0)
-        h.s.enterInitializationMode()
-        for k, v in params.items():
-            h.set(k, v)
-        with pytest.raises(FMICallException, match="error"):
-            h.s.exitInitializationMode()
-        assert any(needle in m for m in h.errors()), h.msgs
-        with pytest.raises(FMICallException, match="discard"):
-            h.s.doStep(0.0, 1.0)
-        assert any(m.startswith("cannot step: ") and needle in m for m in h.errors())
-        h.s.reset()
-        h.initialize()
-        h.step(1.0)
-        assert h.out()["x"] > 0
-    finally:
-        h.close()
+def test_bad_parameters_are_refused_at_initialisation_with_the_pythonfmu_messages(native_fmu, fmu, params, needle):
+    """fmi2ExitInitializationMode returns fmi2Error in the native FMU (fmi2OK, all pythonfmu can return, in the
+    other), both log the same line, every doStep is refused with fmi2Discard naming the reason in both, and
+    fmi2Reset gives a working instance again."""
+    lines = []
+    for f in (native_fmu, fmu):
+        h = Host(f, init=False)
+        try:
+            h.s.setupExperiment(startTime=0.0)
+            h.s.enterInitializationMode()
+            for k, v in params.items():
+                h.set(k, v)
+            if f == native_fmu:
+                with pytest.raises(FMICallException, match="error"):
+                    h.s.exitInitializationMode()
+            else:
+                h.s.exitInitializationMode()
+            with pytest.raises(FMICallException, match="discard"):
+                h.s.doStep(0.0, 1.0)
+            lines.append(h.errors())
+            h.s.reset()
+            h.initialize()
+            h.step(1.0)
+            assert h.out()["x"] > 0
+        finally:
+            h.close()
+    assert lines[0] == lines[1], lines
+    init, step = lines[0]
+    assert init.startswith("initialisation refused, every doStep will be refused: ") and needle in init, init
+    assert step.startswith("step refused: ") and needle in step
 
 
 @pytest.mark.parametrize("name, value, needle, roll_model", [
-    ("GM", 0.0, "input GM = 0.0 m must be > 0 (a lolling ship", 1),
+    ("GM", 0.0, "input GM = 0.0 m must be in (0, 10] m with roll (a lolling ship", 1),
     ("GM", 20.0, "input GM = 20.0 m must be in (0, 10] m", 2),
-    ("X_ext", 2e8, "input X_ext = 200000000.0 N must be in [-1e8, 1e8] N", 1),
-    ("N_ext", -2e11, "input N_ext = -200000000000.0 N.m must be in [-1e11, 1e11] N.m", 1),
+    ("X_ext", 2e7, "input X_ext = 20000000.0 N must be in [-10000000, 10000000] N", 1),
+    ("N_ext", -2e10, "input N_ext = -20000000000.0 N.m must be in [-2000000000, 2000000000] N.m", 1),
 ])
 def test_inputs_out_of_range_are_refused_at_the_step(native_fmu, name, value, needle, roll_model):
     h = Host(native_fmu, {"roll_model": roll_model})
@@ -143,19 +153,19 @@ def test_substep_cap_and_capsize_are_refused_with_the_state_kept(native_fmu):
     h = Host(native_fmu, {"h_max": 1e-4})
     try:
         with pytest.raises(FMICallException, match="discard"):
-            h.s.doStep(0.0, 100.0)  # 10^6 internal steps > 100000
+            h.s.doStep(0.0, 100.0)  # 10^6 internal steps > 50000
         m = h.errors()[-1]
-        assert "communicationStepSize = 100.0 s" in m and "h_max = 0.0001 s" in m and "100000" in m
+        assert "communicationStepSize = 100.0 s needs 1e+06 internal steps of h_max = 0.0001 s, more than the 50000" in m
         h.step(0.5)
     finally:
         h.close()
     h = Host(native_fmu, {"GM": 0.05})
     try:
-        h.set("K_ext", 1e11)
+        h.set("K_ext", 2e9)
         before = h.out()
         with pytest.raises(FMICallException, match="discard"):
             h.s.doStep(0.0, 20.0)
-        assert "beyond 90 deg" in h.errors()[-1] or "non-finite" in h.errors()[-1]
+        assert "the ship capsizes" in h.errors()[-1]
         assert h.out() == before
         assert h.s.getBooleanStatus(TERMINATED) is False
     finally:
@@ -272,7 +282,7 @@ def test_foreign_corrupted_and_crafted_states_are_refused(native_fmu, fmu):
         crafted[-8:] = struct.pack("<Q", fnv1a(bytes(crafted[:-8])))
         nan_state = bytearray(blob)
         from shipfmu.variables import VARIABLES
-        s0 = 8 + 4 + 4 + 40 + 4 + 8 * len(VARIABLES) + 8 + 4 + 4 + 1024  # the simulator's u (fmi2.c layout)
+        s0 = 8 + 4 + 4 + 40 + 4 + 8 * len(VARIABLES) + 8 + 8 + 4 + 4 + 1024  # the simulator's u (fmi2.c layout)
         nan_state[s0:s0 + 8] = struct.pack("<d", math.nan)
         nan_state[-8:] = struct.pack("<Q", fnv1a(bytes(nan_state[:-8])))
         flipped = bytearray(blob)
@@ -292,3 +302,34 @@ def test_foreign_corrupted_and_crafted_states_are_refused(native_fmu, fmu):
     finally:
         h.close()
         p.close()
+
+
+@pytest.mark.parametrize("what, params, inputs, steps", [
+    ("capsize", {"GM": 0.3}, {"K_ext": 2e9}, [(0.0, 5.0)] * 20),
+    ("overspeed", {}, {"X_ext": 1e7}, [(0.0, 50.0)] * 40),
+    ("substep cap", {"h_max": 1e-4}, {}, [(0.0, 6.0), (0.0, 0.5)]),
+    ("rpm saturated at the start", {"rpm": 400.0}, {}, [(0.0, 10.0)]),
+    ("astern", {}, {"rpm": -70.0}, [(0.0, 100.0)] * 10),
+])
+def test_refusals_and_warnings_are_the_same_in_both_fmus(native_fmu, fmu, what, params, inputs, steps):
+    """The guards of the twin simulators: the same steps refused, the same texts, the same state kept."""
+    seen = []
+    for f in (native_fmu, fmu):
+        h = Host(f, params)
+        try:
+            for k, v in inputs.items():
+                h.set(k, v)
+            log = []
+            for _, dt in steps:
+                try:
+                    h.s.doStep(h.t, dt)
+                    h.t += dt
+                    log.append(("ok", h.out()))
+                except FMICallException:
+                    log.append(("refused", h.out()))
+            seen.append((log, [(st, m) for st, m in h.msgs if st in (1, 3)]))
+        finally:
+            h.close()
+    assert seen[0] == seen[1], what
+    if what in ("capsize", "overspeed", "substep cap"):
+        assert any(r == "refused" for r, _ in seen[0][0]), what

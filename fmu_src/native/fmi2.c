@@ -34,9 +34,9 @@ typedef enum {
 #define S_POST_INIT (S_STEP_COMPLETE | S_EVENT | S_CONTINUOUS | S_TERMINATED)
 #define S_ANY (S_INSTANTIATED | S_INIT | S_POST_INIT)
 
-enum { CAT_WARNING = 1, CAT_DISCARD = 2, CAT_ERROR = 4, CAT_FATAL = 8, CAT_ALL = 31 };
-static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
-                                         "logStatusFatal", "logAll"};
+/* the categories of the modelDescription (modeldescription.LOG_CATEGORIES): warnings and refusals */
+enum { CAT_WARNING = 1, CAT_ERROR = 2, CAT_ALL = 3 };
+static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError"};
 #define MSG 2048
 
 typedef struct {
@@ -46,7 +46,7 @@ typedef struct {
     int logging_on, categories;
     MachineState state;
     double values[N_VARIABLES]; /* inputs and parameters (outputs are computed from the state) */
-    double time;
+    double time, stop_time;     /* stop_time: HUGE_VAL when fmi2SetupExperiment gave none */
     int failed;                 /* a parameter or start value was refused at initialisation */
     char failed_msg[1024];
     Simulator sim;
@@ -75,9 +75,9 @@ static void release(const Instance *inst, void *p) {
 
 /* the logger is printf-like: our text goes in as the format, so '%' is doubled */
 static void emit(const Instance *inst, fmi2Status status, const char *text) {
-    static const int cat_of[] = {CAT_ALL, CAT_WARNING, CAT_DISCARD, CAT_ERROR, CAT_FATAL};
-    static const char *const name_of[] = {"logAll", "logStatusWarning", "logStatusDiscard", "logStatusError",
-                                          "logStatusFatal"};
+    static const int cat_of[] = {CAT_WARNING, CAT_WARNING, CAT_ERROR, CAT_ERROR, CAT_ERROR};
+    static const char *const name_of[] = {"logStatusWarning", "logStatusWarning", "logStatusError",
+                                          "logStatusError", "logStatusError"};
     if (!inst->cb.logger || status > fmi2Fatal) return;
     if (status < fmi2Discard && !(inst->logging_on && (inst->categories & cat_of[status]))) return;
     char esc[2 * MSG];
@@ -163,76 +163,50 @@ static int in_range(const VarInfo *vi, double x) {
     return lo && hi;
 }
 
-/* "NAME = VALUE[ UNIT] must be in INTERVAL[ UNIT]" */
-static void range_msg(const char *kind, const VarInfo *vi, double x, char *out, size_t size) {
-    char r[40];
-    const char *sp = vi->unit[0] ? " " : "";
-    snprintf(out, size, "%s %s = %s%s%s must be in %s%s%s", kind, vi->name, py_repr(x, r, sizeof r), sp, vi->unit,
-             vi->interval, sp, vi->unit);
-}
-
-/* parameter_errors() of fmu_slave.py with the hardening ranges */
-static void parameter_errors(const double *v, char *errs, size_t size) {
-    char m[512], r[40], a[40];
-    for (int i = 0; i < N_VARIABLES; i++) {
+/* value_errors() of shipfmu/variables.py, the same texts: the range of every variable of the given
+   causality (parameters, then inputs: the order of the Python names), then the rules that tie one
+   variable to another: |rudder0| <= rudder_max, 0 < GM <= GM_MAX unless roll is frozen. */
+static void value_errors(const double *v, int params, int inputs, char *errs, size_t size) {
+    char m[768], r[40], a[40];
+    for (int k = 0; k < N_VARIABLES * 2; k++) {
+        int causality = k < N_VARIABLES ? VC_PARAMETER : VC_INPUT, i = k % N_VARIABLES;
         const VarInfo *vi = &VARIABLES[i];
-        if (vi->causality != VC_PARAMETER) continue;
+        const char *kind = causality == VC_PARAMETER ? "parameter" : "input";
+        if (vi->causality != causality || !(causality == VC_PARAMETER ? params : inputs)) continue;
         if (vi->type == VT_REAL && !isfinite(v[i])) {
-            snprintf(m, sizeof m, "parameter %s = %s is not finite", vi->name, py_repr(v[i], r, sizeof r));
+            snprintf(m, sizeof m, "%s %s = %s is not finite", kind, vi->name, py_repr(v[i], r, sizeof r));
             append(errs, size, m);
-        } else if (vi->has_range && !in_range(vi, v[i])) {
-            range_msg("parameter", vi, v[i], m, sizeof m);
+        } else if (vi->type == VT_ENUMERATION && !(v[i] >= 1.0 && v[i] <= 3.0)) {
+            snprintf(m, sizeof m, "%s %s = %d must be one of 1 (%s), 2 (%s), 3 (%s)", kind, vi->name, (int)v[i],
+                     ROLL_MODEL_NAMES[1], ROLL_MODEL_NAMES[2], ROLL_MODEL_NAMES[3]);
+            append(errs, size, m);
+        } else if (vi->type == VT_REAL && vi->has_range && !in_range(vi, v[i])) {
+            snprintf(m, sizeof m, "%s %s = %s%s%s%s", kind, vi->name, py_repr(v[i], r, sizeof r), vi->unit[0] ? " " : "",
+                     vi->unit, vi->interval);
             append(errs, size, m);
         }
     }
-    int rm = (int)v[VR_roll_model];
-    if (rm < 1 || rm > 3) {
-        snprintf(m, sizeof m, "parameter roll_model = %d must be 1 (%s), 2 (%s) or 3 (%s)", rm, ROLL_MODEL_NAMES[1],
-                 ROLL_MODEL_NAMES[2], ROLL_MODEL_NAMES[3]);
+    double d0 = v[VR_rudder0], dmax = v[VR_rudder_max];
+    if (params && isfinite(d0) && isfinite(dmax) && fabs(d0) > dmax) {
+        snprintf(m, sizeof m, "parameter rudder0 = %s rad must be within +-rudder_max = %s rad",
+                 py_repr(d0, r, sizeof r), py_repr(dmax, a, sizeof a));
         append(errs, size, m);
     }
-    double dmax = v[VR_rudder_max], d0 = v[VR_rudder0];
-    if (isfinite(d0) && isfinite(dmax) && !(d0 >= -dmax && d0 <= dmax)) {
-        snprintf(m, sizeof m, "parameter rudder0 = %s rad must be in [-rudder_max, rudder_max] = [-%s, %s] rad",
-                 py_repr(d0, r, sizeof r), py_repr(dmax, a, sizeof a), a);
+    if (inputs && (int)v[VR_roll_model] != FROZEN_ROLL && isfinite(v[VR_GM]) && !(v[VR_GM] > 0.0 && v[VR_GM] <= GM_MAX)) {
+        /* The restoring moment is linear, W*GM*phi: with GM <= 0 there is no righting arm at any heel */
+        snprintf(m, sizeof m, "input GM = %s m must be in (0, %g] m with roll (a lolling ship is outside the linear "
+                 "restoring model; use roll_model 3 frozen_roll to ignore roll)", py_repr(v[VR_GM], r, sizeof r), GM_MAX);
         append(errs, size, m);
     }
 }
 
-/* _input_errors() of fmu_slave.py with the hardening ranges */
-static void input_errors(const double *v, char *errs, size_t size) {
-    char m[512], r[40];
-    for (int i = 0; i < N_VARIABLES; i++) {
-        const VarInfo *vi = &VARIABLES[i];
-        if (vi->causality != VC_INPUT) continue;
-        if (!isfinite(v[i])) {
-            snprintf(m, sizeof m, "input %s = %s is not finite", vi->name, py_repr(v[i], r, sizeof r));
-            append(errs, size, m);
-        } else if (i == VR_GM) {
-            /* The restoring moment is linear, W*GM*phi: with GM <= 0 there is no righting arm at any heel,
-               so the model capsizes without bound instead of lolling. frozen_roll does not use GM. */
-            if ((int)v[VR_roll_model] == FROZEN_ROLL) continue;
-            if (!(v[i] > 0.0)) {
-                snprintf(m, sizeof m, "input GM = %s m must be > 0 (a lolling ship is outside the linear restoring "
-                         "model; use roll_model 3 frozen_roll to ignore roll)", py_repr(v[i], r, sizeof r));
-                append(errs, size, m);
-            } else if (!in_range(vi, v[i])) {
-                range_msg("input", vi, v[i], m, sizeof m);
-                append(errs, size, m);
-            }
-        } else if (vi->has_range && !in_range(vi, v[i])) {
-            range_msg("input", vi, v[i], m, sizeof m);
-            append(errs, size, m);
-        }
-    }
-}
+static void parameter_errors(const double *v, char *errs, size_t size) { value_errors(v, 1, 0, errs, size); }
+static void input_errors(const double *v, char *errs, size_t size) { value_errors(v, 0, 1, errs, size); }
 
-/* the simulator of the current values (initialisation; the steady start speed is found here).
-   rpm is saturated to [-160, 160] as at run time, so the initial shaft speed is the saturated value. */
+/* the simulator of the current values (initialisation; the steady start speed is found here) */
 static int make_simulator(const double *v, Simulator *sim) {
     Setup s = setup_of(v);
-    const Limits lim = SHIP_DEFAULT_LIMITS;
-    return simulator_init(sim, &s, sat(v[VR_rpm], lim.n_max_rpm), v[VR_rudder], v[VR_GM]);
+    return simulator_init(sim, &s, v[VR_rpm], v[VR_rudder], v[VR_GM]);
 }
 
 static void hold_inputs(Instance *inst) {
@@ -251,8 +225,7 @@ static void outputs(Instance *inst, double out[N_OUTPUTS]) {
     if (inst->state & (S_INSTANTIATED | S_INIT)) {
         char errs[MSG] = "";
         Simulator preview;
-        parameter_errors(inst->values, errs, sizeof errs);
-        input_errors(inst->values, errs, sizeof errs);
+        value_errors(inst->values, 1, 1, errs, sizeof errs);
         if (!errs[0] && make_simulator(inst->values, &preview) == 0) {
             simulator_outputs(&preview, out);
             return;
@@ -281,15 +254,15 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     NEED(nCategories == 0 || categories != NULL, "fmi2SetDebugLogging", "categories is NULL");
     for (size_t i = 0; i < nCategories; i++) {
         int k, found = 0;
-        for (k = 0; k < 5; k++) {
+        for (k = 0; k < 2; k++) {
             if (categories[i] && strcmp(categories[i], CATEGORIES[k]) == 0) {
-                mask |= k == 4 ? CAT_ALL : 1 << k;
+                mask |= 1 << k;
                 found = 1;
             }
         }
         if (!found) {
             logf_(inst, fmi2Error, "fmi2SetDebugLogging: unknown log category %s (known: logStatusWarning, "
-                  "logStatusDiscard, logStatusError, logStatusFatal, logAll)", categories[i] ? categories[i] : "NULL");
+                  "logStatusError)", categories[i] ? categories[i] : "NULL");
             return fmi2Error;
         }
     }
@@ -330,6 +303,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->logging_on = loggingOn != fmi2False;
     inst->categories = CAT_ALL;
     inst->state = S_INSTANTIATED;
+    inst->stop_time = HUGE_VAL;
     reset_values(inst);
     make_simulator(inst->values, &inst->sim);
     return inst;
@@ -344,14 +318,20 @@ void fmi2FreeInstance(fmi2Component c) {
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    (void)toleranceDefined; (void)tolerance;
     BEGIN("fmi2SetupExperiment", S_INSTANTIATED);
+    char r[40], a[40];
     if (!isfinite(startTime)) {
-        char r[40];
         logf_(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s s is not finite", py_repr(startTime, r, sizeof r));
         return fmi2Error;
     }
+    if (stopTimeDefined && !(startTime <= stopTime && stopTime < HUGE_VAL)) {
+        logf_(inst, fmi2Error, "fmi2SetupExperiment: stopTime = %s s must be finite and >= startTime = %s s",
+              py_repr(stopTime, r, sizeof r), py_repr(startTime, a, sizeof a));
+        return fmi2Error;
+    }
     inst->time = startTime;
+    inst->stop_time = stopTimeDefined ? stopTime : HUGE_VAL;
     return fmi2OK;
 }
 
@@ -364,13 +344,12 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     BEGIN("fmi2ExitInitializationMode", S_INIT);
     char errs[MSG] = "";
-    parameter_errors(inst->values, errs, sizeof errs);
-    input_errors(inst->values, errs, sizeof errs);
+    value_errors(inst->values, 1, 1, errs, sizeof errs);
     inst->state = inst->type == fmi2CoSimulation ? S_STEP_COMPLETE : S_EVENT;
     if (errs[0]) {
         inst->failed = 1;
         snprintf(inst->failed_msg, sizeof inst->failed_msg, "%s", errs);
-        emit(inst, fmi2Error, errs);
+        logf_(inst, fmi2Error, "initialisation refused, every doStep will be refused: %s", errs);
         return fmi2Error; /* every fmi2DoStep is then refused; fix the values after fmi2Reset */
     }
     inst->failed = 0;
@@ -389,6 +368,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN("fmi2Reset", S_ANY);
     inst->state = S_INSTANTIATED;
     inst->time = 0.0;
+    inst->stop_time = HUGE_VAL;
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
     reset_values(inst);
@@ -528,14 +508,18 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ------------------------------------------------------------------------------ FMU state */
 
-/* Layout (version 1, little-endian): magic "SHIPFMUN", u32 version, u32 total size, char guid[40],
-   u32 N_VARIABLES, f64 values[N_VARIABLES], f64 time, i32 machine state, i32 failed, char msg[1024],
-   f64 state[10], rudder, rpm, GM, loads[4], i32 warned, f64 lin[4], Fn_lin, u64 FNV-1a of all before. */
+/* Layout (version 2, little-endian): magic "SHIPFMUN", u32 version, u32 total size, char guid[40],
+   u32 N_VARIABLES, f64 values[N_VARIABLES], f64 time, f64 stop time, i32 machine state, i32 failed,
+   char msg[1024], f64 state[10], rudder, rpm, GM, loads[4], i32 warned, f64 Fn_lin, u64 FNV-1a of
+   all before. The free-surface factors are recomputed from Fn_lin (as the Python slave), never read. */
 #define BLOB_MAGIC "SHIPFMUN"
-#define BLOB_VERSION 1u
+#define BLOB_VERSION 2u
 #define BLOB_GUID 40
-#define BLOB_SIZE (8 + 4 + 4 + BLOB_GUID + 4 + 8 * N_VARIABLES + 8 + 4 + 4 + 1024 \
-                   + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 * 5 + 8)
+#define BLOB_SIZE (8 + 4 + 4 + BLOB_GUID + 4 + 8 * N_VARIABLES + 8 + 8 + 4 + 4 + 1024 \
+                   + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 + 8)
+
+/* what a state the FMU can reach may hold: fmu_slave._STATE_BOUNDS (0: rudder_max) */
+static const double STATE_BOUNDS[N_STATES] = {25.0, 25.0, 2.0, 1e9, 1e9, 1e7, 5.0, SHIP_PI / 2, 0.0, 160.0};
 
 typedef struct { unsigned char *p; size_t o; } Cursor;
 
@@ -566,6 +550,7 @@ static void serialize(const Instance *inst, unsigned char *buf) {
     put_u32(&c, N_VARIABLES);
     for (int i = 0; i < N_VARIABLES; i++) put_f64(&c, inst->values[i]);
     put_f64(&c, inst->time);
+    put_f64(&c, inst->stop_time);
     put_u32(&c, (uint32_t)inst->state);
     put_u32(&c, (uint32_t)inst->failed);
     put_raw(&c, inst->failed_msg, sizeof inst->failed_msg);
@@ -575,7 +560,6 @@ static void serialize(const Instance *inst, unsigned char *buf) {
     put_f64(&c, s->GM);
     for (int i = 0; i < N_LOADS; i++) put_f64(&c, s->loads[i]);
     put_u32(&c, (uint32_t)s->warned);
-    for (int i = 0; i < 4; i++) put_f64(&c, s->lin[i]);
     put_f64(&c, s->Fn_lin);
     put_u64(&c, fnv1a(buf, c.o));
 }
@@ -618,6 +602,7 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     *out = *inst;
     for (int i = 0; i < N_VARIABLES; i++) out->values[i] = get_f64(&c);
     out->time = get_f64(&c);
+    out->stop_time = get_f64(&c);
     *mstate = (MachineState)get_u32(&c);
     out->failed = (int)get_u32(&c);
     get_raw(&c, out->failed_msg, sizeof out->failed_msg);
@@ -628,7 +613,6 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     s->GM = get_f64(&c);
     for (int i = 0; i < N_LOADS; i++) s->loads[i] = get_f64(&c);
     s->warned = (int)get_u32(&c);
-    for (int i = 0; i < 4; i++) s->lin[i] = get_f64(&c);
     s->Fn_lin = get_f64(&c);
 
     /* validated like any input: a crafted blob with a good checksum is still checked */
@@ -647,15 +631,27 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     if (out->failed != 0 && out->failed != 1) append(why, sizeof why, "bad failed flag");
     if (memchr(out->failed_msg, '\0', sizeof out->failed_msg) == NULL) append(why, sizeof why, "unterminated message");
     else if (out->failed && !out->failed_msg[0]) append(why, sizeof why, "failed without a reason");
-    if (!isfinite(out->time)) append(why, sizeof why, "time not finite");
+    if (!isfinite(out->time) || !(out->stop_time >= out->time)) append(why, sizeof why, "time or stop time");
     if (!why[0] && !out->failed && *mstate != S_INIT) parameter_errors(out->values, why, sizeof why);
     int finite = isfinite(s->rudder) && isfinite(s->rpm) && isfinite(s->GM) && isfinite(s->Fn_lin);
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(s->state[i]);
     for (int i = 0; i < N_LOADS; i++) finite = finite && isfinite(s->loads[i]);
-    for (int i = 0; i < 4; i++) finite = finite && isfinite(s->lin[i]);
     if (!finite) append(why, sizeof why, "non-finite simulator state");
-    else if (fabs(s->state[7]) > PHI_CAPSIZE) append(why, sizeof why, "roll beyond 90 deg");
-    if (s->warned & ~(WARN_U_MIN | WARN_PHI | WARN_REVERSE)) append(why, sizeof why, "bad warning flags");
+    else if (!out->failed && *mstate != S_INIT) {
+        for (int i = 0; i < N_STATES; i++) {
+            double bound = STATE_BOUNDS[i] > 0.0 ? STATE_BOUNDS[i] : out->values[VR_rudder_max];
+            if (!(fabs(s->state[i]) <= bound * (1.0 + 1e-9))) {
+                char m[128], b[40];
+                snprintf(m, sizeof m, "state %d = %s beyond %s", i, py_repr(s->state[i], r, sizeof r),
+                         py_repr(bound, b, sizeof b));
+                append(why, sizeof why, m);
+                break;
+            }
+        }
+        if (!(s->Fn_lin == -1.0 || (out->values[VR_free_surface] != 0.0 && s->Fn_lin >= 0.0 && s->Fn_lin <= 1.0)))
+            append(why, sizeof why, "free-surface Froude number out of range");
+    }
+    if (s->warned & ~(WARN_U_MIN | WARN_PHI | WARN_REVERSE | WARN_RPM_MAX)) append(why, sizeof why, "bad warning flags");
     if (why[0]) {
         logf_(inst, fmi2Error, "%s: FMU state refused, current state kept: %s", fn, why);
         return -1;
@@ -664,19 +660,20 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     if (!out->failed && *mstate != S_INIT) {
         Setup st = setup_of(out->values);
         Simulator fresh;
-        double keep[N_STATES + 3 + N_LOADS + 5];
+        double keep[N_STATES + 3 + N_LOADS + 1];
         int warned = s->warned;
         memcpy(keep, s->state, sizeof(double) * N_STATES);
         keep[N_STATES] = s->rudder; keep[N_STATES + 1] = s->rpm; keep[N_STATES + 2] = s->GM;
         memcpy(keep + N_STATES + 3, s->loads, sizeof(double) * N_LOADS);
-        memcpy(keep + N_STATES + 3 + N_LOADS, s->lin, sizeof(double) * 4);
-        keep[N_STATES + 3 + N_LOADS + 4] = s->Fn_lin;
+        keep[N_STATES + 3 + N_LOADS] = s->Fn_lin;
         st.start_steady = 0; /* the state is restored: no steady-speed search */
         simulator_init(&fresh, &st, keep[N_STATES + 1], keep[N_STATES], keep[N_STATES + 2]);
         memcpy(fresh.state, keep, sizeof(double) * N_STATES);
         memcpy(fresh.loads, keep + N_STATES + 3, sizeof(double) * N_LOADS);
-        memcpy(fresh.lin, keep + N_STATES + 3 + N_LOADS, sizeof(double) * 4);
-        fresh.Fn_lin = keep[N_STATES + 3 + N_LOADS + 4];
+        fresh.Fn_lin = keep[N_STATES + 3 + N_LOADS];
+        /* the factors are a function of the Froude number they were taken at: recompute, bit for bit */
+        if (fresh.Fn_lin == -1.0) memcpy(fresh.lin, fresh.model.base_linear, sizeof fresh.lin);
+        else model_linear(&fresh.model, fresh.Fn_lin, fresh.lin);
         fresh.warned = warned;
         fresh.setup = setup_of(out->values);
         *s = fresh;
@@ -802,13 +799,17 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     BEGIN("fmi2DoStep", S_STEP_COMPLETE);
     char errs[MSG] = "", m[512], a[40], b[40];
     if (inst->failed) {
-        logf_(inst, fmi2Error, "cannot step: %s", inst->failed_msg);
+        logf_(inst, fmi2Error, "step refused: %s", inst->failed_msg);
         return fmi2Discard;
     }
     input_errors(inst->values, errs, sizeof errs);
     double t = currentCommunicationPoint, H = communicationStepSize;
     if (!(H > 0.0) || !isfinite(H)) {
         snprintf(m, sizeof m, "communicationStepSize = %s s must be finite and > 0", py_repr(H, a, sizeof a));
+        append(errs, sizeof errs, m);
+    } else if (!(inst->time + H <= inst->stop_time + 1e-9 * py_max(1.0, fabs(inst->stop_time)))) {
+        snprintf(m, sizeof m, "the step to %s s goes past stopTime = %s s", py_repr(inst->time + H, a, sizeof a),
+                 py_repr(inst->stop_time, b, sizeof b));
         append(errs, sizeof errs, m);
     }
     if (!(fabs(t - inst->time) <= 1e-9 * py_max(1.0, fabs(inst->time)))) {
@@ -826,7 +827,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         logf_(inst, fmi2Error, "step from t = %s s rejected: %s", py_repr(t, a, sizeof a), m);
         return fmi2Discard;
     }
-    for (int w = WARN_U_MIN; w <= WARN_REVERSE; w <<= 1) {
+    for (int w = WARN_U_MIN; w <= WARN_RPM_MAX; w <<= 1) {
         if (warnings & w) {
             simulator_warning(&inst->sim, w, m, sizeof m);
             logf_(inst, fmi2Warning, "t = %.6g s: %s", t + H, m);
@@ -921,7 +922,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     char m[512];
     int finite = 1;
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(inst->sim.state[i]);
-    if (!finite || fabs(inst->sim.state[7]) > PHI_CAPSIZE) {
+    if (!finite || fabs(inst->sim.state[7]) > inst->sim.model.lim.phi_capsize) {
         logf_(inst, fmi2Error, "t = %.6g s: %s: simulation terminated", inst->time,
               finite ? "roll |phi| beyond 90 deg (capsize, outside the model)" : "the state became non-finite");
         *terminateSimulation = fmi2True;
@@ -929,7 +930,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     }
     hold_inputs(inst);
     int w = simulator_check_validity(&inst->sim);
-    for (int k = WARN_U_MIN; k <= WARN_REVERSE; k <<= 1) {
+    for (int k = WARN_U_MIN; k <= WARN_RPM_MAX; k <<= 1) {
         if (w & k) {
             simulator_warning(&inst->sim, k, m, sizeof m);
             logf_(inst, fmi2Warning, "t = %.6g s: %s", inst->time, m);

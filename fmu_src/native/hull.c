@@ -6,9 +6,9 @@
 
 #include "ship.h"
 
-/* X'_H = X_uu u'² + X_vv v'² + X_vr v'r' + X_rr r'² + X_φφ φ² */
+/* X'_H = X_uu u'|u'| + X_vv v'² + X_vr v'r' + X_rr r'² + X_φφ φ² (u'|u'|: sternway is resisted too) */
 double X_H(const Coefficients *c, double u, double v, double r, double phi) {
-    return c->X_uu * u * u + c->X_vv * v * v + c->X_vr * v * r + c->X_rr * r * r + c->X_phiphi * phi * phi;
+    return c->X_uu * u * fabs(u) + c->X_vv * v * v + c->X_vr * v * r + c->X_rr * r * r + c->X_phiphi * phi * phi;
 }
 
 /* (Y_roll, N_roll): sohn_kim Y_vφ|v'|φ + Y_rφ|r'|φ; son_nomoto the cubic terms; frozen_roll none */

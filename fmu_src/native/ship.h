@@ -88,9 +88,8 @@ int substeps(double H, double h_max, long max_steps, long *n, double *h);
 
 /* simulator.py */
 #define FN_DEADBAND 2e-5
-#define MAX_SUBSTEPS 100000L
-#define PHI_CAPSIZE SHIP_RADIANS(90.0)
-enum { WARN_U_MIN = 1, WARN_PHI = 2, WARN_REVERSE = 4 };
+#define MAX_SUBSTEPS 50000L
+enum { WARN_U_MIN = 1, WARN_PHI = 2, WARN_REVERSE = 4, WARN_RPM_MAX = 8 };
 
 typedef struct {
     int roll_model;
@@ -112,7 +111,7 @@ typedef struct {
     double Fn_lin; /* the Froude number lin was evaluated at (free surface on) */
 } Simulator;
 
-enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_CAPSIZE = 3 };
+enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };
 #define SIM_MSG 512
 
 void setup_defaults(Setup *s);

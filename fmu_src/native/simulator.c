@@ -49,8 +49,9 @@ int simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder
     memset(sim, 0, sizeof *sim);
     sim->setup = *setup;
     if (setup_model(setup, &sim->model) != 0) return -1;
-    double u0 = setup->start_steady ? steady_straight_speed(&sim->model, rpm) : setup->u0;
-    double x[N_STATES] = {u0, 0.0, 0.0, setup->x0, setup->y0, setup->psi0, 0.0, 0.0, setup->rudder0, rpm};
+    double n0 = sat(rpm, sim->model.lim.n_max_rpm); /* the shaft starts where the governor would hold it */
+    double u0 = setup->start_steady ? steady_straight_speed(&sim->model, n0) : setup->u0;
+    double x[N_STATES] = {u0, 0.0, 0.0, setup->x0, setup->y0, setup->psi0, 0.0, 0.0, setup->rudder0, n0};
     memcpy(sim->state, x, sizeof x);
     sim->rudder = rudder;
     sim->rpm = rpm;
@@ -74,6 +75,7 @@ int simulator_check_validity(Simulator *sim) {
     if (py_hypot(u, v) < lim->U_min) bad |= WARN_U_MIN;
     if (fabs(phi) > lim->phi_valid) bad |= WARN_PHI;
     if (sim->rpm < 0.0 || n < 0.0) bad |= WARN_REVERSE;
+    if (fabs(sim->rpm) > lim->n_max_rpm) bad |= WARN_RPM_MAX;
     fresh = bad & ~sim->warned;
     sim->warned |= fresh;
     return fresh;
@@ -90,19 +92,41 @@ void simulator_warning(const Simulator *sim, int which, char *buf, size_t size) 
     else if (which == WARN_PHI)
         snprintf(buf, size, "roll |phi| = %.1f deg beyond %.0f deg: outside the model's validity",
                  fabs(s[7]) * (180.0 / SHIP_PI), lim->phi_valid * (180.0 / SHIP_PI));
-    else
+    else if (which == WARN_REVERSE)
         snprintf(buf, size, "reverse propeller speed (rpm = %g): outside the K_T data (ahead running only)", sim->rpm);
+    else
+        snprintf(buf, size, "commanded rpm = %g saturated at %g rpm", sim->rpm, lim->n_max_rpm);
+}
+
+/* _refuse_invalid of simulator.py: why an internal step ended where the model has no meaning */
+static int refuse_invalid(const Simulator *sim, const double x[N_STATES], char *msg, size_t msg_size) {
+    const Limits *lim = &sim->model.lim;
+    const MainParticulars *P = &sim->model.P;
+    if (!(isfinite(x[7]) && isfinite(x[0]) && isfinite(x[1]))) {
+        snprintf(msg, msg_size, "the state became non-finite; state kept");
+        return SIM_NONFINITE;
+    }
+    double U = py_hypot(x[0], x[1]), root = sqrt(P->g * P->L);
+    if (U > lim->Fn_max * root)
+        snprintf(msg, msg_size, "speed U = %.3g m/s (Fn %.3g) beyond Fn %g, far outside the model's data; state kept",
+                 U, U / root, lim->Fn_max);
+    else
+        snprintf(msg, msg_size, "roll |phi| = %.1f deg: the ship capsizes (beyond %.0f deg the model has no "
+                 "meaning); state kept", fabs(x[7]) * (180.0 / SHIP_PI), lim->phi_capsize * (180.0 / SHIP_PI));
+    return SIM_INVALID;
 }
 
 int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size) {
     long n, i;
     double h, x[N_STATES], y[N_STATES];
     char a[40], b[40];
+    const double h_max = sim->setup.h_max, cap = sim->model.lim.phi_capsize;
+    const double U2_max = (sim->model.lim.Fn_max * sim->model.P.g) * sim->model.P.L * sim->model.lim.Fn_max;
     *new_warnings = 0;
-    if (substeps(H, sim->setup.h_max, MAX_SUBSTEPS, &n, &h) != 0) {
-        snprintf(msg, msg_size, "communicationStepSize = %s s needs more than %ld internal steps of at most "
-                 "h_max = %s s (the cap MAX_SUBSTEPS); use shorter communication steps or a larger h_max",
-                 py_repr(H, a, sizeof a), MAX_SUBSTEPS, py_repr(sim->setup.h_max, b, sizeof b));
+    if (!(H / h_max <= (double)MAX_SUBSTEPS) || substeps(H, h_max, MAX_SUBSTEPS, &n, &h) != 0) {
+        snprintf(msg, msg_size, "communicationStepSize = %s s needs %.3g internal steps of h_max = %s s, more than "
+                 "the %ld allowed per doStep; use shorter communication steps", py_repr(H, a, sizeof a), H / h_max,
+                 py_repr(h_max, b, sizeof b), MAX_SUBSTEPS);
         return SIM_TOO_MANY_STEPS;
     }
     memcpy(x, sim->state, sizeof x);
@@ -110,6 +134,7 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         for (i = 0; i < n; i++) {
             rk_step(simulator_rhs, sim, x, h, y);
             memcpy(x, y, sizeof x);
+            if (!(fabs(x[7]) <= cap && x[0] * x[0] + x[1] * x[1] <= U2_max)) return refuse_invalid(sim, x, msg, msg_size);
         }
     } else {
         /* free-surface factors at the start of an internal step, only when Fn has moved by more than
@@ -122,6 +147,7 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
             }
             rk_step(simulator_rhs, sim, x, h, y);
             memcpy(x, y, sizeof x);
+            if (!(fabs(x[7]) <= cap && x[0] * x[0] + x[1] * x[1] <= U2_max)) return refuse_invalid(sim, x, msg, msg_size);
         }
     }
     for (i = 0; i < N_STATES; i++) {
@@ -130,11 +156,6 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
                      py_repr(H, a, sizeof a));
             return SIM_NONFINITE;
         }
-    }
-    if (fabs(x[7]) > PHI_CAPSIZE) {
-        snprintf(msg, msg_size, "roll |phi| = %.1f deg beyond 90 deg at the end of the step (capsize, outside "
-                 "the model); state kept", fabs(x[7]) * (180.0 / SHIP_PI));
-        return SIM_CAPSIZE;
     }
     memcpy(sim->state, x, sizeof x);
     *new_warnings = simulator_check_validity(sim);

@@ -46,9 +46,13 @@ HOOK void ship_test_mass_inverse(const double p[10], double Mi[9]) {
     memcpy(Mi, m.M_inv, 9 * sizeof(double));
 }
 
-HOOK void ship_test_limits(double out[8]) {
+/* the default Limits as n doubles (data.Limits' field order); returns how many data.h has, and
+   writes nothing when that is not n */
+HOOK int ship_test_limits(double *out, int n) {
     const Limits lim = SHIP_DEFAULT_LIMITS;
-    memcpy(out, &lim, sizeof lim);
+    int have = (int)(sizeof lim / sizeof(double));
+    if (have == n) memcpy(out, &lim, sizeof lim);
+    return have;
 }
 
 HOOK double ship_test_hypot(double x, double y) { return py_hypot(x, y); }
