@@ -9,7 +9,7 @@ from functools import reduce
 import pytest
 
 from shipfmu.bench.autopilot import Autopilot, heading_error
-from shipfmu.bench.commands import (MAX_DATAGRAM, Channel, CommandError, CommandState, Limits, Order,
+from shipfmu.bench.commands import (MAX_DATAGRAM, MAX_LINES, Channel, CommandError, CommandState, Limits, Order,
                                     parse_datagram, parse_nmea, parse_text)
 from shipfmu.bench.pacing import Pacer, StepStats, percentile
 
@@ -227,3 +227,40 @@ def test_autopilot_law_limit_and_anti_windup():
     assert ap.integral == 0.0  # ... so the integral did not wind up
     with pytest.raises(ValueError):
         Autopilot(rudder_limit=0.0)
+
+
+# --- line splitting and control characters -----------------------------------------------------
+
+@pytest.mark.parametrize("sep", ["\v", "\f", "\x1c", "\x1d", "\x1e", "\r", "\x00", "\x1f"])
+def test_a_control_character_refuses_its_line_instead_of_splitting_it(sep):
+    """str.splitlines() splits on VT, FF, FS, GS, RS (and CR): "rudder=5 seq=3<VT>ts=old" would become
+    an order without its time stamp, whose staleness check is then skipped."""
+    got = parse_datagram(f"rudder=5 seq=3{sep}ts=1000.0".encode())
+    assert len(got) == 1 and isinstance(got[0], CommandError) and got[0].kind == "malformed"
+    assert f"U+{ord(sep):04X}" in str(got[0])
+    if sep != "\r":  # (CR LF is a line end)
+        got = parse_datagram(f"rudder=7{sep}\nrpm=80\n".encode())  # a trailing one too; the next line stands
+        assert isinstance(got[0], CommandError) and got[1] == Order(rpm=80.0)
+
+
+@pytest.mark.parametrize("text", ["rudder=5\u2028rpm=80", "rudder=5\u2029rpm=80", "rudder=5\x85rpm=80",
+                                  "rudder=5\vrpm=80", "rudder=\u0665", "rpm=\uff18\uff10", "rudder=5 seq=\u0663"])
+def test_plain_text_takes_ascii_only(text):
+    """Unicode line separators and non-ASCII digits (which float() and int() would read) are refused
+    by parse_text itself, not only by the datagram decoder."""
+    with pytest.raises(CommandError) as e:
+        parse_text(text)
+    assert e.value.kind == "malformed"
+
+
+def test_lines_end_with_lf_or_crlf_and_a_datagram_has_at_most_max_lines():
+    assert parse_datagram(b"rudder=1\r\nrpm=80\r\n") == [Order(rudder=1.0), Order(rpm=80.0)]
+    assert parse_datagram(b"rudder=1\r") == [Order(rudder=1.0)]  # a lone CR ends the last line
+    assert parse_datagram(b"  rudder=1\t\n\n# note\n") == [Order(rudder=1.0)]
+    assert len(parse_datagram(b"rpm=80\n" * MAX_LINES)) == MAX_LINES
+    got = parse_datagram(b"rpm=80\n" * (MAX_LINES + 1))
+    assert len(got) == 1 and isinstance(got[0], CommandError) and "lines" in str(got[0])
+    assert all(isinstance(g, CommandError) for g in parse_datagram(b"\x01\n" * 200))  # bounded: one error
+    assert len(parse_datagram(b"\x01\n" * 200)) == 1
+    got = parse_datagram("rudder=5\u2028rpm=80".encode())  # UTF-8 is not ASCII: the datagram goes
+    assert len(got) == 1 and "ASCII" in str(got[0])

@@ -1,7 +1,9 @@
 """Rudder, rpm and course orders received over UDP: parsing, validation, hold and timeout.
 
-One UDP datagram (at most MAX_DATAGRAM bytes of ASCII) holds one or more lines (LF or CRLF).
-Each line is either
+One UDP datagram (at most MAX_DATAGRAM bytes of ASCII) holds up to MAX_LINES lines. Lines end
+with LF or CR LF (a lone CR at the very end of a line is taken as its end too); every other control
+character (a CR inside a line, VT, FF, FS/GS/RS, NUL, ...) refuses its line: it must not split one
+order into two, each skipping a check the other carried (``rudder=5 seq=3<VT>ts=...``). Each line is either
 
 * a plain-text order: whitespace-separated ``key=value`` tokens, keys case-insensitive::
 
@@ -40,10 +42,14 @@ from typing import Optional
 from . import nmea
 
 MAX_DATAGRAM = 512  # bytes; larger datagrams are refused whole
+MAX_LINES = 8  # lines per datagram; more refuse the datagram whole (a bounded cost per datagram)
 RPM_RANGE = (0.0, 160.0)  # the FMU saturates at 160 rpm; reverse is outside the model's data
-_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")  # no nan/inf/underscores
-_NMEA_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
-_INT = re.compile(r"^\d{1,18}$")
+# ASCII digits only (re.ASCII: "\d" would take any Unicode digit, and float() reads them); fullmatch
+# (a "$" would also match before a trailing newline); no nan/inf/underscores
+_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+_NMEA_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)", re.ASCII)
+_INT = re.compile(r"\d{1,18}", re.ASCII)
+_NOT_PRINTABLE = re.compile(r"[^\t\x20-\x7e]")  # anything but tab and printable ASCII
 
 
 class CommandError(ValueError):
@@ -75,7 +81,7 @@ class Order:
 
 
 def _number(text: str, what: str, pattern=_NUMBER) -> float:
-    if not pattern.match(text):
+    if not pattern.fullmatch(text):
         raise CommandError("malformed", f"{what} {text!r} is not a number")
     v = float(text)
     if not math.isfinite(v):  # "1e999"
@@ -93,8 +99,19 @@ def _check(order: Order, lim: Limits) -> Order:
     return order
 
 
+def _control(line: str) -> Optional[CommandError]:
+    m = _NOT_PRINTABLE.search(line)
+    if m is None:
+        return None
+    return CommandError("malformed", f"character U+{ord(m.group()):04X} in the line (only printable ASCII and "
+                                     "tab; lines end with LF or CR LF)")
+
+
 def parse_text(line: str, lim: Limits = Limits()) -> Order:
     """A plain-text order line (see the module docstring); raises CommandError."""
+    bad = _control(line)  # str.split() would also split on VT, FF, FS..RS, U+0085, U+2028, ...
+    if bad:
+        raise bad
     vals: dict = {}
     for tok in line.split():
         key, eq, val = tok.partition("=")
@@ -106,7 +123,7 @@ def parse_text(line: str, lim: Limits = Limits()) -> Order:
         if key in vals:
             raise CommandError("malformed", f"key {key} given twice")
         if key == "seq":
-            if not _INT.match(val):
+            if not _INT.fullmatch(val):
                 raise CommandError("malformed", f"seq {val[:40]!r} is not an integer >= 0")
             vals[key] = int(val)
         else:
@@ -140,20 +157,32 @@ def parse_nmea(line: str, lim: Limits = Limits()) -> Order:
 
 
 def parse_datagram(data: bytes, lim: Limits = Limits()) -> list:
-    """Orders and CommandErrors, one per non-empty, non-comment line of a datagram."""
+    """Orders and CommandErrors, one per non-empty, non-comment line of a datagram.
+
+    Lines are split on LF only (str.splitlines() would also split on VT, FF, FS, GS, RS, ...);
+    the cost is bounded by MAX_DATAGRAM bytes and MAX_LINES lines, whatever the datagram holds.
+    """
     if len(data) > MAX_DATAGRAM:
         return [CommandError("malformed", f"datagram longer than {MAX_DATAGRAM} bytes")]
     try:
         text = data.decode("ascii")
     except UnicodeDecodeError:
         return [CommandError("malformed", "datagram is not ASCII text")]
+    lines = text.split("\n")
+    if lines[-1] == "":
+        lines.pop()
+    if len(lines) > MAX_LINES:
+        return [CommandError("malformed", f"datagram of more than {MAX_LINES} lines")]
     out = []
-    for line in text.splitlines():
-        line = line.strip()
-        if not line or line.startswith("#"):
+    for line in lines:
+        if line.endswith("\r"):
+            line = line[:-1]
+        bad = _control(line)
+        if bad:
+            out.append(bad)
             continue
-        if not all(" " <= ch <= "~" or ch == "\t" for ch in line):
-            out.append(CommandError("malformed", "control character in the line"))
+        line = line.strip(" \t")
+        if not line or line.startswith("#"):
             continue
         try:
             out.append(parse_nmea(line, lim) if line.startswith("$") else parse_text(line, lim))
