@@ -207,3 +207,48 @@ def test_simulator_flags(turn_states):
     ths = pynmea2.parse(nmea.ship_sentence("THS", o, START_UTC, 57.5, 11.5, simulator=True), check=True)
     assert gga.gps_qual == 8 and not gga.is_valid  # why the default reports an autonomous fix
     assert rmc.mode_indicator == "S" and ths.mode == "S"
+
+
+# --- what cannot make a valid sentence ---------------------------------------------------------
+
+def test_a_position_past_a_pole_raises_instead_of_printing_a_latitude_beyond_90():
+    o = {"x": 0.0, "y": 0.0, "u": 7.0, "v": 0.0, "psi": 0.0, "phi": 0.0, "r": 0.0, "rudder_angle": 0.0}
+    m, _ = nmea.radii(89.999)
+    to_pole = math.radians(0.001) * m  # 111.7 m
+    gga = pynmea2.parse(nmea.ship_sentence("GGA", dict(o, x=to_pole - 0.01), START_UTC, 89.999, 10.0), check=True)
+    assert gga.latitude == pytest.approx(90.0, abs=1e-6)
+    for kind in ("GGA", "RMC"):
+        with pytest.raises(nmea.NMEAError, match="past the North pole"):
+            nmea.ship_sentence(kind, dict(o, x=to_pole + 1.0), START_UTC, 89.999, 10.0)
+    with pytest.raises(nmea.NMEAError, match="past the South pole"):
+        nmea.xy_to_latlon(-1.1e7, 0.0, 0.0, 0.0)
+    assert nmea.ship_sentence("HDT", dict(o, x=1e9), START_UTC, 89.999, 10.0)  # no position in it
+    for deg, is_lat in ((90.0001, True), (-90.5, True), (180.5, False), (math.nan, True), (math.inf, False)):
+        with pytest.raises(nmea.NMEAError):
+            nmea.latlon_field(deg, is_lat)
+    assert nmea.latlon_field(90.0, True) == ("9000.00000", "N")
+
+
+def test_longitude_wraps_across_the_antimeridian():
+    lat, lon = nmea.xy_to_latlon(0.0, 2000.0, 10.0, 179.99)
+    assert -180.0 <= lon < -179.99
+    gga = pynmea2.parse(nmea.gga(START_UTC, lat, lon), check=True)
+    assert gga.longitude == pytest.approx(lon, abs=1e-6) and gga.lon_dir == "W"
+
+
+@pytest.mark.parametrize("name", ["x", "y", "u", "v", "psi", "phi", "r", "rudder_angle"])
+def test_non_finite_fmu_outputs_make_no_sentence(name):
+    o = {"x": 0.0, "y": 0.0, "u": 7.0, "v": 0.0, "psi": 0.0, "phi": 0.0, "r": 0.0, "rudder_angle": 0.0}
+    for bad in (math.nan, math.inf):
+        for kind in nmea.KINDS:
+            if name in nmea._USES[kind]:
+                with pytest.raises(nmea.NMEAError, match=f"FMU output {name} = {bad!r} is not finite"):
+                    nmea.ship_sentence(kind, dict(o, **{name: bad}), START_UTC, 57.5, 11.5)
+    with pytest.raises(nmea.NMEAError, match="82"):  # a finite but absurd speed makes too long a sentence
+        nmea.ship_sentence("VTG", dict(o, u=1e100), START_UTC, 57.5, 11.5)
+
+
+def test_utc_outside_the_calendar_raises():
+    for t in (1e15, -1e12, math.nan):
+        with pytest.raises(nmea.NMEAError):
+            nmea.utc_fields(t)

@@ -17,10 +17,13 @@ RSA     ``$IIRSA,rudder,A,,V`` (starboard/single rudder, "-" = turn to port)    
 XDR     ``$YXXDR,A,roll,D,ROLL`` (angular displacement, degrees, + = stbd down)  0.1°
 ======  ======================================================================  ===================
 
-Position comes from the FMU's x (North) and y (East) about an origin latitude/longitude, on the
-WGS-84 tangent plane at the origin (meridian and prime-vertical radii of curvature at the origin
-latitude): exact at the origin, an error below 1e-6 of the distance for the few kilometres a
-manoeuvre covers.
+Position comes from the FMU's x (North) and y (East) about an origin latitude/longitude, mapped
+as a local flat earth: latitude = lat0 + x / M, longitude = lon0 + y / (N cos lat0), with the
+WGS-84 meridian and prime-vertical radii of curvature M, N at the origin latitude. Distances are
+true at the origin; East distances away from the origin's parallel carry a scale error of about
+tan(lat0) x / M (1e-3 at 5 km North of 57.5 deg N), which grows without bound towards the poles.
+A position past a pole (|latitude| > 90 deg), a non-finite value or a sentence longer than 82
+characters raises NMEAError: no invalid sentence is ever formatted.
 """
 from __future__ import annotations
 
@@ -35,8 +38,8 @@ WGS84_E2 = (1.0 / 298.257223563) * (2.0 - 1.0 / 298.257223563)
 KNOT = 1852.0 / 3600.0  # m/s per knot
 MAX_LEN = 82  # characters of a sentence, "$" to "<LF>" inclusive
 
-_ADDRESS = re.compile(r"^[A-Z]{2}[A-Z]{3}$")
-_PRINTABLE = re.compile(r"^[\x20-\x7e]*$")
+_ADDRESS = re.compile(r"[A-Z]{2}[A-Z]{3}")
+_PRINTABLE = re.compile(r"[\x20-\x7e]*")
 
 
 class NMEAError(ValueError):
@@ -71,7 +74,7 @@ def parse(line: str) -> tuple[str, str, list[str]]:
         raise NMEAError("does not start with '$'")
     if len(line) + 2 > MAX_LEN:
         raise NMEAError(f"longer than {MAX_LEN} characters")
-    if not _PRINTABLE.match(line):
+    if not _PRINTABLE.fullmatch(line):
         raise NMEAError("non-printable or non-ASCII character")
     star = line.rfind("*")
     if star < 0:
@@ -85,7 +88,7 @@ def parse(line: str) -> tuple[str, str, list[str]]:
     if "$" in body or "*" in body or "!" in body:
         raise NMEAError("reserved character inside the sentence")
     parts = body.split(",")
-    if not _ADDRESS.match(parts[0]):
+    if not _ADDRESS.fullmatch(parts[0]):
         raise NMEAError(f"bad address field {parts[0]!r}")
     return parts[0][:2], parts[0][2:], parts[1:]
 
@@ -94,9 +97,15 @@ def parse(line: str) -> tuple[str, str, list[str]]:
 # field formats
 
 
+def _finite(value: float, what: str) -> float:
+    if not math.isfinite(value):
+        raise NMEAError(f"{what} {value!r} is not finite")
+    return value
+
+
 def fixed(value: float, decimals: int) -> str:
     """`value` with `decimals` decimals, never "-0.0" (a rounded zero carries no sign)."""
-    s = f"{value:.{decimals}f}"
+    s = f"{_finite(value, 'value'):.{decimals}f}"
     if s.startswith("-") and float(s) == 0.0:
         s = s[1:]
     return s
@@ -105,7 +114,7 @@ def fixed(value: float, decimals: int) -> str:
 def angle360(deg: float, decimals: int) -> str:
     """An angle in [0, 360) with `decimals` decimals: wrapped after rounding, so never "360.0"."""
     scale = 10 ** decimals
-    units = round(deg * scale) % (360 * scale)
+    units = round(_finite(deg, "angle") * scale) % (360 * scale)
     return f"{units / scale:.{decimals}f}"
 
 
@@ -113,8 +122,11 @@ def latlon_field(deg: float, is_lat: bool, decimals: int = 5) -> tuple[str, str]
     """(``ddmm.mmmmm`` or ``dddmm.mmmmm``, hemisphere) of a signed latitude/longitude [deg].
 
     Rounded in integer units of the last minute digit so that 59.999996' carries into the
-    degrees instead of printing "60.00000".
+    degrees instead of printing "60.00000". Raises NMEAError beyond +-90 (latitude) or +-180 deg.
     """
+    limit = 90.0 if is_lat else 180.0
+    if not abs(_finite(deg, "latitude" if is_lat else "longitude")) <= limit:
+        raise NMEAError(f"{'latitude' if is_lat else 'longitude'} {deg!r} deg outside +-{limit:g}")
     scale = 10 ** decimals
     units = round(abs(deg) * 60.0 * scale)
     d, rem = divmod(units, 60 * scale)
@@ -127,9 +139,14 @@ def latlon_field(deg: float, is_lat: bool, decimals: int = 5) -> tuple[str, str]
 
 
 def utc_fields(utc: float) -> tuple[str, str]:
-    """(``hhmmss.ss``, ``ddmmyy``) of a UTC time [s since 1970-01-01], to the centisecond."""
-    cs = round(utc * 100.0)
-    t = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=cs // 100)
+    """(``hhmmss.ss``, ``ddmmyy``) of a UTC time [s since 1970-01-01], to the centisecond.
+
+    Raises NMEAError for a time outside the years 1 to 9999."""
+    cs = round(_finite(utc, "UTC time") * 100.0)
+    try:
+        t = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=cs // 100)
+    except OverflowError:
+        raise NMEAError(f"UTC time {utc!r} s outside the years 1 to 9999") from None
     return f"{t:%H%M%S}.{cs % 100:02d}", f"{t:%d%m%y}"
 
 
@@ -147,10 +164,14 @@ def radii(lat0_deg: float) -> tuple[float, float]:
 def xy_to_latlon(x: float, y: float, lat0: float, lon0: float) -> tuple[float, float]:
     """Latitude, longitude [deg] of the point x North, y East [m] of the origin (lat0, lon0) [deg].
 
-    Longitude is wrapped to [-180, 180).
+    Longitude is wrapped to [-180, 180). A point past a pole has no latitude: NMEAError.
     """
     m, n = radii(lat0)
-    lat = lat0 + math.degrees(x / m)
+    lat = lat0 + math.degrees(_finite(x, "x") / m)
+    if not -90.0 <= lat <= 90.0:
+        raise NMEAError(f"x = {x:.1f} m North of the origin latitude {lat0:g} deg is past the "
+                        f"{'North' if lat > 0 else 'South'} pole (latitude {lat:.6f} deg)")
+    _finite(y, "y")
     lon = lon0 + math.degrees(y / (n * math.cos(math.radians(lat0))))
     lon = (lon + 180.0) % 360.0 - 180.0
     return lat, lon
@@ -235,6 +256,10 @@ def xdr_roll(roll_deg: float, talker: str = "YX") -> str:
 
 #: sentences the bench can send
 KINDS = ("GGA", "RMC", "VTG", "HDT", "THS", "ROT", "RSA", "XDR")
+#: the FMU outputs each sentence is made of
+_USES = {"GGA": ("x", "y", "u", "v", "psi", "phi"), "RMC": ("x", "y", "u", "v", "psi", "phi"),
+         "VTG": ("u", "v", "psi", "phi"), "HDT": ("psi",), "THS": ("psi",), "ROT": ("r", "phi"),
+         "RSA": ("rudder_angle",), "XDR": ("phi",)}
 
 
 def ship_sentence(kind: str, o: dict, utc: float, lat0: float, lon0: float, simulator: bool = False) -> str:
@@ -242,7 +267,12 @@ def ship_sentence(kind: str, o: dict, utc: float, lat0: float, lon0: float, simu
 
     `simulator` flags the data as simulated (GGA quality 8, mode indicator S), which strict
     listeners (and pynmea2's is_valid) treat as no fix; the default reports an autonomous fix.
+    Raises NMEAError when the outputs cannot make a valid sentence (non-finite, past a pole).
     """
+    if kind not in _USES:
+        raise ValueError(f"unknown sentence {kind!r}; known: {', '.join(KINDS)}")
+    for name in _USES[kind]:
+        _finite(o[name], f"FMU output {name} =")
     mode = "S" if simulator else "A"
     if kind in ("GGA", "RMC", "VTG"):
         sog, cog = ground_velocity(o)
