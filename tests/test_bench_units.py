@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import operator
 import random
+import socket
 from functools import reduce
 
 import pytest
@@ -11,7 +12,9 @@ import pytest
 from shipfmu.bench.autopilot import Autopilot, heading_error
 from shipfmu.bench.commands import (MAX_DATAGRAM, MAX_LINES, Channel, CommandError, CommandState, Limits, Order,
                                     parse_datagram, parse_nmea, parse_text)
+from shipfmu.bench.inbox import BATCH, Inbox, kernel_prefers_connected
 from shipfmu.bench.pacing import Pacer, StepStats, percentile
+from shipfmu.bench.runner import RANGES, BenchConfig, ConfigError, Range, _RateLimitedLog
 
 
 def nmea(body: str) -> str:
@@ -264,3 +267,208 @@ def test_lines_end_with_lf_or_crlf_and_a_datagram_has_at_most_max_lines():
     assert len(parse_datagram(b"\x01\n" * 200)) == 1
     got = parse_datagram("rudder=5\u2028rpm=80".encode())  # UTF-8 is not ASCII: the datagram goes
     assert len(got) == 1 and "ASCII" in str(got[0])
+
+
+# --- the order input under a flood (real loopback sockets, no clock) ----------------------------
+
+def flood_size(inbox) -> int:
+    """Datagrams that certainly overflow the shared receive buffer (each costs >= 256 bytes of it)."""
+    return max(20000, 4 * inbox.shared.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) // 256)
+
+
+class Recorder:
+    """An Inbox handler: a datagram starting with "good" is an accepted order."""
+
+    def __init__(self):
+        self.seen = []
+
+    def __call__(self, data, sender, overtaken):
+        self.seen.append((data, sender, overtaken))
+        return data.startswith(b"good") and not overtaken
+
+    def good(self, sender=None):
+        return [d for d, s, o in self.seen if d.startswith(b"good") and not o and (sender is None or s == sender)]
+
+
+def udp():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind((LOOPBACK, 0))
+    return s
+
+
+LOOPBACK = "127.0.0.1"
+needs_peers = pytest.mark.skipif(not kernel_prefers_connected(), reason="per-sender queues need Linux >= 5.7")
+
+
+@pytest.mark.parametrize("peers", [False, pytest.param(True, marks=needs_peers)])
+def test_a_flood_drowns_a_good_sender_unless_it_has_a_queue_of_its_own(peers):
+    """Nothing reads while the flood is sent, so the shared buffer overflows and the kernel drops
+    whatever comes next: with one queue the good sender's orders go with the flood's garbage (the
+    failure this guards against); with its own queue every one of them is taken."""
+    rec = Recorder()
+    inbox = Inbox((LOOPBACK, 0), rec, peers=peers)
+    good, bad = udp(), udp()
+    try:
+        good.sendto(b"good 0", inbox.address)
+        assert inbox.read() == (1, True)
+        assert list(inbox.peers) == ([good.getsockname()] if peers else [])
+        n = flood_size(inbox)
+        for i in range(n):  # enough to fill the shared buffer whatever its size ...
+            bad.sendto(b"rudder=999", inbox.address)
+        for k in range(20):  # ... and more of it, with 20 good orders in between
+            for i in range(100):
+                bad.sendto(b"rudder=999", inbox.address)
+            good.sendto(b"good %d" % k, inbox.address)
+        read, complete = inbox.read()
+        assert complete and read < n  # the flood overflowed the shared buffer
+        if peers:
+            assert len(rec.good()) == 1 + 20  # every good order, none lost
+        else:
+            assert rec.good() == [b"good 0"]  # all 20 dropped with the flood
+    finally:
+        inbox.close()
+        good.close()
+        bad.close()
+
+
+@needs_peers
+def test_an_order_overtaken_by_a_newer_one_from_the_same_sender_is_marked():
+    """A, a batch of others' datagrams and B wait in the shared queue; A is taken (its sender gets a
+    queue of its own), then C arrives there. The next read takes the others' batch, then C from the
+    sender's own queue, then B: read after C but sent before it, B must not win."""
+    rec = Recorder()
+    inbox = Inbox((LOOPBACK, 0), rec)
+    s, other = udp(), udp()
+    try:
+        s.sendto(b"good A", inbox.address)
+        for i in range(BATCH):
+            other.sendto(b"x%d" % i, inbox.address)
+        s.sendto(b"good B", inbox.address)
+        assert inbox.read(budget=1) == (1, False)
+        s.sendto(b"good C", inbox.address)
+        assert inbox.read() == (BATCH + 2, True)
+        mine = [(d, o) for d, src, o in rec.seen if src == s.getsockname()]
+        assert mine == [(b"good A", False), (b"good C", False), (b"good B", True)]
+        # without a batch in between, the shared queue is read first: in the order sent, none refused
+        t = udp()
+        t.sendto(b"good A2", inbox.address)
+        t.sendto(b"good B2", inbox.address)
+        inbox.read(budget=1)
+        t.sendto(b"good C2", inbox.address)
+        inbox.read()
+        assert [(d, o) for d, src, o in rec.seen if src == t.getsockname()] == [
+            (b"good A2", False), (b"good B2", False), (b"good C2", False)]
+        t.close()
+    finally:
+        inbox.close()
+        s.close()
+        other.close()
+
+
+@needs_peers
+def test_queues_of_their_own_are_bounded_and_nothing_waiting_in_one_is_lost():
+    rec = Recorder()
+    inbox = Inbox((LOOPBACK, 0), rec, max_peers=2)
+    a, b, c = udp(), udp(), udp()
+    try:
+        for s in (a, b):
+            s.sendto(b"good", inbox.address)
+            inbox.read()
+        assert list(inbox.peers) == [a.getsockname(), b.getsockname()]
+        a.sendto(b"good waiting", inbox.address)  # in a's own queue, not read yet
+        inbox._add_peer(c.getsockname())          # a third good sender: a's (the oldest) queue goes ...
+        assert list(inbox.peers) == [b.getsockname(), c.getsockname()]
+        assert rec.seen[-1][:2] == (b"good waiting", a.getsockname())  # ... after handing on what waited
+        a.sendto(b"good later", inbox.address)    # a is back on the shared queue
+        assert inbox.read() == (1, True) and rec.seen[-1][0] == b"good later"
+    finally:
+        inbox.close()
+        for s in (a, b, c):
+            s.close()
+
+
+def test_inbox_budget_deadline_order_and_an_exclusive_port():
+    rec = Recorder()
+    inbox = Inbox((LOOPBACK, 0), rec, clock=lambda: 5.0)
+    s = udp()
+    try:
+        for i in range(30):
+            s.sendto(b"x%d" % i, inbox.address)
+        assert inbox.read(until=5.0) == (0, False)  # the deadline has come: nothing is read
+        assert inbox.read(budget=10) == (10, False)
+        assert inbox.read(until=6.0) == (20, True)
+        assert [d for d, _, _ in rec.seen] == [b"x%d" % i for i in range(30)]  # in order
+        # port sharing is set only after the bind: an ordinary bind of the port, such as a second
+        # bench's, still fails instead of silently taking part of the orders
+        other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        with pytest.raises(OSError):
+            other.bind(inbox.address)
+        other.close()
+        with pytest.raises(OSError):
+            Inbox(inbox.address, rec)
+    finally:
+        inbox.close()
+        s.close()
+
+
+# --- configuration ranges ----------------------------------------------------------------------
+
+def test_range_wording_and_checks():
+    r = Range(0.0, lo_open=True, unit="s")
+    assert str(r) == "> 0 s" and r.why_not(1e-9) is None
+    assert r.why_not(0.0) == "must be > 0 s" and r.why_not(math.nan) == "is not a finite number"
+    assert r.why_not(math.inf) == "is not a finite number" and r.why_not("1") == "is not a number"
+    assert str(Range(0.0, 360.0, hi_open=True, unit="deg")) == "in [0, 360) deg"
+    assert Range(0.0, 360.0, hi_open=True).why_not(360.0) == "must be in [0, 360)"
+
+
+@pytest.mark.parametrize("field", sorted(RANGES))
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_every_number_of_the_configuration_must_be_finite(field, bad):
+    option = RANGES[field][0]
+    with pytest.raises(ConfigError, match=f"^{option} {bad!r} is not a finite number$"):
+        BenchConfig(fmu="x.fmu", **{field: bad}).validate()
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"cmd_timeout": -1.0}, "--cmd-timeout -1.0 must be in [0, "),
+    ({"max_age": 0.0}, "--max-age 0.0 must be in (0, "),
+    ({"safe_rudder_deg": 36.0}, "--safe-rudder 36 deg outside +-35 deg"),
+    ({"origin": (90.0, 0.0)}, "--origin 90.0,0.0: latitude must be in (-90, 90) deg"),
+    ({"origin": (-91.0, 0.0)}, "latitude must be in (-90, 90)"),
+    ({"origin": (0.0, 180.5)}, "longitude must be in [-180, 180] deg"),
+    ({"origin": (math.nan, 0.0)}, "latitude is not a finite number"),
+    ({"sentences": {"GGA": math.nan}}, "--sentences: GGA rate nan is not a finite number"),
+    ({"course_steps": [(math.nan, 10.0)]}, "--course-step nan:10.0: time is not a finite number"),
+    ({"GM": 0.0}, "--gm 0.0 m must be > 0"),
+    ({"nmea_out": [("127.0.0.1", 0)]}, "port 0 is no destination"),
+    ({"start_utc": 1e15}, "--start-utc: UTC time"),
+    ({"record_every": 0}, "--record-every 0 must be an integer >= 1"),
+])
+def test_out_of_range_configuration_is_refused_with_the_option_and_value(kw, message):
+    with pytest.raises(ConfigError) as e:
+        BenchConfig(fmu="x.fmu", **kw).validate()
+    assert message in str(e.value)
+    BenchConfig(fmu="x.fmu", GM=-1.0, roll_model="frozen_roll").validate()  # no roll: GM does not matter
+
+
+def test_refusals_are_only_formatted_when_logged(caplog):
+    now = [0.0]
+    rl = _RateLimitedLog(2, clock=lambda: now[0])
+    formatted = []
+
+    def msg(i):
+        return lambda: formatted.append(i) or f"refusal {i}"
+    for i in range(1000):
+        rl(msg(i))
+    assert formatted == [0, 1] and rl.suppressed == 998
+    now[0] = 1.5
+    rl(msg(1000))
+    assert formatted == [0, 1, 1000]
+    assert "998 further refused orders not logged" in caplog.text
+
+
+def test_autopilot_gains_must_be_finite_and_not_negative():
+    for kw in ({"kp": -1.0}, {"kd": math.nan}, {"ki": -0.1}, {"rudder_limit": math.nan}, {"rudder_limit": 2.0}):
+        with pytest.raises(ValueError, match="autopilot gains"):
+            Autopilot(**kw)

@@ -28,9 +28,11 @@ class Autopilot:
     integral: float = 0.0
 
     def __post_init__(self):
-        if not (self.rudder_limit > 0 and math.isfinite(self.kp) and math.isfinite(self.kd)
-                and math.isfinite(self.ki)):
-            raise ValueError("autopilot gains must be finite and the rudder limit > 0")
+        gains = (self.kp, self.kd, self.ki)
+        if not (all(math.isfinite(g) and g >= 0 for g in gains) and 0 < self.rudder_limit <= math.pi / 2):
+            # a negative gain steers away from the course
+            raise ValueError(f"autopilot gains kp, kd, ki {gains} must be finite and >= 0, the rudder "
+                             f"limit {self.rudder_limit!r} rad in (0, pi/2]")
 
     def update(self, course: float, psi: float, psi_dot: float, dt: float) -> float:
         """Rudder order [rad] for the heading psi [rad] and its rate psi_dot [rad/s]; dt [s] since the last call."""

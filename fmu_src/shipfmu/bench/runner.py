@@ -9,7 +9,9 @@ Each step k, released at its absolute deadline t0 + k H / rtf:
 
 So what goes out at wall time t0 + t/rtf describes the ship at simulated time t, and an order
 received before a release acts from that step on (one communication step of transport delay at
-most, as for any sampled controller).
+most, as for any sampled controller). Orders are read while the loop waits (`inbox.Inbox`: every
+queue until empty or the deadline); a release that had no time to wait (late, or --afap) reads at
+most MAX_DATAGRAMS_PER_STEP first, so a late runner still takes its orders.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ import json
 import logging
 import math
 import os
+import re
 import select
 import signal
 import socket
@@ -32,7 +35,8 @@ from typing import Optional
 from ..variables import OUTPUTS
 from . import nmea
 from .autopilot import Autopilot
-from .commands import MAX_DATAGRAM, Channel, CommandError, CommandState, Limits, parse_datagram
+from .commands import RPM_RANGE, Channel, CommandError, CommandState, Limits, parse_datagram
+from .inbox import Inbox
 from .pacing import Pacer, StepStats
 
 log = logging.getLogger("shipfmu.bench")
@@ -40,17 +44,76 @@ log = logging.getLogger("shipfmu.bench")
 DEFAULT_NMEA_PORT = 10110  # the registered NMEA-0183-over-IP port (OpenCPN's default)
 DEFAULT_CMD_PORT = 10111
 DEFAULT_SENTENCES = {"GGA": 1.0, "RMC": 1.0, "VTG": 1.0, "HDT": 10.0, "ROT": 10.0, "RSA": 5.0, "XDR": 5.0}
-#: datagrams read per step at most: beyond that a flood waits in (and overflows) the kernel buffer
-#: instead of eating the time of the step
-MAX_DATAGRAMS_PER_STEP = 256
+#: datagrams read at a release that had no time to wait (late, or --afap): the rest waits for the
+#: next step in the kernel buffer instead of eating the step's time
+MAX_DATAGRAMS_PER_STEP = 64
 
 
 class ConfigError(ValueError):
     """A bench configuration that cannot run (the message says what to change)."""
 
 
-def parse_address(text: str, default_port: int) -> tuple[str, int]:
-    """(IPv4 address, port) of ``HOST[:PORT]``; HOST a numeric IPv4 address or ``localhost``."""
+class BenchError(RuntimeError):
+    """A run that cannot go on (the message says why); the loop has stopped cleanly."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """An interval of finite numbers, and how to say it: Range(0, lo_open=True, unit="s") is > 0 s."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+
+    def why_not(self, v) -> Optional[str]:
+        """None if `v` is in the range, else why not ("is not a finite number", "must be > 0 s")."""
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return "is not a number"
+        if not math.isfinite(v):
+            return "is not a finite number"
+        if v < self.lo or self.lo_open and v == self.lo or v > self.hi or self.hi_open and v == self.hi:
+            return f"must be {self}"
+        return None
+
+    def __str__(self) -> str:
+        u = f" {self.unit}" if self.unit else ""
+        if self.hi == math.inf:
+            return f"{'>' if self.lo_open else '>='} {self.lo:g}{u}"
+        if self.lo == -math.inf:
+            return f"{'<' if self.hi_open else '<='} {self.hi:g}{u}"
+        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}{u}"
+
+
+#: the range of each number of a BenchConfig (field: option, range); the CLI checks the same ones
+RANGES = {
+    "step": ("--step", Range(1e-3, 10.0, unit="s")),
+    "rtf": ("--rtf", Range(1e-3, 1e6)),
+    "duration": ("--duration", Range(0.0, 1e9, unit="s")),
+    "report_every": ("--report-every", Range(0.0, 1e9, lo_open=True, unit="s")),
+    "cmd_timeout": ("--cmd-timeout", Range(0.0, 1e9, unit="s (0: hold forever)")),
+    "max_age": ("--max-age", Range(0.0, 1e9, lo_open=True, unit="s")),
+    "rpm": ("--rpm", Range(*RPM_RANGE, unit="rpm")),
+    "safe_rpm": ("--safe-rpm", Range(*RPM_RANGE, unit="rpm")),
+    "rudder_deg": ("--rudder", Range(-90.0, 90.0, unit="deg")),
+    "safe_rudder_deg": ("--safe-rudder", Range(-90.0, 90.0, unit="deg")),
+    "rudder_max_deg": ("--rudder-max", Range(0.0, 90.0, lo_open=True, unit="deg")),
+    "GM": ("--gm", Range(-100.0, 100.0, unit="m")),
+    "psi0_deg": ("--psi0", Range(-360.0, 360.0, unit="deg")),
+    "course_deg": ("--course", Range(0.0, 360.0, hi_open=True, unit="deg")),
+    "miss_tolerance": ("miss_tolerance", Range(0.0, 1.0, unit="s")),  # CLI: --miss-tolerance-ms
+}
+LATITUDE = Range(-90.0, 90.0, lo_open=True, hi_open=True, unit="deg (at a pole East is undefined)")
+LONGITUDE = Range(-180.0, 180.0, unit="deg")
+SENTENCE_RATE = Range(0.0, 1e6, lo_open=True, unit="Hz")
+COURSE_STEP_TIME = Range(0.0, 1e9, unit="s")
+
+
+def parse_address(text: str, default_port: int, any_port: bool = False) -> tuple[str, int]:
+    """(IPv4 address, port) of ``HOST[:PORT]``; HOST a numeric IPv4 address or ``localhost``.
+
+    PORT 1 to 65535, or 0 as well with `any_port` (bind to any free port)."""
     text = text.strip()
     host, sep, port = text.rpartition(":")
     if not sep:
@@ -61,12 +124,11 @@ def parse_address(text: str, default_port: int) -> tuple[str, int]:
         ipaddress.IPv4Address(host)
     except ValueError:
         raise ConfigError(f"address {text!r}: HOST must be a numeric IPv4 address or localhost") from None
-    try:
-        p = int(port) if port else default_port
-    except ValueError:
-        raise ConfigError(f"address {text!r}: PORT must be an integer") from None
-    if not 0 <= p <= 65535:
-        raise ConfigError(f"address {text!r}: PORT out of range")
+    if not re.fullmatch(r"[0-9]{1,5}", port or str(default_port)):
+        raise ConfigError(f"address {text!r}: PORT must be an integer")
+    p = int(port) if port else default_port
+    if not (0 if any_port else 1) <= p <= 65535:
+        raise ConfigError(f"address {text!r}: PORT must be in [{0 if any_port else 1}, 65535]")
     return host, p
 
 
@@ -113,36 +175,58 @@ class BenchConfig:
 
     def validate(self) -> None:
         """Raise ConfigError for anything that cannot run, before the FMU is loaded."""
-        if not (self.step > 0 and math.isfinite(self.step)):
-            raise ConfigError(f"--step {self.step!r} must be > 0")
-        if self.rtf is not None and not (self.rtf > 0 and math.isfinite(self.rtf)):
-            raise ConfigError(f"--rtf {self.rtf!r} must be > 0 (or --afap)")
-        if self.duration is not None and not self.duration >= 0:
-            raise ConfigError(f"--duration {self.duration!r} must be >= 0")
+        for name, (option, rng) in RANGES.items():
+            v = getattr(self, name)
+            if v is None and name in ("rtf", "duration", "report_every", "safe_rpm", "course_deg"):
+                continue
+            why = rng.why_not(v)
+            if why:
+                raise ConfigError(f"{option} {v!r} {why}")
         lat, lon = self.origin
-        if not (-85.0 <= lat <= 85.0 and -180.0 <= lon <= 180.0):
-            raise ConfigError(f"--origin {lat},{lon}: latitude within +-85, longitude within +-180 deg")
+        for what, v, rng in (("latitude", lat, LATITUDE), ("longitude", lon, LONGITUDE)):
+            why = rng.why_not(v)
+            if why:
+                raise ConfigError(f"--origin {lat!r},{lon!r}: {what} {why}")
         for kind, hz in self.sentences.items():
             if kind not in nmea.KINDS:
-                raise ConfigError(f"sentence {kind!r} unknown; known: {', '.join(nmea.KINDS)}")
-            if not hz > 0:
-                raise ConfigError(f"sentence {kind} rate {hz!r} Hz must be > 0")
+                raise ConfigError(f"--sentences: {kind!r} unknown; known: {', '.join(nmea.KINDS)}")
+            why = SENTENCE_RATE.why_not(hz)
+            if why:
+                raise ConfigError(f"--sentences: {kind} rate {hz!r} {why}")
+        if self.start_utc is not None:
+            end = self.start_utc + (self.duration or 0.0)
+            for t in (self.start_utc, end):
+                try:
+                    nmea.utc_fields(t)
+                except nmea.NMEAError as e:
+                    raise ConfigError(f"--start-utc: {e}") from None
         addrs = list(self.nmea_out) + ([self.cmd_in] if self.cmd_in else [])
         remote = [f"{h}:{p}" for h, p in addrs if not is_loopback(h)]
         if remote and not self.allow_remote:
             raise ConfigError(f"{', '.join(remote)} is not a loopback address; the bench only talks to "
                               "127.0.0.1 unless --allow-remote is given")
+        for h, p in self.nmea_out:
+            if p == 0:
+                raise ConfigError(f"--nmea-out {h}:{p}: port 0 is no destination")
         lim = Limits(rudder_max=self.rudder_max_deg)
         for name, v in (("--rudder", self.rudder_deg), ("--safe-rudder", self.safe_rudder_deg)):
             if abs(v) > lim.rudder_max:
-                raise ConfigError(f"{name} {v:g} deg outside +-{lim.rudder_max:g} deg")
-        for name, v in (("--rpm", self.rpm), ("--safe-rpm", self.safe_rpm)):
-            if v is not None and not lim.rpm_range[0] <= v <= lim.rpm_range[1]:
-                raise ConfigError(f"{name} {v:g} outside [{lim.rpm_range[0]:g}, {lim.rpm_range[1]:g}] rpm")
+                raise ConfigError(f"{name} {v:g} deg outside +-{lim.rudder_max:g} deg (--rudder-max)")
+        if self.roll_model != "frozen_roll" and not self.GM > 0:
+            raise ConfigError(f"--gm {self.GM!r} m must be > 0 (no righting arm otherwise; --roll-model "
+                              "frozen_roll ignores roll)")
+        for t, deg in self.course_steps:
+            for what, v, rng in (("time", t, COURSE_STEP_TIME), ("course", deg, RANGES["course_deg"][1])):
+                why = rng.why_not(v)
+                if why:
+                    raise ConfigError(f"--course-step {t!r}:{deg!r}: {what} {why}")
         if self.course_steps and self.autopilot is None:
             raise ConfigError("--course-step needs --autopilot")
-        if self.record_every < 1:
-            raise ConfigError("--record-every must be >= 1")
+        if isinstance(self.record_every, bool) or not isinstance(self.record_every, int) or self.record_every < 1:
+            raise ConfigError(f"--record-every {self.record_every!r} must be an integer >= 1")
+        for option, path in (("--record", self.record), ("--stats-json", self.stats_json)):
+            if path is not None and Path(path).is_dir():
+                raise ConfigError(f"{option} {path}: is a directory, not a file")
         if self.rt_priority is not None:
             if self.rtf is None:
                 raise ConfigError("--rt-priority with --afap would only take a core away from everything else")
@@ -158,20 +242,24 @@ class BenchConfig:
 
 
 class _RateLimitedLog:
-    """At most `per_s` warnings a wall second; the rest are counted and summarised once."""
+    """At most `per_s` warnings a wall second; the rest are counted and summarised once.
+
+    A message may be given as a callable: it is only formatted when it is logged, so that a
+    flood of refusals costs a counter increment each, not a formatted line.
+    """
 
     def __init__(self, per_s: int, clock=time.monotonic):
         self.per_s, self.clock = per_s, clock
         self.window, self.count, self.suppressed = clock(), 0, 0
 
-    def __call__(self, msg: str) -> None:
+    def __call__(self, msg) -> None:
         now = self.clock()
         if now - self.window >= 1.0:
             self.flush()
             self.window, self.count = now, 0
         self.count += 1
         if self.count <= self.per_s:
-            log.warning(msg)
+            log.warning(msg() if callable(msg) else msg)
         else:
             self.suppressed += 1
 
@@ -201,8 +289,8 @@ class Bench:
         self.cmd_address: Optional[tuple] = None  # bound (host, port), known once run() has started
         self.stats = StepStats(cfg.miss_tolerance)
         self._reject = _RateLimitedLog(cfg.reject_log_per_s)
-        self._step_budget = MAX_DATAGRAMS_PER_STEP
         self.ready = threading.Event()
+        self.started = False  # True once step 0's deadline is set
 
     # -- control from other threads / signal handlers -------------------------------------------
     def stop(self) -> None:
@@ -221,42 +309,39 @@ class Bench:
         return start_values(roll_model=c.roll_model, GM=float(c.GM), rudder_max_deg=float(c.rudder_max_deg),
                             rpm=float(c.rpm), rudder=math.radians(c.rudder_deg), psi0=math.radians(c.psi0_deg))
 
-    def _receive(self, sock, until: Optional[float] = None) -> int:
-        """Read and apply up to the step's budget of datagrams, stopping at monotonic time `until`
-        (the next deadline: reading must not delay a release); returns how many were read."""
-        n = 0
-        while n < self._step_budget and (until is None or time.monotonic() < until):
+    def _take(self, data: bytes, sender, overtaken: bool) -> bool:
+        """Apply one datagram's orders (Inbox handler); True if it carried an accepted order."""
+        self.counts["datagrams"] += 1
+        if overtaken:
+            self._refuse(CommandError("stale", "sent before an order from the same sender that was "
+                                               "already taken"), sender)
+            return False
+        now, unix = time.monotonic(), time.time()
+        taken = False
+        for item in parse_datagram(data, self.limits):
+            if isinstance(item, CommandError):
+                self._refuse(item, sender)
+                continue
             try:
-                data, sender = sock.recvfrom(MAX_DATAGRAM + 1)
-            except (BlockingIOError, InterruptedError):
-                break
-            except OSError as e:  # e.g. an ICMP error reported on the socket: not fatal
-                self._reject(f"command socket: {e}")
-                break
-            n += 1
-            self.counts["datagrams"] += 1
-            now, unix = time.monotonic(), time.time()
-            for item in parse_datagram(data, self.limits):
-                if isinstance(item, CommandError):
-                    self._refuse(item, sender)
-                    continue
-                try:
-                    self.orders.offer(item, sender, now, unix)
-                except CommandError as e:
-                    self._refuse(e, sender)
-                else:
-                    self.counts["accepted"] += 1
-        self._step_budget -= n
-        if self._step_budget <= 0:
+                self.orders.offer(item, sender, now, unix)
+            except CommandError as e:
+                self._refuse(e, sender)
+            else:
+                self.counts["accepted"] += 1
+                taken = True
+        return taken
+
+    def _read(self, inbox: Inbox, until: Optional[float] = None, budget: Optional[int] = None) -> None:
+        n, complete = inbox.read(until=until, budget=budget)
+        if not complete:
             self.counts["deferred_steps"] += 1
-            self._reject(f"t={self.t:.2f} s: input flood: {MAX_DATAGRAMS_PER_STEP} datagrams in one step; "
-                         "the rest waits for the next step (the kernel drops what overflows its buffer)")
-        return n
+            self._reject(lambda: f"t={self.t:.2f} s: input flood: datagrams still queued at the release "
+                                 f"({n} read); they wait for the next step (the kernel drops what overflows)")
 
     def _refuse(self, e: CommandError, sender) -> None:
         self.counts[e.kind] += 1
-        self._reject(f"t={self.t:.2f} s: order from {sender[0]}:{sender[1]} refused ({e.kind}): {e}; "
-                     f"holding rudder {self.orders.rudder.value:g} deg, rpm {self.orders.rpm.value:g}")
+        self._reject(lambda: f"t={self.t:.2f} s: order from {sender[0]}:{sender[1]} refused ({e.kind}): {e}; "
+                             f"holding rudder {self.orders.rudder.value:g} deg, rpm {self.orders.rpm.value:g}")
 
     def _publish(self, k: int, out: dict, sock) -> None:
         c = self.cfg
@@ -264,7 +349,10 @@ class Bench:
         for kind in c.sentences:
             if k % self.every[kind]:
                 continue
-            data = nmea.ship_sentence(kind, out, utc, *c.origin, simulator=c.simulator_flags).encode("ascii")
+            try:
+                data = nmea.ship_sentence(kind, out, utc, *c.origin, simulator=c.simulator_flags).encode("ascii")
+            except nmea.NMEAError as e:  # past a pole, or the FMU's outputs are not finite
+                raise BenchError(f"t={self.t:.2f} s: no valid {kind} sentence: {e}; run stopped") from None
             for dest in c.nmea_out:
                 try:
                     sock.sendto(data, dest)
@@ -302,7 +390,7 @@ class Bench:
         n_steps = None if c.duration is None else int(round(c.duration / H))
 
         handlers = self._install_signals()
-        out_sock = cmd_sock = rec_file = stepper = sched = None
+        out_sock = inbox = rec_file = stepper = sched = None
         try:
             sched = self._raise_priority()
             out_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -310,15 +398,27 @@ class Bench:
                 out_sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
             out_sock.setblocking(False)
             if c.cmd_in:
-                cmd_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                cmd_sock.bind(c.cmd_in)
-                cmd_sock.setblocking(False)
-                self.cmd_address = cmd_sock.getsockname()
-            stepper = Stepper(c.fmu, self._start_values(), instance_name="bench")
+                try:
+                    inbox = Inbox(c.cmd_in, self._take, on_error=self._reject)
+                except OSError as e:
+                    raise BenchError(f"--cmd-in {c.cmd_in[0]}:{c.cmd_in[1]}: {e.strerror or e}") from None
+                self.cmd_address = inbox.address
+            try:
+                stepper = Stepper(c.fmu, self._start_values(), instance_name="bench")
+            except Exception as e:  # a file that is no FMU (zip, XML, binary) or that refuses its start values
+                raise ConfigError(f"--fmu {c.fmu}: cannot load it: {type(e).__name__}: {e}") from None
             writer = None
+            for option, path in (("--record", c.record), ("--stats-json", c.stats_json)):
+                if path is not None:
+                    try:
+                        Path(path).parent.mkdir(parents=True, exist_ok=True)
+                    except OSError as e:
+                        raise ConfigError(f"{option} {path}: {e.strerror or e}") from None
             if c.record:
-                Path(c.record).parent.mkdir(parents=True, exist_ok=True)
-                rec_file = open(c.record, "w", newline="", encoding="ascii")
+                try:
+                    rec_file = open(c.record, "w", newline="", encoding="ascii")
+                except OSError as e:
+                    raise ConfigError(f"--record {c.record}: {e.strerror or e}") from None
                 writer = csv.writer(rec_file)
                 writer.writerow(["time", "wall", "late", "rudder_cmd", "rpm_cmd", "course_cmd", *OUTPUTS])
             self.utc0 = time.time() if c.start_utc is None else c.start_utc
@@ -327,19 +427,24 @@ class Bench:
             self.ready.set()
 
             pacer = Pacer(None if c.rtf is None else H / c.rtf)
+            idled = False
 
             def idle(left: float) -> bool:
-                if cmd_sock is None or self._step_budget <= 0:
+                nonlocal idled
+                if inbox is None:
                     return False
+                idled = True
                 # a slice of at most 0.1 s so that a stop request is seen soon whatever the step
-                if select.select([cmd_sock], [], [], min(left, 0.1))[0]:
-                    self._receive(cmd_sock, until=time.monotonic() + left)
+                if select.select(inbox.sockets(), [], [], min(left, 0.1))[0]:
+                    self._read(inbox, until=time.monotonic() + left)
                 return True
 
             t0 = pacer.start()
+            self.started = True
             next_report = t0 + c.report_every if c.report_every else None
             k = 0
             while True:
+                idled = False
                 wake = pacer.wait(k, idle, cancelled=self._stop.is_set)
                 if wake is None:  # stopped while waiting: step k was never released
                     break
@@ -351,8 +456,8 @@ class Bench:
                 if n_steps is not None and k >= n_steps or self._stop.is_set():
                     self.stats.add(late)
                     break
-                if cmd_sock is not None and c.rtf is None:  # never idles: read here, within the budget
-                    self._receive(cmd_sock)
+                if inbox is not None and not idled:  # no time to wait (late, or --afap): read here, bounded
+                    self._read(inbox, budget=MAX_DATAGRAMS_PER_STEP)
                 for msg in self.orders.expire(time.monotonic()):
                     self.counts["timeouts"] += 1
                     log.warning("t=%.2f s: %s", self.t, msg)
@@ -377,8 +482,6 @@ class Bench:
                 stepper.step(H)
                 done = time.monotonic()
                 self.stats.add(late, done - a, done - wake)
-                # paced, the socket is read only while waiting, so a flood costs idle time, not the step's
-                self._step_budget = MAX_DATAGRAMS_PER_STEP
                 if self._report.is_set() or next_report is not None and done >= next_report:
                     self._report.clear()
                     if next_report is not None:
@@ -391,16 +494,29 @@ class Bench:
                 rec_file.close()
             if stepper is not None:
                 stepper.close()
-            for s in (out_sock, cmd_sock):
-                if s is not None:
-                    s.close()
+            if out_sock is not None:
+                out_sock.close()
+            if inbox is not None:
+                inbox.close()
             self._restore_signals(handlers)
             if sched is not None:
                 os.sched_setscheduler(0, *sched)
-        summary = self.summary()
-        if c.stats_json:
-            Path(c.stats_json).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        return summary
+            stats_error = self._write_stats() if self.started else None
+        if stats_error:
+            raise BenchError(stats_error)
+        return self.summary()
+
+    def _write_stats(self) -> Optional[str]:
+        """Write --stats-json (also after a failed run: its numbers say how far it got); the error or None."""
+        if not self.cfg.stats_json:
+            return None
+        try:
+            Path(self.cfg.stats_json).write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+        except OSError as e:
+            msg = f"--stats-json {self.cfg.stats_json}: {e.strerror or e}"
+            log.error(msg)
+            return msg
+        return None
 
     def _announce(self) -> None:
         c = self.cfg
