@@ -7,7 +7,8 @@ UDP (`shipfmu.bench.commands` documents the format), and an internal heading aut
 close the loop. Everything talks to 127.0.0.1 unless --allow-remote is given.
 
 Modules: `nmea` (pure sentence formatting/parsing), `commands` (order parsing, hold, timeout),
-`pacing` (deadlines and statistics), `autopilot` (PID), `runner` (the loop).
+`inbox` (the command sockets, read fairly under a flood), `pacing` (deadlines and statistics),
+`autopilot` (PID), `runner` (the loop and the ranges of its configuration).
 """
 from __future__ import annotations
 
@@ -15,17 +16,20 @@ import argparse
 import datetime as _dt
 import logging
 import math
+import re
 import sys
 from pathlib import Path
 
 EPILOG = """\
-orders (UDP datagrams to --cmd-in, one or more lines each):
+orders (UDP datagrams of <= 512 ASCII bytes to --cmd-in, up to 8 lines each, ending LF or CR LF):
   rudder=-5.5 rpm=80 seq=17 ts=1765674000.25    plain text: rudder [deg, + = starboard],
                                                rpm, course [deg, autopilot], optional seq / ts
   $AGROR,-5.5,A,,V,B*33                         NMEA rudder order ROR (checksum required)
   $ERPRC,,V,80.0,R,,V,B,0*60                    NMEA rpm demand PRC (mode R)
-malformed, out-of-range or stale lines are refused and logged; the last good order is held,
-and falls back to the safe default after --cmd-timeout s without renewal.
+malformed, out-of-range or stale lines (and lines with any other control character) are refused
+and logged; the last good order is held, and falls back to the safe default after --cmd-timeout s
+without renewal. A sender whose order was taken gets a queue of its own (Linux), so a flood from
+elsewhere cannot drown its orders.
 examples:
   shipfmu bench                                     real time, NMEA to 127.0.0.1:10110 (OpenCPN: UDP input port 10110)
   shipfmu bench --rtf 20 --duration 600 --autopilot --course-step 30:45 --record run.csv
@@ -33,115 +37,181 @@ examples:
 """
 
 
-def _origin(text: str) -> tuple:
+def _float(text: str) -> float:
     try:
-        lat, lon = (float(v) for v in text.split(","))
+        return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not LAT,LON in degrees") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _in(rng, what: str = ""):
+    """argparse type: a float within `rng` (a runner.Range); the error names the value."""
+    def convert(text: str) -> float:
+        v = _float(text)
+        why = rng.why_not(v)
+        if why:
+            raise argparse.ArgumentTypeError(f"{what}{text!r} {why}")
+        return v
+    return convert
+
+
+def _count(text: str) -> int:
+    if not re.fullmatch(r"[0-9]{1,9}", text.strip()) or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer >= 1")
+    return int(text)
+
+
+def _origin(text: str) -> tuple:
+    from .runner import LATITUDE, LONGITUDE
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not LAT,LON in degrees")
+    lat, lon = (_float(v) for v in parts)
+    for what, v, rng in (("latitude", lat, LATITUDE), ("longitude", lon, LONGITUDE)):
+        why = rng.why_not(v)
+        if why:
+            raise argparse.ArgumentTypeError(f"{text!r}: {what} {why}")
     return lat, lon
 
 
 def _sentences(text: str) -> dict:
     """``GGA:1,HDT:10`` (or ``GGA,HDT`` for 1 Hz each) -> {kind: rate Hz}."""
+    from .nmea import KINDS
+    from .runner import SENTENCE_RATE
     out = {}
     for item in text.split(","):
         kind, _, rate = item.strip().partition(":")
         kind = kind.upper()
-        try:
-            out[kind] = float(rate) if rate else 1.0
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{item!r}: rate must be a number of Hz") from None
+        if kind not in KINDS:
+            raise argparse.ArgumentTypeError(f"sentence {kind!r} unknown; known: {', '.join(KINDS)}")
+        out[kind] = _in(SENTENCE_RATE, f"{kind} rate ")(rate) if rate else 1.0
     return out
 
 
 def _course_step(text: str) -> tuple:
-    try:
-        t, deg = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not TIME:COURSE (s:deg)") from None
-    return t, deg
+    from .runner import COURSE_STEP_TIME, RANGES
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not TIME:COURSE (s:deg)")
+    return (_in(COURSE_STEP_TIME, "time ")(parts[0]), _in(RANGES["course_deg"][1], "course ")(parts[1]))
 
 
 def _utc(text: str) -> float:
+    from . import nmea
     try:
         d = _dt.datetime.fromisoformat(text.replace("Z", "+00:00"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an ISO 8601 time") from None
     if d.tzinfo is None:
         d = d.replace(tzinfo=_dt.timezone.utc)
-    return d.timestamp()
+    try:
+        t = d.timestamp()
+        nmea.utc_fields(t)
+    except (OverflowError, ValueError) as e:  # (nmea.NMEAError is a ValueError)
+        raise argparse.ArgumentTypeError(f"{text!r}: {e}") from None
+    return t
+
+
+def _address(default_port: int, off: bool = False):
+    def convert(text: str):
+        from .runner import ConfigError, parse_address
+        if off and text.strip().lower() == "off":
+            return None
+        try:
+            return parse_address(text, default_port, any_port=off)
+        except ConfigError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    return convert
+
+
+def _one_line_error(parser: argparse.ArgumentParser):
+    """parser.error without the long usage: one line naming the option and the value, exit 2."""
+    def error(message: str):
+        parser.exit(2, f"{parser.prog}: error: {message} (see {parser.prog} --help)\n")
+    return error
 
 
 def register(subparsers) -> None:
     """Add the `bench` sub-command to `shipfmu`'s sub-parsers."""
-    from .runner import DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, DEFAULT_SENTENCES
+    from .runner import DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, DEFAULT_SENTENCES, RANGES, Range
+
+    def r(field):  # the CLI checks each number against the range BenchConfig.validate uses
+        return _in(RANGES[field][1])
+    gain = _in(Range(0.0, 1e6))
     p = subparsers.add_parser(
         "bench", help="hardware-in-the-loop runner: the FMU in real time, NMEA 0183 out, orders in over UDP",
         description=__doc__.split("\n\n")[1], epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.error = _one_line_error(p)
     g = p.add_argument_group("run")
     g.add_argument("--fmu", help="FMU to run (default dist/ship.fmu, built when missing or stale)")
-    g.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
+    g.add_argument("--step", type=r("step"), default=0.1, help="communication step [s], 0.001 to 10 (default 0.1)")
     speed = g.add_mutually_exclusive_group()
-    speed.add_argument("--rtf", type=float, default=1.0, help="real-time factor (default 1: real time)")
+    speed.add_argument("--rtf", type=r("rtf"), default=1.0, help="real-time factor (default 1: real time)")
     speed.add_argument("--afap", action="store_true", help="as fast as possible (no pacing)")
-    g.add_argument("--duration", type=float, help="simulated time to run [s] (default: until Ctrl-C)")
-    g.add_argument("--miss-tolerance-ms", type=float, default=1.0,
+    g.add_argument("--duration", type=r("duration"), help="simulated time to run [s] (default: until Ctrl-C)")
+    g.add_argument("--miss-tolerance-ms", type=_in(Range(0.0, 1e3, unit="ms")), default=1.0,
                    help="a release later than this after its deadline is a missed deadline (default 1 ms)")
-    g.add_argument("--report-every", type=float, help="print progress statistics every this many wall seconds "
-                   "(also on SIGUSR1)")
+    g.add_argument("--report-every", type=r("report_every"),
+                   help="print progress statistics every this many wall seconds (also on SIGUSR1)")
     g.add_argument("--rt-priority", type=int, metavar="N",
                    help="run the loop with SCHED_FIFO priority N (Linux, needs the permission, e.g. root or "
                         "CAP_SYS_NICE): fewer missed deadlines on a loaded machine")
     g.add_argument("--record", type=Path, help="write a CSV of every step (SI units) to this file")
-    g.add_argument("--record-every", type=int, default=1, help="record every n-th step (default 1)")
+    g.add_argument("--record-every", type=_count, default=1, help="record every n-th step (default 1)")
     g.add_argument("--stats-json", type=Path, help="write the final statistics as JSON to this file")
     s = p.add_argument_group("ship (FMU start values)")
-    s.add_argument("--rpm", type=float, default=70.0, help="initial propeller speed [rpm] (default 70)")
-    s.add_argument("--rudder", type=float, default=0.0, help="initial rudder order [deg] (default 0)")
-    s.add_argument("--gm", type=float, default=0.3, help="metacentric height [m] (default 0.3)")
+    s.add_argument("--rpm", type=r("rpm"), default=70.0, help="initial propeller speed [rpm], 0-160 (default 70)")
+    s.add_argument("--rudder", type=r("rudder_deg"), default=0.0, help="initial rudder order [deg] (default 0)")
+    s.add_argument("--gm", type=r("GM"), default=0.3, help="metacentric height [m], > 0 (default 0.3)")
     s.add_argument("--roll-model", default="sohn_kim", choices=["sohn_kim", "son_nomoto", "frozen_roll"])
-    s.add_argument("--rudder-max", type=float, default=35.0, help="rudder limit [deg]; orders beyond are refused")
-    s.add_argument("--psi0", type=float, default=0.0, help="initial heading [deg] (default 0, North)")
+    s.add_argument("--rudder-max", type=r("rudder_max_deg"), default=35.0,
+                   help="rudder limit [deg], (0, 90]; orders beyond are refused (default 35)")
+    s.add_argument("--psi0", type=r("psi0_deg"), default=0.0, help="initial heading [deg] (default 0, North)")
     n = p.add_argument_group("NMEA output")
-    n.add_argument("--nmea-out", action="append", metavar="HOST:PORT",
+    n.add_argument("--nmea-out", action="append", metavar="HOST:PORT", type=_address(DEFAULT_NMEA_PORT),
                    help=f"send NMEA to this UDP address (repeatable; default 127.0.0.1:{DEFAULT_NMEA_PORT})")
     n.add_argument("--sentences", type=_sentences,
                    default=",".join(f"{k}:{v:g}" for k, v in DEFAULT_SENTENCES.items()),
                    help="sentences and rates [Hz of simulated time], e.g. GGA:1,RMC:1,THS:10 "
                         "(kinds GGA RMC VTG HDT THS ROT RSA XDR; default %(default)s)")
     n.add_argument("--origin", type=_origin, default=(57.5, 11.5), metavar="LAT,LON",
-                   help="latitude,longitude [deg] of x = y = 0 (default 57.5,11.5; south or west: "
-                        "--origin=-33.9,-70.5)")
+                   help="latitude,longitude [deg] of x = y = 0, |LAT| < 90 (default 57.5,11.5; south or west: "
+                        "--origin=-33.9,-70.5); a run that reaches a pole stops")
     n.add_argument("--start-utc", type=_utc, help="UTC time of t = 0, ISO 8601 (default: now)")
     n.add_argument("--simulator-flags", action="store_true",
                    help="mark the data as simulated (GGA quality 8, mode S); many listeners then show no fix")
     c = p.add_argument_group("orders in")
     c.add_argument("--cmd-in", default=f"127.0.0.1:{DEFAULT_CMD_PORT}", metavar="HOST:PORT",
-                   help=f"UDP address to receive orders on ('off' for none; default 127.0.0.1:{DEFAULT_CMD_PORT})")
+                   type=_address(DEFAULT_CMD_PORT, off=True),
+                   help=f"UDP address to receive orders on ('off' for none, port 0 for any free port; "
+                        f"default 127.0.0.1:{DEFAULT_CMD_PORT})")
     c.add_argument("--allow-remote", action="store_true",
                    help="allow non-loopback addresses in --nmea-out / --cmd-in (they are refused otherwise)")
-    c.add_argument("--cmd-timeout", type=float, default=2.0,
+    c.add_argument("--cmd-timeout", type=r("cmd_timeout"), default=2.0,
                    help="wall seconds an order is held without renewal before the safe default (0: forever)")
-    c.add_argument("--max-age", type=float, default=1.0, help="oldest time-stamped (ts=) order accepted [s]")
-    c.add_argument("--safe-rudder", type=float, default=0.0, help="safe-default rudder [deg] (default 0)")
-    c.add_argument("--safe-rpm", type=float, help="safe-default rpm (default: --rpm)")
+    c.add_argument("--max-age", type=r("max_age"), default=1.0,
+                   help="oldest time-stamped (ts=) order accepted [s], > 0 (default 1)")
+    c.add_argument("--safe-rudder", type=r("safe_rudder_deg"), default=0.0,
+                   help="safe-default rudder [deg] (default 0)")
+    c.add_argument("--safe-rpm", type=r("safe_rpm"), help="safe-default rpm (default: --rpm)")
     a = p.add_argument_group("internal heading autopilot")
     a.add_argument("--autopilot", action="store_true", help="steer with the internal PID autopilot "
                    "(rudder orders are then refused; course= orders accepted)")
-    a.add_argument("--course", type=float, help="set course [deg] (default --psi0)")
+    a.add_argument("--course", type=r("course_deg"), help="set course [deg], [0, 360) (default --psi0)")
     a.add_argument("--course-step", type=_course_step, action="append", default=[], metavar="T:DEG",
                    help="change the set course to DEG at simulated time T s (repeatable)")
-    a.add_argument("--kp", type=float, default=1.0, help="rudder per heading error [deg/deg] (default 1)")
-    a.add_argument("--kd", type=float, default=30.0, help="rudder per heading rate [deg per deg/s] (default 30)")
-    a.add_argument("--ki", type=float, default=0.0, help="rudder per integral of heading error [1/s] (default 0)")
-    a.add_argument("--ap-rudder-limit", type=float, default=20.0, help="autopilot rudder limit [deg] (default 20)")
+    a.add_argument("--kp", type=gain, default=1.0, help="rudder per heading error [deg/deg] (default 1)")
+    a.add_argument("--kd", type=gain, default=30.0, help="rudder per heading rate [deg per deg/s] (default 30)")
+    a.add_argument("--ki", type=gain, default=0.0, help="rudder per integral of heading error [1/s] (default 0)")
+    a.add_argument("--ap-rudder-limit", type=r("rudder_max_deg"), default=20.0,
+                   help="autopilot rudder limit [deg], (0, --rudder-max] (default 20)")
     p.set_defaults(func=main)
 
 
 def config_from_args(args):
     """BenchConfig of parsed arguments (raises runner.ConfigError)."""
     from .autopilot import Autopilot
-    from .runner import DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, BenchConfig, ConfigError, parse_address
+    from .runner import DEFAULT_NMEA_PORT, BenchConfig, ConfigError
     ap = None
     if args.autopilot:
         if not 0 < args.ap_rudder_limit <= args.rudder_max:
@@ -150,13 +220,12 @@ def config_from_args(args):
             ap = Autopilot(kp=args.kp, kd=args.kd, ki=args.ki, rudder_limit=math.radians(args.ap_rudder_limit))
         except ValueError as e:
             raise ConfigError(str(e)) from None
-    outs = [parse_address(a, DEFAULT_NMEA_PORT) for a in (args.nmea_out or [f"127.0.0.1:{DEFAULT_NMEA_PORT}"])]
-    cmd = None if args.cmd_in.lower() == "off" else parse_address(args.cmd_in, DEFAULT_CMD_PORT)
+    outs = args.nmea_out or [("127.0.0.1", DEFAULT_NMEA_PORT)]
     return BenchConfig(
         fmu=Path(args.fmu) if args.fmu else Path("dist/ship.fmu"), step=args.step,
         rtf=None if args.afap else args.rtf, duration=args.duration, origin=args.origin,
         start_utc=args.start_utc, nmea_out=outs, sentences=args.sentences, simulator_flags=args.simulator_flags,
-        cmd_in=cmd, allow_remote=args.allow_remote, cmd_timeout=args.cmd_timeout, max_age=args.max_age,
+        cmd_in=args.cmd_in, allow_remote=args.allow_remote, cmd_timeout=args.cmd_timeout, max_age=args.max_age,
         rpm=args.rpm, rudder_deg=args.rudder, safe_rudder_deg=args.safe_rudder, safe_rpm=args.safe_rpm,
         GM=args.gm, roll_model=args.roll_model, rudder_max_deg=args.rudder_max, psi0_deg=args.psi0,
         autopilot=ap, course_deg=args.course, course_steps=args.course_step, record=args.record,
@@ -165,19 +234,22 @@ def config_from_args(args):
 
 
 def main(args) -> int:
-    """`shipfmu bench`: 0 on a clean stop (duration reached, Ctrl-C), 2 on a bad configuration."""
-    from .runner import Bench, ConfigError
+    """`shipfmu bench`: 0 on a clean stop (duration reached, Ctrl-C), 2 on a bad configuration,
+    1 when the run could not go on (the FMU refused a step, a position past a pole, a socket error)."""
+    from .runner import Bench, BenchError, ConfigError
+
+    def fail(msg: str, code: int) -> int:
+        print(f"shipfmu bench: error: {msg}", file=sys.stderr)
+        return code
     logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="bench: %(levelname)s %(message)s")
     try:
         cfg = config_from_args(args)
         cfg.validate()
     except ConfigError as e:
-        print(f"shipfmu bench: error: {e}", file=sys.stderr)
-        return 2
+        return fail(str(e), 2)
     if args.fmu:
         if not cfg.fmu.is_file():
-            print(f"shipfmu bench: error: no FMU at {cfg.fmu}", file=sys.stderr)
-            return 2
+            return fail(f"--fmu {cfg.fmu}: no such file", 2)
     else:
         from ..build import ensure_fmu
         cfg.fmu = ensure_fmu(cfg.fmu)
@@ -187,15 +259,19 @@ def main(args) -> int:
     except KeyboardInterrupt:  # a second Ctrl-C: run() has cleaned up already
         bench.print_report()
         return 130
-    except OSError as e:  # e.g. the command port is in use
-        print(f"shipfmu bench: error: {e}", file=sys.stderr)
-        return 1
+    except ConfigError as e:  # found once the run set up (an FMU that does not load, an unwritable --record)
+        return fail(str(e), 2)
+    except (BenchError, OSError) as e:
+        code = fail(str(e), 1)
+        if bench.started:
+            bench.print_report()
+        return code
     except Exception as e:
         from fmpy.fmi1 import FMICallException
         if not isinstance(e, FMICallException):
             raise
-        print(f"shipfmu bench: error: the FMU refused a step: {e}", file=sys.stderr)
+        code = fail(f"the FMU refused a step: {e}", 1)
         bench.print_report()
-        return 1
+        return code
     bench.print_report()
     return 0

@@ -8,7 +8,10 @@ from . import register
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="shipfmu")
     register(ap.add_subparsers(dest="cmd", required=True))
-    args = ap.parse_args(["bench", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        args = ap.parse_args(["bench", *(sys.argv[1:] if argv is None else argv)])
+    except SystemExit as e:  # a bad argument (the message is printed) or --help
+        return int(e.code or 0)
     return int(args.func(args) or 0)
 
 
