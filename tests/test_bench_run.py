@@ -128,14 +128,21 @@ class Runner:
         except subprocess.TimeoutExpired:
             self.kill()
             raise
-        for th in self.pumps:  # the pipes are read to their end
-            th.join(timeout=GIVE_UP)
+        self._drain()
         return rc
+
+    def _drain(self):
+        for th in self.pumps:  # the pipes are read to their end, then closed
+            th.join(timeout=GIVE_UP)
+        for stream in (self.proc.stdout, self.proc.stderr):
+            if not stream.closed and not any(th.is_alive() for th in self.pumps):
+                stream.close()
 
     def kill(self):
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait(timeout=GIVE_UP)
+        self._drain()
 
 
 def load_csv(path) -> dict:

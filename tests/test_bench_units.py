@@ -198,6 +198,22 @@ def test_wait_idles_in_the_callback_and_can_be_cancelled():
     assert Pacer(None, clock=clk).wait(5) == clk.now
 
 
+def test_an_idle_callback_that_hands_over_after_working_does_not_delay_the_release():
+    """idle reads for 0.95 s of a 1 s wait, then hands the rest to sleep(): the release is still
+    on time (the time left is measured again; sleeping min(1 s, slice) would release 0.05 s late)."""
+    clk = FakeClock()
+    p = Pacer(1.0, clock=clk, sleep=clk.sleep)
+    p.start()
+    calls = []
+
+    def idle(left):
+        calls.append(left)
+        clk.now += 0.95
+        return False
+    assert p.wait(1, idle) == pytest.approx(1001.0, abs=1e-12)
+    assert calls == [pytest.approx(1.0)]
+
+
 def test_stats():
     st = StepStats(miss_tolerance=1e-3)
     for k in range(100):

@@ -36,7 +36,8 @@ class Pacer:
         """Block until step k's deadline; returns the wall time of release (None if cancelled).
 
         `idle(timeout)` is called with the time left [s] and may block up to that long (e.g. in
-        select() on an input socket); it returns False to hand the rest of the wait to sleep().
+        select() on an input socket); it returns False to hand the rest of the wait to sleep()
+        (what is left is measured again: idle may have used some of it first).
         Sleeps last at most `slice_s` so that `cancelled()` is polled during long waits.
         """
         if self.period is None:
@@ -49,9 +50,11 @@ class Pacer:
                 return now
             if cancelled is not None and cancelled():
                 return None
-            if idle is None or not idle(left):
-                idle = None
-                self.sleep(min(left, slice_s))
+            if idle is not None:
+                if not idle(left):
+                    idle = None
+                continue
+            self.sleep(min(left, slice_s))
 
 
 def percentile(sorted_values, q: float) -> float:

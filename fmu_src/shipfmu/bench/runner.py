@@ -11,7 +11,8 @@ So what goes out at wall time t0 + t/rtf describes the ship at simulated time t,
 received before a release acts from that step on (one communication step of transport delay at
 most, as for any sampled controller). Orders are read while the loop waits (`inbox.Inbox`: every
 queue until empty or the deadline); a release that had no time to wait (late, or --afap) reads at
-most MAX_DATAGRAMS_PER_STEP first, so a late runner still takes its orders.
+most MAX_DATAGRAMS_PER_STEP first, so a late runner still takes its orders. A flood may take
+READ_SHARE of each wait, no more: the loop then sleeps to its deadline.
 """
 from __future__ import annotations
 
@@ -47,6 +48,11 @@ DEFAULT_SENTENCES = {"GGA": 1.0, "RMC": 1.0, "VTG": 1.0, "HDT": 10.0, "ROT": 10.
 #: datagrams read at a release that had no time to wait (late, or --afap): the rest waits for the
 #: next step in the kernel buffer instead of eating the step's time
 MAX_DATAGRAMS_PER_STEP = 64
+#: share of each step's wait that reading may take: a flood gets this much, then the loop sleeps
+#: to its deadline. A process busy up to its deadline is preempted like any CPU hog and released
+#: late (p50 4 ms late under a flood at RTF 1); one that sleeps before it wakes on time (0.2 ms).
+#: Ordinary orders take microseconds of it, so they are still read as they come.
+READ_SHARE = 0.5
 
 
 class ConfigError(ValueError):
@@ -172,6 +178,7 @@ class BenchConfig:
     reject_log_per_s: int = 20  # refusal log lines per wall second before they are summarised
     announce: bool = True  # print the "bench: ready ..." line (with the bound command port) on stdout
     rt_priority: Optional[int] = None  # SCHED_FIFO priority of the loop (Linux), None = normal scheduling
+    sender_queues: Optional[bool] = None  # a queue of its own per good sender (inbox); None = where supported
 
     def validate(self) -> None:
         """Raise ConfigError for anything that cannot run, before the FMU is loaded."""
@@ -331,12 +338,14 @@ class Bench:
                 taken = True
         return taken
 
-    def _read(self, inbox: Inbox, until: Optional[float] = None, budget: Optional[int] = None) -> None:
+    def _read(self, inbox: Inbox, until: Optional[float] = None, budget: Optional[int] = None) -> bool:
+        """Read the command sockets (Inbox.read); False when datagrams were left queued (a flood)."""
         n, complete = inbox.read(until=until, budget=budget)
         if not complete:
             self.counts["deferred_steps"] += 1
-            self._reject(lambda: f"t={self.t:.2f} s: input flood: datagrams still queued at the release "
-                                 f"({n} read); they wait for the next step (the kernel drops what overflows)")
+            self._reject(lambda: f"t={self.t:.2f} s: input flood: datagrams left queued after {n} this step; "
+                                 "they wait for the next one (the kernel drops what overflows)")
+        return complete
 
     def _refuse(self, e: CommandError, sender) -> None:
         self.counts[e.kind] += 1
@@ -399,7 +408,7 @@ class Bench:
             out_sock.setblocking(False)
             if c.cmd_in:
                 try:
-                    inbox = Inbox(c.cmd_in, self._take, on_error=self._reject)
+                    inbox = Inbox(c.cmd_in, self._take, on_error=self._reject, peers=c.sender_queues)
                 except OSError as e:
                     raise BenchError(f"--cmd-in {c.cmd_in[0]}:{c.cmd_in[1]}: {e.strerror or e}") from None
                 self.cmd_address = inbox.address
@@ -427,16 +436,21 @@ class Bench:
             self.ready.set()
 
             pacer = Pacer(None if c.rtf is None else H / c.rtf)
-            idled = False
+            read_budget = 0.0 if c.rtf is None else READ_SHARE * H / c.rtf
+            idled, reading_left = False, read_budget
 
             def idle(left: float) -> bool:
-                nonlocal idled
+                nonlocal idled, reading_left
                 if inbox is None:
                     return False
                 idled = True
                 # a slice of at most 0.1 s so that a stop request is seen soon whatever the step
                 if select.select(inbox.sockets(), [], [], min(left, 0.1))[0]:
-                    self._read(inbox, until=time.monotonic() + left)
+                    a = time.monotonic()
+                    complete = self._read(inbox, until=a + min(left, reading_left))
+                    reading_left -= time.monotonic() - a
+                    if not complete and reading_left <= 0:
+                        return False  # a flood: it has had its share of this wait; sleep the rest
                 return True
 
             t0 = pacer.start()
@@ -444,7 +458,7 @@ class Bench:
             next_report = t0 + c.report_every if c.report_every else None
             k = 0
             while True:
-                idled = False
+                idled, reading_left = False, read_budget
                 wake = pacer.wait(k, idle, cancelled=self._stop.is_set)
                 if wake is None:  # stopped while waiting: step k was never released
                     break
