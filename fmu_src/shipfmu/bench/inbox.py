@@ -11,8 +11,9 @@ helps as long as the reader outruns the flood, which any local process can outru
   from any other address or port then fills only the shared queue. At most `max_peers` such
   sockets; the one whose sender gave its last good order longest ago is closed first.
 * **Fair reading**: each round reads a batch of BATCH datagrams from every queue in turn, the
-  shared one first (so that without a flood datagrams are read in the order they came); while the
-  loop waits, queues are read until empty or the deadline (a flood costs idle time, not steps).
+  shared one first (so that without a flood datagrams are read in the order they came), until
+  every queue is empty or the caller's time or count runs out (the runner gives a flood at most
+  half of each wait: it costs idle time, not steps).
 * **Bounded cost per datagram**: at most MAX_DATAGRAM + 1 bytes are read (more is refused
   whole), and the caller's handler is cheap for garbage (commands.parse_datagram).
 
@@ -103,7 +104,9 @@ class Inbox:
 
     def read(self, until: Optional[float] = None, budget: Optional[int] = None) -> tuple[int, bool]:
         """Read datagrams round-robin until every queue is empty, the clock reaches `until` or
-        `budget` datagrams are read; returns (datagrams read, whether every queue was read empty)."""
+        `budget` datagrams are read; returns (datagrams read, whether every queue was read empty).
+        With neither bound it reads until the queues are empty, which a sustained flood never lets
+        happen: the runner always gives one."""
         live = [(None, None)] + list(self.peers.items())  # (sender, _Peer); (None, None): the shared queue
         n = 0
         try:
