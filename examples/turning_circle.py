@@ -1,6 +1,6 @@
 """35 deg starboard turning circle of SR-108 through the FMU with fmpy.simulate_fmu.
 
-    python examples/turning_circle.py [--rudder 35] [--gm 0.3] [--roll-model sohn_kim]
+    python examples/turning_circle.py [--rudder 35] [--gm 0.3] [--roll-model sohn_kim] [--fmu dist/ship-native.fmu]
 
 Prints the turning metrics (definitions in tests/data/README.md) and writes a PNG of the
 track, heading and roll.
@@ -38,5 +38,7 @@ if __name__ == "__main__":
     ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
     ap.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODEL))
     ap.add_argument("--out", default="out/turning_circle.png")
+    ap.add_argument("--fmu", help="FMU file: dist/ship.fmu (default) or dist/ship-native.fmu; built when "
+                                   "missing or stale")
     a = ap.parse_args()
-    run(rudder_deg=a.rudder, GM=a.gm, roll_model=a.roll_model, out=a.out)
+    run(fmu=ensure_fmu(a.fmu) if a.fmu else None, rudder_deg=a.rudder, GM=a.gm, roll_model=a.roll_model, out=a.out)

@@ -1,6 +1,6 @@
 """20/20 zigzag of SR-108, stepping the FMU through fmpy's FMU2Slave and switching the rudder on heading.
 
-    python examples/zigzag.py [--angle 20] [--gm 0.3] [--roll-model sohn_kim] [--port-first]
+    python examples/zigzag.py [--angle 20] [--gm 0.3] [--roll-model sohn_kim] [--port-first] [--fmu FMU]
 
 After each 0.01 s communication step: if the command is +A and psi >= +A it switches to -A,
 if it is -A and psi <= -A it switches to +A (the reference's rule). Prints the zigzag metrics
@@ -42,5 +42,8 @@ if __name__ == "__main__":
     ap.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODEL))
     ap.add_argument("--port-first", action="store_true")
     ap.add_argument("--out", default="out/zigzag.png")
+    ap.add_argument("--fmu", help="FMU file: dist/ship.fmu (default) or dist/ship-native.fmu; built when "
+                                   "missing or stale")
     a = ap.parse_args()
-    run(A_deg=a.angle, GM=a.gm, roll_model=a.roll_model, first=-1 if a.port_first else 1, out=a.out)
+    run(fmu=ensure_fmu(a.fmu) if a.fmu else None, A_deg=a.angle, GM=a.gm, roll_model=a.roll_model,
+        first=-1 if a.port_first else 1, out=a.out)

@@ -146,7 +146,12 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
 
 
 def ensure_fmu(path: str | Path = "dist/ship.fmu") -> Path:
-    """`path`, (re)built when missing or older than the package's FMU modules."""
+    """`path`, (re)built when missing or older than the package's FMU modules. A native FMU (its
+    modelIdentifier, or a missing file named *-native.fmu) is left to shipfmu.native.ensure_native,
+    which may raise NativeBuildError (no compiler)."""
+    from .native import ensure_native, is_native
+    if is_native(path):
+        return ensure_native(path)
     path = Path(path)
     newest = max((PKG / n).stat().st_mtime for n in FMU_MODULES)
     if not path.is_file() or path.stat().st_mtime < newest:

@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     from .trials.cli import number, one_line_errors
     d = one_line_errors(sub.add_parser("demo", help="build the FMU, simulate a 35 deg turning circle with fmpy, "
                                                     "print metrics, plot"))
-    d.add_argument("--fmu", default="dist/ship.fmu")
+    d.add_argument("--fmu", default="dist/ship.fmu", help="the FMU to build and run (dist/ship-native.fmu: the native one)")
     d.add_argument("--plot", default="out/turning_circle.png")
     d.add_argument("--rudder", type=number, default=35.0,
                    help=f"rudder command [deg], |.| <= {DEMO_RUDDER_MAX_DEG:g} (the FMU's default rudder limit)")
@@ -87,8 +87,13 @@ def _demo(parser, args) -> int:
         from .build import build
         from .fmi import simulate_turn
         from .metrics import TURNING_SUMMARY, format_metrics, turning_metrics
+        from .native import NativeBuildError, build_native, is_native
         from .plotting import plot_run
-        fmu = build(args.fmu)
+        try:  # --fmu dist/ship-native.fmu (or any native FMU file) builds the native one there
+            fmu = build_native(args.fmu, log=lambda *a: None) if is_native(args.fmu) else build(args.fmu)
+        except NativeBuildError as e:
+            print(f"{parser.prog}: error: --fmu {args.fmu}: {e}", file=sys.stderr)
+            return 1
         print(f"built {fmu}")
         run = simulate_turn(fmu, rudder_deg=args.rudder, GM=args.gm, roll_model=args.roll_model)
         for w in run["fmu_warnings"]:

@@ -196,8 +196,10 @@ def simulate_turn(fmu, rudder_deg: float = 35.0, stop_time: float = 1200.0, step
                                output_interval=output_interval or step, output=list(OUTPUTS), validate=False,
                                model_description=md, fmu_instance=slave, step_finished=step_finished)
         except FMICallException as e:
-            raise FMURefused(f"the FMU refused {e.function} ({_STATUS.get(e.status, e.status)})", log,
-                             function=e.function, status=e.status) from None
+            status = _STATUS.get(e.status, e.status)
+            what = (f"the FMU refused its start values ({e.function}, {status})"  # the native FMU
+                    if e.function == "fmi2ExitInitializationMode" else f"the FMU refused {e.function} ({status})")
+            raise FMURefused(what, log, function=e.function, status=e.status) from None
     finally:
         release(slave, terminate=False)  # simulate_fmu terminated it (or it failed on the way)
         shutil.rmtree(unzipdir, ignore_errors=True)
@@ -231,7 +233,11 @@ class Stepper:
             self._call("enterInitializationMode")
             for name, val in (start or {}).items():
                 self.set(name, val)
-            self._call("exitInitializationMode")
+            try:
+                self._call("exitInitializationMode")
+            except FMURefused as e:  # the native FMU returns fmi2Error here, with the same message
+                raise FMURefused("the FMU refused its start values", self.log, 0.0, function=e.function,
+                                 status=e.status, since=mark) from None
             if self.log.errors(mark):  # pythonfmu returns fmi2OK here whatever the slave found
                 raise FMURefused("the FMU refused its start values", self.log, 0.0,
                                  function="fmi2ExitInitializationMode", status=ERROR, since=mark)

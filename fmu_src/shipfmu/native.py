@@ -1,7 +1,8 @@
 """Build the native FMU (dist/ship-native.fmu): the C twin of the Python core behind an FMI 2.0
 layer in C, Co-Simulation and Model Exchange in one FMU, no Python at run time.
 
-The C sources are in fmu_src/native/ (a source checkout). Two headers are generated here at
+The C sources are fmu_src/native/ of a source checkout, installed as the package data shipfmu/_csrc/
+(pip install . maps that directory there; `csources` finds either). Two headers are generated here at
 build time, never committed, so that the C code and the modelDescription come from the same
 tables as the pythonfmu FMU: `variables.h` (value references, types, causalities, starts, the
 range rules of the hardening design) from shipfmu.variables, and `nonaka_table.h` (the
@@ -32,13 +33,24 @@ from . import __version__
 from .variables import ENUMERATIONS, GM_MAX, VARIABLES
 
 PKG = Path(__file__).resolve().parent
-NATIVE_SRC = PKG.parent / "native"
 MODEL_IDENTIFIER = "ShipNative"
 #: compiled into the FMU, in link order (generated headers aside)
 C_SOURCES = ("pycompat.c", "hull.c", "propeller.c", "rudder.c", "actuators.c", "free_surface.c",
              "dynamics.c", "integrator.c", "simulator.c", "fmi2.c")
 C_HEADERS = ("data.h", "ship.h")
 CORE_SOURCES = C_SOURCES[:-1] + ("testhook.c",)  # the test library: the core without FMI
+
+
+def csources() -> Optional[Path]:
+    """The directory of the C sources: an installed package's shipfmu/_csrc, else the checkout's
+    fmu_src/native; None when neither holds them all."""
+    for d in (PKG / "_csrc", PKG.parent / "native"):
+        if all((d / f).is_file() for f in C_SOURCES + C_HEADERS):
+            return d
+    return None
+
+
+NATIVE_SRC = csources() or PKG.parent / "native"
 #: no fused multiply-add (it would change the last bits against CPython) and no fast-math
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
           "-Wall", "-Wextra")
@@ -263,10 +275,12 @@ def _run(cmd: list, what: str) -> None:
 def _sources_dir(gen: Path, files=C_SOURCES) -> Path:
     """A directory with the C sources, headers and both generated headers (what goes into sources/)."""
     gen.mkdir(parents=True, exist_ok=True)
+    src = csources()
     for f in tuple(files) + C_HEADERS:
-        if not (NATIVE_SRC / f).is_file():
-            raise NativeBuildError(f"C source {NATIVE_SRC / f} is missing (the native FMU builds from a source checkout)")
-        shutil.copy2(NATIVE_SRC / f, gen / f)
+        if src is None or not (src / f).is_file():
+            raise NativeBuildError(f"the C source {f} is in neither {PKG / '_csrc'} (an installed package) nor "
+                                   f"{PKG.parent / 'native'} (a source checkout): reinstall shipfmu")
+        shutil.copy2(src / f, gen / f)
     (gen / "variables.h").write_text(variables_header(guid()), encoding="utf-8")
     (gen / "nonaka_table.h").write_text(nonaka_header(), encoding="utf-8")
     return gen
@@ -390,6 +404,59 @@ def build_core_library(dest: str | Path) -> Path:
     with tempfile.TemporaryDirectory(prefix="shipfmu_core_") as tmp:
         src = _sources_dir(Path(tmp) / "sources", CORE_SOURCES)
         return compile_shared(cmd, src, CORE_SOURCES, dest, fmi=False)
+
+
+#: what a native FMU is built from besides the C sources (the generated headers, the XML, the documentation)
+_INPUTS = ("native.py", "variables.py", "modeldescription.py", "build.py", "nonaka_table.json", "__init__.py")
+
+
+def model_identifier(path: str | Path) -> Optional[str]:
+    """The Co-Simulation modelIdentifier of the FMU file at `path`; None when it is no readable FMU."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            xml = z.read("modelDescription.xml").decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+    m = re.search(r'<CoSimulation\b[^>]*\bmodelIdentifier="([^"]*)"', xml)
+    return m.group(1) if m else None
+
+
+def is_native(path: str | Path) -> bool:
+    """Whether `path` is (or, when there is no file yet, is named as) the native FMU: a file whose
+    modelIdentifier is ShipNative, or a missing one whose name ends in -native.fmu / _native.fmu."""
+    path = Path(path)
+    if path.is_file():
+        return model_identifier(path) == MODEL_IDENTIFIER
+    return not path.exists() and path.name.lower().endswith(("-native.fmu", "_native.fmu"))
+
+
+def stale(path: str | Path) -> bool:
+    """Whether the native FMU at `path` is missing or older than what it is built from."""
+    path = Path(path)
+    if not path.is_file():
+        return True
+    src = csources()
+    inputs = [PKG / n for n in _INPUTS] + ([src / f for f in C_SOURCES + C_HEADERS] if src else [])
+    newest = max(p.stat().st_mtime for p in inputs if p.is_file())
+    return path.stat().st_mtime < newest
+
+
+def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None) -> Path:
+    """`path`, (re)built when missing or stale, with the platforms the old file had (those a compiler is
+    there for; by default every one). A stale file that cannot be rebuilt here (no compiler) is used
+    as it is; a missing one raises NativeBuildError saying which compiler is missing."""
+    path = Path(path)
+    if stale(path):
+        old = []
+        if path.is_file():
+            with zipfile.ZipFile(path) as z:
+                old = [p for p, (_, name) in PLATFORMS.items() if f"binaries/{p}/{name}" in z.namelist()]
+            can = [p for p in old if (p == "linux64" and system_cc()) or zig_cc()]
+            if not can:
+                return path.resolve()
+            old = can
+        build_native(path, platforms=old or None, log=log)
+    return path.resolve()
 
 
 def have_compiler() -> Optional[str]:

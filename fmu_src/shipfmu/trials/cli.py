@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..fmi import FMURefused, check_span
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY, format_metrics
+from ..native import NativeBuildError
 from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, interruptible, to_jsonable
 from . import imo
 from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS
@@ -227,6 +228,8 @@ def _run_trial(a) -> int:
         return _trial(a)
     except FMURefused as e:
         return _fail(a, str(e))
+    except NativeBuildError as e:  # --fmu names a native FMU that is missing and cannot be built here
+        return _fail(a, f"--fmu {a.fmu}: {e}")
     except zipfile.BadZipFile:
         return _fail(a, f"--fmu {a.fmu}: not an FMU (not a zip file)")
     except OSError as e:
@@ -301,6 +304,8 @@ def _report(a) -> int:
         return _report_run(a)
     except FMURefused as e:
         return _fail(a, str(e))
+    except NativeBuildError as e:  # --fmu names a native FMU that is missing and cannot be built here
+        return _fail(a, f"--fmu {a.fmu}: {e}")
     except zipfile.BadZipFile:
         return _fail(a, f"--fmu {a.fmu}: not an FMU (not a zip file)")
     except OSError as e:
