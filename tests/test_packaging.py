@@ -1,0 +1,125 @@
+"""`pip install .` (not editable): the installed package builds both FMUs, the native one from the C sources
+it carries as package data (shipfmu/_csrc), and installs and builds the pythonfmu FMU without a C compiler."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+from native_helpers import Host, needs_compiler
+
+ROOT = Path(__file__).resolve().parent.parent
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
+
+
+def test_the_package_list_is_the_tree():
+    """pyproject lists its packages (shipfmu._csrc maps to fmu_src/native): a new sub-package must be added."""
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    tree = sorted(".".join(p.parent.relative_to(ROOT / "fmu_src").parts)
+                  for p in (ROOT / "fmu_src" / "shipfmu").rglob("__init__.py"))
+    assert sorted(cfg["packages"]) == sorted(tree + ["shipfmu._csrc"])
+    assert cfg["package-dir"]["shipfmu._csrc"] == "fmu_src/native"
+    from shipfmu import native
+    for f in native.C_SOURCES + native.C_HEADERS + ("testhook.c",):
+        assert (ROOT / "fmu_src" / "native" / f).is_file() and f.endswith((".c", ".h")), f
+
+
+def pip(*args, env=None, timeout=600):
+    r = subprocess.run([sys.executable, "-m", "pip", "--disable-pip-version-check", *map(str, args)],
+                       capture_output=True, text=True, timeout=timeout, env=env)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return r
+
+
+@pytest.fixture(scope="module")
+def source(tmp_path_factory) -> Path:
+    """What `pip install .` reads, copied out of the checkout (setuptools writes build/ into it)."""
+    d = tmp_path_factory.mktemp("src") / "shipfmu"
+    d.mkdir()
+    for f in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / f, d / f)
+    shutil.copytree(ROOT / "fmu_src", d / "fmu_src", ignore=shutil.ignore_patterns("*.egg-info", "__pycache__"))
+    return d
+
+
+def fresh_venv(where: Path, without=()) -> Path:
+    """A venv that sees this test environment's dependencies (a .pth line: their directory, or a copy of it
+    as symlinks without the packages named in `without`) but not its editable shipfmu; returns its python."""
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(where)], check=True, timeout=120)
+    py = where / "bin" / "python"
+    site = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    deps = Path(sysconfig.get_paths()["purelib"])
+    if without:
+        view = where / "deps"
+        view.mkdir()
+        for p in deps.iterdir():
+            if not p.name.lower().startswith(tuple(without)):
+                (view / p.name).symlink_to(p)
+        deps = view
+    # appended to sys.path after the venv's own site-packages; .pth files there (the editable install's) are not run
+    (site / "zz_test_deps.pth").write_text(f"{deps}\n")
+    return py
+
+
+def run(py: Path, *args, env=None, cwd=None):
+    return subprocess.run([str(py), *map(str, args)], capture_output=True, text=True, timeout=600, env=env, cwd=cwd)
+
+
+@needs_compiler
+def test_an_installed_wheel_builds_the_native_fmu(source, tmp_path, fmu):
+    """A wheel (not editable), installed in a fresh venv and run outside the checkout: `shipfmu build --native`
+    finds the C sources in the installed package, and its FMU gives the pythonfmu FMU's doubles."""
+    pip("wheel", "--no-deps", "-w", tmp_path / "wheel", source)
+    wheel = next((tmp_path / "wheel").glob("shipfmu-*.whl"))
+    py = fresh_venv(tmp_path / "venv")
+    pip("--python", py, "install", "--no-deps", wheel)
+    r = run(py, "-c", "import shipfmu.native as n; print(n.csources())", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert Path(r.stdout.strip()) == Path(run(py, "-c", "import shipfmu; print(shipfmu.__file__)").stdout.strip()
+                                          ).parent / "_csrc"
+    out = tmp_path / "dist" / "ship-native.fmu"
+    r = run(tmp_path / "venv" / "bin" / "shipfmu", "build", "--native", "--platform", "linux64", "-o", out,
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert out.is_file() and str(out) in r.stdout
+    a, b = Host(out, name="installed"), Host(fmu, name="python")
+    try:
+        for h in (a, b):
+            h.set("rudder", 0.6)
+            for _ in range(50):
+                h.step(1.0)
+        assert a.out() == b.out() and a.out()["psi"] > 0.3
+    finally:
+        a.close()
+        b.close()
+
+
+def test_pip_install_without_a_c_compiler(source, tmp_path):
+    """`pip install .` with no cc, gcc or clang on the PATH and no ziglang: the pythonfmu FMU builds, and
+    `shipfmu build --native` says in one line which compilers are missing."""
+    py = fresh_venv(tmp_path / "venv", without=("ziglang",))
+    bare = {k: v for k, v in os.environ.items() if k not in ("CC", "PYTHONPATH")}
+    bare["PATH"] = str(tmp_path / "venv" / "bin")  # no compiler (nor anything else) on it
+    for c in ("cc", "gcc", "clang"):
+        assert shutil.which(c, path=bare["PATH"]) is None
+    pip("--python", py, "install", "--no-deps", source, env=bare)
+    assert run(py, "-c", "import ziglang", env=bare).returncode != 0
+    shipfmu = tmp_path / "venv" / "bin" / "shipfmu"
+    r = run(shipfmu, "build", "-o", tmp_path / "ship.fmu", env=bare, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "ship.fmu").stat().st_size > 100_000
+    r = run(shipfmu, "build", "--native", "-o", tmp_path / "n.fmu", env=bare, cwd=tmp_path)
+    assert r.returncode == 1 and r.stdout == ""
+    assert r.stderr.splitlines() == [
+        "shipfmu build --native: cannot build binaries for linux64, win64, darwin64: no system C compiler (cc) and "
+        "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"]
+    assert not (tmp_path / "n.fmu").exists()
