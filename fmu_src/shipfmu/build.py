@@ -67,7 +67,8 @@ Set the input <code>rudder</code> (e.g. start value 0.6109 rad = 35&deg;) for a 
 <h2>Runtime</h2>
 <p>The FMU is built with pythonfmu: the host process needs a Python 3 runtime (libpython) with the same
 minor version the FMU was built with. fmpy and other Python hosts provide it; a C host must load libpython
-(e.g. LD_PRELOAD) before the FMU.</p>
+(e.g. LD_PRELOAD) before the FMU. <code>documentation/externalDependencies.txt</code> lists what each binary
+needs.</p>
 <h2>References</h2>
 <ol>
 <li>Sohn, K.-H. &amp; Kim, S.-Y. — A study on a new mathematical model of ship manoeuvring motion taking the
@@ -79,6 +80,44 @@ ship, J.S.N.A. Japan 150; Naval Architecture and Ocean Engineering 20:73–83.</
 </ol>
 </body></html>
 """
+
+
+def external_dependencies(binaries) -> str:
+    """documentation/externalDependencies.txt (FMI 2.0.4, 2.3): what the binaries `binaries` (paths of
+    pythonfmu's linux64 and win64 export libraries) need beyond the FMU: the CPython of this build."""
+    import re
+    import sys
+    import pythonfmu
+    py = f"{sys.version_info.major}.{sys.version_info.minor}"
+
+    def floor(data: bytes, tag: bytes) -> str:
+        vers = {tuple(int(p) for p in m.group(1).split(b".")) for m in re.finditer(tag + rb"_(\d+(?:\.\d+)+)", data)}
+        return ".".join(map(str, max(vers))) if vers else "?"
+    lines = [f"External dependencies of this FMU ({MODEL_IDENTIFIER}, shipfmu {__version__}, built with pythonfmu "
+             f"{pythonfmu.__version__} under CPython {py})", "",
+             f"The binaries run the model in a CPython {py} interpreter of the host process (pythonfmu): the process",
+             f"must hold CPython {py} (the minor version this FMU was built with) with its standard library. No other",
+             "Python package is needed: the model and pythonfmu's base class are in resources/.", ""]
+    for b in binaries:
+        plat, data = Path(b).parent.name, Path(b).read_bytes()
+        if plat == "linux64":
+            lines += [f"binaries/linux64/{MODEL_IDENTIFIER}.so: x86_64 Linux, glibc >= {floor(data, b'GLIBC')}, "
+                      f"libstdc++ with GLIBCXX_{floor(data, b'GLIBCXX')}, libgcc_s;",
+                      f"  libpython{py} (libpython{py}.so.1.0) loaded into the process with global symbols before this",
+                      "  library: a Python host (fmpy, libcosimpy) has it; a C host must LD_PRELOAD it or dlopen it with",
+                      "  RTLD_GLOBAL, and set PYTHONHOME if that Python is not at its built-in prefix."]
+        elif plat == "win64":
+            lines += [f"binaries/win64/{MODEL_IDENTIFIER}.dll: 64-bit Windows; python3.dll and python{py.replace('.', '')}.dll of "
+                      f"CPython {py} found by the",
+                      "  DLL loader (in the process or on the PATH); the Microsoft Visual C++ 2015-2022 runtime",
+                      "  (MSVCP140.dll, VCRUNTIME140.dll, VCRUNTIME140_1.dll) and the Universal C Runtime."]
+        else:
+            lines.append(f"binaries/{plat}/{Path(b).name}: CPython {py} in the process.")
+    plats = {Path(b).parent.name for b in binaries}
+    lines += ["", "No binary for " + ", ".join(p for p in ("linux64", "win64", "darwin64") if p not in plats) +
+              ". The native build of the same model (shipfmu build --native, modelIdentifier ShipNative)",
+              "needs none of the above.", ""]
+    return "\n".join(lines)
 
 
 #: The slave module pythonfmu loads. Its findClass runs this file again at every fmi2Instantiate
@@ -132,6 +171,7 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("modelDescription.xml", xml)
         z.writestr("documentation/index.html", documentation_html())
+        z.writestr("documentation/externalDependencies.txt", external_dependencies(binaries))
         for b in binaries:
             z.write(b, f"binaries/{b.parent.name}/{MODEL_IDENTIFIER}{b.suffix}")
         z.writestr("resources/slavemodule.txt", pkg + "_slave")

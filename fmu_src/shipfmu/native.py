@@ -223,7 +223,7 @@ Co-Simulation and Model Exchange. No Python and nothing but the C runtime's math
 free-surface table is compiled in. Binaries:</p>
 <ul>{rows}</ul>
 <p>Any other platform: compile <code>sources/</code> (the files listed in SourceFiles; FMI 2.0 headers on the
-include path, e.g. <code>fmpy.util.compile_platform_binary</code>). Use <code>-ffp-contract=off</code> for results
+include path; <code>fmpy.build.build_platform_binary</code> does it with cmake). Use <code>-ffp-contract=off</code> for results
 identical to the Python core.</p>
 <p>Model Exchange: the rudder and rpm saturations and the rudder rate limit are inside the right-hand side
 (continuous, piecewise smooth), so there are no event indicators; validity warnings are checked in
