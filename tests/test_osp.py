@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
 from fmihost import Host
+from shipfmu import native
 
 OSP = Path(__file__).resolve().parent.parent / "examples" / "osp"
 sys.path.insert(0, str(OSP))
@@ -83,3 +86,22 @@ def test_osp_model_description_groups_the_ship_variables():
     for _, refs in groups.values():
         assert 1 <= len(refs) <= 3 and all(r in BY_NAME for r in refs)
     assert groups["position"][1] == ["x", "y"] and groups["shaft_speed"][1] == ["shaft_rpm"]
+
+
+@pytest.mark.skipif(native.have_compiler() is not None, reason=f"native FMU not buildable here: {native.have_compiler()}")
+def test_the_native_ship_in_libcosim_sails_the_same_track(system, tmp_path):
+    """run_osp.py --native: the ship is the native FMU (ShipNative, no Python in it). The example runs as a
+    command without LD_PRELOAD or PYTHONHOME, and the system's track equals the pythonfmu ship's."""
+    d = tmp_path / "osp_native"
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME")}
+    r = subprocess.run([sys.executable, str(OSP / "run_osp.py"), "--native", "--dir", str(d), "--stop", "100"],
+                       capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[-1].startswith("t = 100 s: x = ")  # (libcosim logs to stdout before it)
+    assert native.model_identifier(d / "Ship.fmu") == "ShipNative"
+    res = run_osp.run(d, STOP, sample_every=10.0)
+    _, ref = system
+    assert res["time"] == ref["time"]
+    for n in run_osp.TRACKED:
+        assert res[n] == pytest.approx(ref[n], rel=1e-12, abs=1e-12), n
+    assert abs(math.degrees(res["psi"][-1]) - 30.0) < 0.5
