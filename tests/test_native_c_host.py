@@ -75,8 +75,37 @@ def test_native_binary_needs_no_python(native_fmu, tmp_path):
         assert "python" not in libs
 
 
-def test_wine_runs_the_win64_binary(tmp_path_factory):
-    """If Debian's wine64 is available, a win64 build of the C host runs binaries/win64 and matches linux64."""
-    if not (shutil.which("wine64") or shutil.which("wine")):
-        pytest.skip("wine64 is not installed here (Debian: apt-get install wine64): the win64 binary is not run")
-    pytest.skip("wine is installed but the win64 C host run is not written yet")
+WINE = shutil.which("wine") or shutil.which("wine64")
+
+
+@pytest.mark.skipif(WINE is None, reason="wine is not installed here (Debian: apt-get install --no-install-recommends "
+                                         "wine wine64): the win64 binary is not run")
+@pytest.mark.skipif(native.zig_cc() is None, reason="the win64 binary and host need the ziglang wheel (pip install ziglang)")
+def test_wine_runs_the_win64_binary(tmp_path):
+    """binaries/win64/ShipNative.dll, driven by host.c built for Windows (zig cc, mingw-w64) under wine, sails the
+    linux64 binary's 600 s turning circle to 1e-9 (m, rad, m/s): the same C core on another C runtime's libm."""
+    fmu = native.build_native(tmp_path / "n.fmu", platforms=["linux64", "win64"], log=lambda *a: None)
+    unz = tmp_path / "ship-native"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unz)
+    exe, win = tmp_path / "host", tmp_path / "host.exe"
+    subprocess.run([native.system_cc() or "cc", "-O2", "-o", str(exe), str(HOST_C), "-ldl"], check=True)
+    subprocess.run([*native.zig_cc(), "-target", "x86_64-windows-gnu", "-O2", "-Wall", "-Wextra", "-Werror", "-o",
+                    str(win), str(HOST_C)], check=True, capture_output=True, timeout=600)
+    from fmpy import read_model_description
+    args = [str(unz), read_model_description(str(fmu)).guid, "600", "0.1", str(vr("rudder")), repr(math.radians(35.0)),
+            *[str(vr(n)) for n in OUTS]]
+    lin = subprocess.run(["env", "-i", str(exe), *args], capture_output=True, text=True, timeout=120)
+    assert lin.returncode == 0, lin.stderr
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "WINEPREFIX": str(tmp_path / "wineprefix"),
+           "WINEDEBUG": "-all"}  # a prefix of its own, made at the first run
+    w = subprocess.run([WINE, str(win), *args], capture_output=True, text=True, timeout=900, env=env)
+    assert w.returncode == 0, w.stderr[-2000:]
+
+    def runs(text):
+        first, second = text.replace("\r\n", "\n").split("# second instance\n")
+        return np.loadtxt(first.splitlines(), delimiter=","), np.loadtxt(second.splitlines(), delimiter=",")
+    (a, a2), (b, b2) = runs(lin.stdout), runs(w.stdout)
+    assert a.shape == b.shape == (61, 1 + len(OUTS)) and np.array_equal(b, b2)
+    assert np.abs(a - b).max() <= 1e-9, np.abs(a - b).max()
+    assert b[-1, 3] > 2 * math.pi  # turned a full circle

@@ -2,18 +2,47 @@
  *
  *   host UNZIPPED_FMU_DIR GUID STOP_TIME STEP RUDDER_VR RUDDER_RAD OUT_VR... > out.csv
  *
- * Loads binaries/linux64/<modelIdentifier>.so (read from modelDescription.xml) with dlopen,
+ * Loads binaries/linux64/<modelIdentifier>.so (read from modelDescription.xml) with dlopen, or, built
+ * for Windows (e.g. zig cc -target x86_64-windows-gnu), binaries/win64/<modelIdentifier>.dll with LoadLibrary,
  * instantiates twice in a row (instantiate, run, free, instantiate again: the second run must
  * equal the first), steps at a fixed communication step and
  * prints time and the requested outputs as CSV every 10 s. The FMI 2.0 types are declared here
  * from the standard's definitions; a pythonfmu FMU needs libpython in the process (see README),
  * the native FMU (dist/ship-native.fmu) needs nothing.
  */
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM "win64"
+#define SUFFIX ".dll"
+typedef HMODULE lib_t;
+static lib_t lib_open(const char *path) { return LoadLibraryA(path); }
+static void *lib_sym(lib_t lib, const char *name) {
+    FARPROC f = GetProcAddress(lib, name);
+    void *p;
+    memcpy(&p, &f, sizeof p); /* a function pointer as data, without a cast warning */
+    return p;
+}
+static void lib_close(lib_t lib) { FreeLibrary(lib); }
+static const char *lib_error(void) {
+    static char text[64];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#else
+#include <dlfcn.h>
+#define PLATFORM "linux64"
+#define SUFFIX ".so"
+typedef void *lib_t;
+static lib_t lib_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *lib_sym(lib_t lib, const char *name) { return dlsym(lib, name); }
+static void lib_close(lib_t lib) { dlclose(lib); }
+static const char *lib_error(void) { return dlerror(); }
+#endif
 
 typedef void *fmi2Component;
 typedef void *fmi2ComponentEnvironment;
@@ -46,16 +75,16 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fprintf(stderr, "[%s] status %d %s: %s\n", name, (int)status, category ? category : "", message);
 }
 
-static void *sym(void *lib, const char *name) {
-    void *f = dlsym(lib, name);
-    if (!f) { fprintf(stderr, "missing symbol %s: %s\n", name, dlerror()); exit(3); }
+static void *sym(lib_t lib, const char *name) {
+    void *f = lib_sym(lib, name);
+    if (!f) { fprintf(stderr, "missing symbol %s: %s\n", name, lib_error()); exit(3); }
     return f;
 }
 
 #define CHECK(call) do { fmi2Status s_ = (call); if (s_ > fmi2Warning) { \
     fprintf(stderr, "%s failed with status %d\n", #call, (int)s_); return 1; } } while (0)
 
-static int run(void *lib, const char *dir, const char *guid, double stop, double h, fmi2ValueReference rvr,
+static int run(lib_t lib, const char *dir, const char *guid, double stop, double h, fmi2ValueReference rvr,
                double rudder, const fmi2ValueReference *ovr, size_t nout, int print) {
     Instantiate_t instantiate = (Instantiate_t)sym(lib, "fmi2Instantiate");
     FreeInstance_t freeInstance = (FreeInstance_t)sym(lib, "fmi2FreeInstance");
@@ -104,7 +133,8 @@ int main(int argc, char **argv) {
     size_t nout = (size_t)(argc - 7);
     fmi2ValueReference *ovr = malloc(nout * sizeof *ovr);
     for (size_t i = 0; i < nout; i++) ovr[i] = (fmi2ValueReference)atoi(argv[7 + i]);
-    /* the binary is binaries/linux64/<modelIdentifier>.so: Ship for dist/ship.fmu, ShipNative for the native FMU */
+    /* the binary is binaries/<platform>/<modelIdentifier>.<so|dll>: Ship for dist/ship.fmu, ShipNative for the
+     * native FMU */
     char md[4096], id[256] = "Ship", so[4096];
     snprintf(md, sizeof md, "%s/modelDescription.xml", dir);
     FILE *f = fopen(md, "rb");
@@ -116,14 +146,14 @@ int main(int argc, char **argv) {
         const char *p = strstr(xml, "modelIdentifier=\"");
         if (p && sscanf(p + 17, "%255[^\"]", id) != 1) strcpy(id, "Ship");
     }
-    snprintf(so, sizeof so, "%s/binaries/linux64/%s.so", dir, id);
-    void *lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 1; }
+    snprintf(so, sizeof so, "%s/binaries/" PLATFORM "/%s" SUFFIX, dir, id);
+    lib_t lib = lib_open(so);
+    if (!lib) { fprintf(stderr, "cannot load %s: %s\n", so, lib_error()); return 1; }
     /* first instance: run and print; second instance after freeing the first: run, print again */
     if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, 1)) return 1;
     printf("# second instance\n");
     if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, 1)) return 1;
-    dlclose(lib);
+    lib_close(lib);
     free(ovr);
     return 0;
 }
