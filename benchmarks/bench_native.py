@@ -1,52 +1,61 @@
-"""Benchmark: µs per doStep of the native FMU against the pythonfmu FMU, in the same run.
+"""Benchmark: the native FMU beside the pythonfmu FMU, measured in the same run, and both against the cost
+of their own right-hand side.
 
-FMU2Slave.doStep loops (fmpy, ctypes) at 0.1 s and 0.01 s communication steps, without and with a
-getReal of 7 outputs (x, y, psi, phi, u, v, r) after each step; runs interleaved, best of --repeat.
-Then the plain C host (examples/c_host/host.c, no Python in the process) on the native FMU.
+  1. FMU2Slave.doStep loops (fmpy, ctypes) at 0.1 s and 0.01 s communication steps, without and with a
+     getReal of the 7 outputs x, y, psi, phi, u, v, r after each step (µs per doStep; interleaved, best of
+     --repeat);
+  2. the 1200 s 35° turning circle through fmpy.simulate_fmu (shipfmu.fmi.simulate_turn, 0.1 s step);
+  3. the plain C host (examples/c_host/host.c, cc -O2, run under `env -i`; the pythonfmu FMU with
+     LD_PRELOAD of libpython and PYTHONHOME, the native one with nothing), its step loop timed inside the
+     process (`host -t K`), with a getReal of the 7 outputs after every step or none;
+  4. the right-hand side alone: the C core (benchmarks/rhs_timing.c, compiled with the FMU's flags and
+     sources) and the Python core (shipfmu.simulator.Simulator.rhs), per evaluation and per
+     simulator advance; a 0.1 s step is two RK4 steps of 0.05 s = 8 evaluations, a 0.01 s step 4.
 
-    python benchmarks/bench_native.py [--repeat 3]
+    python benchmarks/bench_native.py [--repeat 3] [--fmu dist/ship.fmu] [--native-fmu dist/ship-native.fmu]
 """
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
+import re
 import subprocess
+import sys
+import sysconfig
 import tempfile
 import time
 import zipfile
 from pathlib import Path
+from typing import Optional
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from shipfmu import native
 from shipfmu.build import ensure_fmu
+from shipfmu.fmi import simulate_turn
 from shipfmu.variables import value_reference as vr
 
 OUT7 = [vr(n) for n in ("x", "y", "psi", "phi", "u", "v", "r")]
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def ensure_native(path="dist/ship-native.fmu") -> Path:
-    path = Path(path)
-    newest = max(p.stat().st_mtime for p in list(native.NATIVE_SRC.iterdir()) + [Path(native.__file__)])
-    if not path.is_file() or path.stat().st_mtime < newest:
-        native.build_native(path, platforms=["linux64"], log=lambda *a: None)
-    return path.resolve()
+RUDDER = math.radians(35.0)
+#: right-hand-side evaluations per communication step (RK4: 4 per internal step of h_max = 0.05 s)
+EVALS = {0.1: 8, 0.01: 4}
 
 
 class Loop:
     def __init__(self, fmu):
-        d = extract(str(fmu))
-        md = read_model_description(d)
-        self.s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+        self.dir = extract(str(fmu))
+        md = read_model_description(self.dir)
+        self.s = FMU2Slave(guid=md.guid, unzipDirectory=self.dir, modelIdentifier=md.coSimulation.modelIdentifier,
                            instanceName="bench")
         self.s.instantiate()
         self.s.setupExperiment(startTime=0.0)
         self.s.enterInitializationMode()
         self.s.exitInitializationMode()
-        self.s.setReal([vr("rudder")], [math.radians(35.0)])
+        self.s.setReal([vr("rudder")], [RUDDER])
         self.t = 0.0
 
     def run(self, H: float, n: int, get: bool) -> float:
@@ -65,41 +74,98 @@ class Loop:
         return dt / n * 1e6
 
     def close(self):
-        self.s.terminate()
-        self.s.freeInstance()
+        from shipfmu.fmi import release
+        release(self.s)  # (resets pythonfmu's interpreter holder: no exit-time crash)
 
 
-def c_host(fmu: Path, stop: float = 20000.0, H: float = 0.1):
-    """µs per doStep in the C host (two instances of stop/H steps, getReal every 10 s), process start included."""
+def turning(fmu) -> float:
+    """Seconds for the 1200 s turning circle through fmpy.simulate_fmu (0.1 s step)."""
+    t0 = time.perf_counter()
+    simulate_turn(fmu, rudder_deg=35.0, stop_time=1200.0, step=0.1)
+    return time.perf_counter() - t0
+
+
+def c_programs(tmp: Path):
+    """(host, rhs_timing) compiled with the system cc, or None when there is none."""
     cc = native.system_cc()
     if cc is None:
         return None
-    with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "host"
-        subprocess.run([cc, "-O2", "-o", str(exe), str(ROOT / "examples/c_host/host.c"), "-ldl"], check=True)
-        unz = Path(tmp) / "fmu"
-        with zipfile.ZipFile(fmu) as z:
-            z.extractall(unz)
-        guid = read_model_description(str(fmu)).guid
-        cmd = ["env", "-i", str(exe), str(unz), guid, str(stop), str(H), str(vr("rudder")), "0.6109",
-               *map(str, OUT7)]
-        best = math.inf
-        for _ in range(3):
+    host = tmp / "host"
+    subprocess.run([cc, "-O2", "-o", str(host), str(ROOT / "examples/c_host/host.c"), "-ldl"], check=True)
+    src = native._sources_dir(tmp / "core", native.C_SOURCES[:-1])  # the core without the FMI layer
+    rhs = tmp / "rhs_timing"
+    subprocess.run([cc, *[f for f in native.CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")], "-I", str(src),
+                    str(ROOT / "benchmarks/rhs_timing.c"), *[str(src / f) for f in native.C_SOURCES[:-1]],
+                    "-o", str(rhs), "-lm"], check=True)
+    return host, rhs
+
+
+def libpython_env() -> Optional[list]:
+    """`env -i` plus what a C host needs for the pythonfmu FMU: LD_PRELOAD of libpython, PYTHONHOME."""
+    lib = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("INSTSONAME") or "")
+    if not (sysconfig.get_config_var("Py_ENABLE_SHARED") and lib.is_file()):
+        return None
+    return ["env", "-i", f"LD_PRELOAD={lib}", f"PYTHONHOME={sys.base_prefix}"]
+
+
+def c_host(host: Path, unz: Path, guid: str, H: float, every: int, repeat: int, steps: int = 200_000,
+           env=("env", "-i")) -> float:
+    """µs per doStep of H in the C host, the step loop timed inside the process; best of both instances
+    of `repeat` runs of `steps` steps."""
+    cmd = [*env, str(host), "-t", str(every), str(unz), guid, repr(steps * H), repr(H), str(vr("rudder")),
+           repr(RUDDER), *map(str, OUT7)]
+    best = math.inf
+    for _ in range(repeat):
+        # (not checked: pythonfmu 0.7.0 may abort at exit in a C host, README "Known pythonfmu exit crash")
+        out = subprocess.run(cmd, capture_output=True, text=True).stdout
+        best = min([best] + [float(m) for m in re.findall(r"([\d.]+) us per doStep", out)])
+    return best
+
+
+def c_rhs(rhs: Path) -> dict:
+    out = subprocess.run([str(rhs), "2000000", "200000"], check=True, capture_output=True, text=True).stdout
+    vals = dict(line.rsplit(" ", 1) for line in out.splitlines())
+    return {"rhs": float(vals["rhs"]), 0.1: float(vals["advance 0.1"]), 0.01: float(vals["advance 0.01"])}
+
+
+def python_rhs(repeat: int) -> dict:
+    """The Python core's µs per rhs evaluation and per advance(0.1), advance(0.01), in the same steady turn."""
+    from shipfmu.simulator import Setup, Simulator
+    s = Simulator(Setup(), rpm=70.0, rudder=RUDDER)
+    for _ in range(3000):
+        s.advance(0.1)
+    best = {"rhs": math.inf, 0.1: math.inf, 0.01: math.inf}
+    for _ in range(repeat):
+        xs = list(s.state)
+        n = 20000
+        t0 = time.perf_counter()
+        for _ in range(n):
+            s.rhs(xs)
+        best["rhs"] = min(best["rhs"], (time.perf_counter() - t0) / n * 1e6)
+        for H in (0.1, 0.01):
+            n = 2000
             t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, capture_output=True)
-            best = min(best, time.perf_counter() - t0)
-    return best / (2 * stop / H) * 1e6
+            for _ in range(n):
+                s.advance(H)
+            best[H] = min(best[H], (time.perf_counter() - t0) / n * 1e6)
+    return best
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--fmu", default="dist/ship.fmu")
+    ap.add_argument("--native-fmu", default="dist/ship-native.fmu")
     a = ap.parse_args()
-    py_fmu, nat_fmu = ensure_fmu("dist/ship.fmu"), ensure_native()
-    print(f"CPython {platform.python_version()}, {platform.machine()}; FMU2Slave loops, best of {a.repeat}, "
-          "interleaved (µs per doStep)")
-    print(f"  {'':38s}{'pythonfmu':>12s}{'native':>10s}{'ratio':>9s}")
+    py_fmu, nat_fmu = ensure_fmu(a.fmu), ensure_fmu(a.native_fmu)
+    if native.model_identifier(nat_fmu) != native.MODEL_IDENTIFIER:
+        raise SystemExit(f"--native-fmu {a.native_fmu}: not the native FMU (modelIdentifier "
+                         f"{native.model_identifier(nat_fmu)})")
+    print(f"host: CPython {platform.python_version()} on {platform.machine()}, {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.2f} at the start; best of {a.repeat}, pythonfmu and native interleaved")
+    print(f"FMU2Slave loops (fmpy), µs per doStep{'':13s}{'pythonfmu':>10s}{'native':>10s}{'ratio':>9s}")
     loops = {"py": Loop(py_fmu), "nat": Loop(nat_fmu)}
+    fmpy_us = {}
     try:
         for H in (0.1, 0.01):
             for get in (False, True):
@@ -107,15 +173,73 @@ def main() -> None:
                 for _ in range(a.repeat):
                     best["py"] = min(best["py"], loops["py"].run(H, 2000, get))
                     best["nat"] = min(best["nat"], loops["nat"].run(H, 20000, get))
+                fmpy_us[H, get] = best
                 label = f"doStep {H:g} s" + (" + getReal(7 outputs)" if get else "")
-                print(f"  {label:38s}{best['py']:12.2f}{best['nat']:10.2f}{best['py'] / best['nat']:8.1f}x")
+                print(f"  {label:48s}{best['py']:10.2f}{best['nat']:10.2f}{best['py'] / best['nat']:8.1f}x")
     finally:
         for lp in loops.values():
             lp.close()
-    us = c_host(nat_fmu)
-    if us is not None:
-        print(f"  C host (env -i, examples/c_host/host.c), 0.1 s doStep, getReal every 10 s: {us:.2f} µs per doStep "
-              "(process start included)")
+    turn = {"py": math.inf, "nat": math.inf}
+    for _ in range(a.repeat):
+        turn["py"] = min(turn["py"], turning(py_fmu))
+        turn["nat"] = min(turn["nat"], turning(nat_fmu))
+    print(f"  {'1200 s turning circle, fmpy.simulate_fmu [s]':48s}{turn['py']:10.3f}{turn['nat']:10.3f}"
+          f"{turn['py'] / turn['nat']:8.1f}x")
+    print(f"  {'  = µs per 0.1 s step':48s}{turn['py'] / 12000 * 1e6:10.2f}{turn['nat'] / 12000 * 1e6:10.2f}")
+    pyr = python_rhs(a.repeat)
+    with tempfile.TemporaryDirectory() as tmp:
+        progs = c_programs(Path(tmp))
+        if progs is None:
+            print("C host and C right-hand side: skipped (no system C compiler)")
+            cr = host_us = None
+        else:
+            host, rhs = progs
+            dirs = {}
+            for k, f in (("nat", nat_fmu), ("py", py_fmu)):
+                dirs[k] = Path(tmp) / k
+                with zipfile.ZipFile(f) as z:
+                    z.extractall(dirs[k])
+            guids = {"nat": read_model_description(str(nat_fmu)).guid, "py": read_model_description(str(py_fmu)).guid}
+            pyenv = libpython_env()
+            host_us = {}
+            for H in (0.1, 0.01):
+                for every in (0, 1):
+                    host_us[H, every] = {
+                        "nat": c_host(host, dirs["nat"], guids["nat"], H, every, a.repeat),
+                        "py": c_host(host, dirs["py"], guids["py"], H, every, a.repeat, 20_000, pyenv)
+                        if pyenv else math.nan}
+            cr = c_rhs(rhs)
+    if host_us:
+        print("C host (examples/c_host/host.c, cc -O2, env -i; pythonfmu: + LD_PRELOAD libpython, PYTHONHOME),")
+        print("  the step loop timed in the process, µs per doStep")
+        for H in (0.1, 0.01):
+            for every in (0, 1):
+                label = f"doStep {H:g} s" + (" + getReal(7 outputs)" if every else "")
+                b = host_us[H, every]
+                target = "   (target <= 1.5)" if (H, every) == (0.1, 1) else ""
+                print(f"  {label:48s}{b['py']:10.2f}{b['nat']:10.2f}{b['py'] / b['nat']:8.1f}x{target}")
+    print(f"right-hand side alone (no FMI), µs{'':26s}{'Python':>10s}{'C':>10s}")
+    c = cr or {"rhs": math.nan, 0.1: math.nan, 0.01: math.nan}
+    print(f"  {'one evaluation':48s}{pyr['rhs']:10.3f}{c['rhs']:10.4f}{pyr['rhs'] / c['rhs']:8.1f}x")
+    for H in (0.1, 0.01):
+        print(f"  {f'{EVALS[H]} evaluations (a {H:g} s step)':48s}{EVALS[H] * pyr['rhs']:10.2f}"
+              f"{EVALS[H] * c['rhs']:10.3f}")
+        print(f"  {f'core advance({H:g}) (RK4, guards)':48s}{pyr[H]:10.2f}{c[H]:10.3f}{pyr[H] / c[H]:8.1f}x")
+    print(f"how far from the right-hand side: µs per doStep / ({EVALS[0.1]} or {EVALS[0.01]} evaluations)"
+          f"{'':6s}{'pythonfmu':>10s}{'native':>10s}")
+    for H in (0.1, 0.01):
+        for get in (False, True):
+            b = fmpy_us[H, get]
+            label = f"FMU2Slave doStep {H:g} s" + (" + getReal" if get else "")
+            print(f"  {label:48s}{b['py'] / (EVALS[H] * pyr['rhs']):9.1f}x{b['nat'] / (EVALS[H] * c['rhs']):9.1f}x")
+    if host_us:
+        for H in (0.1, 0.01):
+            for every in (0, 1):
+                label = f"C host doStep {H:g} s" + (" + getReal" if every else "")
+                b = host_us[H, every]
+                print(f"  {label:48s}{b['py'] / (EVALS[H] * pyr['rhs']):9.1f}x{b['nat'] / (EVALS[H] * c['rhs']):9.1f}x")
+    print(f"  {'simulate_fmu, per 0.1 s step':48s}{turn['py'] / 12000 * 1e6 / (8 * pyr['rhs']):9.1f}x"
+          f"{turn['nat'] / 12000 * 1e6 / (8 * c['rhs']):9.1f}x")
 
 
 if __name__ == "__main__":

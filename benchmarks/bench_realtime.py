@@ -10,13 +10,17 @@ loop-work time percentiles; and, independently of the runner, the drift seen by 
 RMC's arrival time minus the wall time its UTC stamp is due at, median of the last tenth minus
 median of the first tenth.
 
+Each pacing run is made with the pythonfmu FMU (--fmu) and then with the native FMU (--native-fmu,
+built when missing or stale; --no-native: the pythonfmu FMU only), one after the other at each rate.
+
 Flood: at real time, a controller sends `rudder=10 seq=n` at 20 Hz while another process sends
 invalid datagrams as fast as it can (--cmd-timeout 0.5 s), once with a queue of its own for each
 good sender (the default where the kernel supports it) and once with the shared socket only.
 Prints the good orders taken of those sent, rudder timeouts, the flood datagrams read and the
 runner's lateness.
 
-    python benchmarks/bench_realtime.py [--fmu dist/ship.fmu] [--rt-duration 60] [--rtf20-duration 1200]
+    python benchmarks/bench_realtime.py [--fmu dist/ship.fmu] [--native-fmu dist/ship-native.fmu | --no-native]
+                                        [--rt-duration 60] [--rtf20-duration 1200]
                                         [--afap-duration 1200] [--flood-duration 10]
                                         [--rt-priority N]   # the paced runs under SCHED_FIFO (Linux)
 """
@@ -138,28 +142,33 @@ def main() -> None:
     ap.add_argument("--afap-duration", type=float, default=1200.0, help="simulated seconds as fast as possible")
     ap.add_argument("--flood-duration", type=float, default=10.0, help="seconds of each flood run (0: none)")
     ap.add_argument("--rt-priority", type=int, help="SCHED_FIFO priority of the paced runs (Linux)")
+    ap.add_argument("--native-fmu", default="dist/ship-native.fmu", help="the native FMU, paced after --fmu")
+    ap.add_argument("--no-native", action="store_true", help="pace the --fmu FMU only")
     a = ap.parse_args()
     fmu = ensure_fmu(a.fmu)
+    fmus = [("pythonfmu", fmu)] + ([] if a.no_native else [("native", ensure_fmu(a.native_fmu))])
     print(f"host: {platform.python_implementation()} {platform.python_version()} on {platform.machine()}, "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; 0.1 s communication step, "
           "default NMEA output to 127.0.0.1"
           + (f"; paced runs at SCHED_FIFO priority {a.rt_priority}" if a.rt_priority is not None else ""))
     for rtf, duration in ((1.0, a.rt_duration), (20.0, a.rtf20_duration), (None, a.afap_duration)):
-        sink = ArrivalLog()
-        try:
-            cfg = BenchConfig(fmu=fmu, step=0.1, rtf=rtf, duration=duration, nmea_out=[sink.sock.getsockname()],
-                              cmd_in=None, announce=False, start_utc=START_UTC,
-                              rt_priority=None if rtf is None else a.rt_priority)
-            s = Bench(cfg).run()
-            time.sleep(0.3)  # the last sentences reach the listener
-        finally:
-            sink.close()
-        # the orders line is empty here (no command input)
-        print("\n".join(line for line in format_summary(s).splitlines() if "orders:" not in line))
-        if rtf is None:
-            print(f"  real-time factor as fast as possible: {s['sim_time'] / s['wall_time']:.0f}x")
-        else:
-            print(f"  drift seen by the receiver (RMC arrivals, {len(sink.rmc)}): {sink.drift(rtf) * 1e3:+.3f} ms")
+        for label, path in fmus:
+            sink = ArrivalLog()
+            try:
+                cfg = BenchConfig(fmu=path, step=0.1, rtf=rtf, duration=duration, nmea_out=[sink.sock.getsockname()],
+                                  cmd_in=None, announce=False, start_utc=START_UTC,
+                                  rt_priority=None if rtf is None else a.rt_priority)
+                s = Bench(cfg).run()
+                time.sleep(0.3)  # the last sentences reach the listener
+            finally:
+                sink.close()
+            # the orders line is empty here (no command input)
+            print(f"[{label}, {path.name}] " +
+                  "\n".join(line for line in format_summary(s).splitlines() if "orders:" not in line))
+            if rtf is None:
+                print(f"  real-time factor as fast as possible: {s['sim_time'] / s['wall_time']:.0f}x")
+            else:
+                print(f"  drift seen by the receiver (RMC arrivals, {len(sink.rmc)}): {sink.drift(rtf) * 1e3:+.3f} ms")
     if a.flood_duration > 0:
         print(f"flood: RTF 1, {a.flood_duration:g} s, a controller at 20 Hz (--cmd-timeout 0.5) against a "
               "local process sending invalid datagrams as fast as it can")

@@ -109,3 +109,44 @@ def test_wine_runs_the_win64_binary(tmp_path):
     assert a.shape == b.shape == (61, 1 + len(OUTS)) and np.array_equal(b, b2)
     assert np.abs(a - b).max() <= 1e-9, np.abs(a - b).max()
     assert b[-1, 3] > 2 * math.pi  # turned a full circle
+
+
+def test_c_host_timing_mode_steps_the_same_run(native_fmu, host_exe, tmp_path):
+    """`host -t K` (what benchmarks/bench_native.py times): a getReal after every K-th doStep, one "# timed" line
+    and the final row per instance; that row is the plain run's last one."""
+    from fmpy import read_model_description
+    unz = tmp_path / "ship-native"
+    with zipfile.ZipFile(native_fmu) as z:
+        z.extractall(unz)
+    args = [str(unz), read_model_description(str(native_fmu)).guid, "100", "0.1", str(vr("rudder")), "0.6",
+            *[str(vr(n)) for n in OUTS]]
+    plain = subprocess.run(["env", "-i", str(host_exe), *args], capture_output=True, text=True, timeout=120)
+    assert plain.returncode == 0, plain.stderr
+    last = plain.stdout.split("# second instance\n")[0].splitlines()[-1]
+    for k in ("1", "0", "7"):
+        r = subprocess.run(["env", "-i", str(host_exe), "-t", k, *args], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        lines = r.stdout.splitlines()
+        assert len(lines) == 5 and lines[2] == "# second instance"
+        for timed, row in ((lines[0], lines[1]), (lines[3], lines[4])):
+            assert timed.startswith(f"# timed: 1000 doSteps of 0.1 s, getReal of {len(OUTS)} outputs every {k}: ")
+            assert timed.endswith(" us per doStep") and row == last
+    bad = subprocess.run(["env", "-i", str(host_exe), "-t", "-5", *args], capture_output=True, text=True)
+    assert bad.returncode == 2 and "usage:" in bad.stderr
+
+
+def test_rhs_timing_program_runs(tmp_path):
+    """benchmarks/rhs_timing.c compiles with the FMU's flags against the core and prints its three figures."""
+    cc = native.system_cc()
+    if cc is None:
+        pytest.skip("needs a system C compiler")
+    src = native._sources_dir(tmp_path / "core", native.C_SOURCES[:-1])
+    exe = tmp_path / "rhs_timing"
+    subprocess.run([cc, *[f for f in native.CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")], "-Werror", "-I",
+                    str(src), str(HOST_C.parent.parent.parent / "benchmarks" / "rhs_timing.c"),
+                    *[str(src / f) for f in native.C_SOURCES[:-1]], "-o", str(exe), "-lm"], check=True)
+    r = subprocess.run([str(exe), "1000", "100"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    keys = [line.rsplit(" ", 1)[0] for line in r.stdout.splitlines()]
+    assert keys == ["rhs", "advance 0.1", "advance 0.01"]
+    assert all(float(line.rsplit(" ", 1)[1]) > 0 for line in r.stdout.splitlines())

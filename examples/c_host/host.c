@@ -1,6 +1,9 @@
 /* A minimal FMI 2.0 co-simulation host in plain C, for shipfmu's dist/ship.fmu (or any FMI 2.0 CS FMU).
  *
  *   host UNZIPPED_FMU_DIR GUID STOP_TIME STEP RUDDER_VR RUDDER_RAD OUT_VR... > out.csv
+ *   host -t K UNZIPPED_FMU_DIR GUID ...   timing: getReal of the outputs after every K-th doStep (0: none),
+ *                                         no CSV rows; prints "# timed: ..." per instance (the step loop's
+ *                                         wall time, process start and instantiation excluded)
  *
  * Loads binaries/linux64/<modelIdentifier>.so (read from modelDescription.xml) with dlopen, or, built
  * for Windows (e.g. zig cc -target x86_64-windows-gnu), binaries/win64/<modelIdentifier>.dll with LoadLibrary,
@@ -10,6 +13,9 @@
  * from the standard's definitions; a pythonfmu FMU needs libpython in the process (see README),
  * the native FMU (dist/ship-native.fmu) needs nothing.
  */
+#ifndef _WIN32
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,7 +39,14 @@ static const char *lib_error(void) {
     snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
     return text;
 }
+static double now_s(void) {
+    LARGE_INTEGER f, c;
+    QueryPerformanceFrequency(&f);
+    QueryPerformanceCounter(&c);
+    return (double)c.QuadPart / (double)f.QuadPart;
+}
 #else
+#include <time.h>
 #include <dlfcn.h>
 #define PLATFORM "linux64"
 #define SUFFIX ".so"
@@ -42,6 +55,11 @@ static lib_t lib_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LO
 static void *lib_sym(lib_t lib, const char *name) { return dlsym(lib, name); }
 static void lib_close(lib_t lib) { dlclose(lib); }
 static const char *lib_error(void) { return dlerror(); }
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 #endif
 
 typedef void *fmi2Component;
@@ -85,7 +103,7 @@ static void *sym(lib_t lib, const char *name) {
     fprintf(stderr, "%s failed with status %d\n", #call, (int)s_); return 1; } } while (0)
 
 static int run(lib_t lib, const char *dir, const char *guid, double stop, double h, fmi2ValueReference rvr,
-               double rudder, const fmi2ValueReference *ovr, size_t nout, int print) {
+               double rudder, const fmi2ValueReference *ovr, size_t nout, long timed_every) {
     Instantiate_t instantiate = (Instantiate_t)sym(lib, "fmi2Instantiate");
     FreeInstance_t freeInstance = (FreeInstance_t)sym(lib, "fmi2FreeInstance");
     SetupExperiment_t setup = (SetupExperiment_t)sym(lib, "fmi2SetupExperiment");
@@ -107,14 +125,29 @@ static int run(lib_t lib, const char *dir, const char *guid, double stop, double
     CHECK(setReal(c, &rvr, 1, &rudder));
     fmi2Real *v = malloc(nout * sizeof *v);
     long n = (long)(stop / h + 0.5), every = (long)(10.0 / h + 0.5);
-    for (long k = 0; k <= n; k++) {
-        if (print && k % every == 0) {
-            CHECK(getReal(c, ovr, nout, v));
-            printf("%.10g", k * h);
-            for (size_t i = 0; i < nout; i++) printf(",%.17g", v[i]);
-            printf("\n");
+    if (timed_every >= 0) { /* the timing loop: nothing but doStep and getReal */
+        double t0 = now_s();
+        for (long k = 0; k < n; k++) {
+            CHECK(doStep(c, k * h, h, 1));
+            if (timed_every > 0 && (k + 1) % timed_every == 0) CHECK(getReal(c, ovr, nout, v));
         }
-        if (k < n) CHECK(doStep(c, k * h, h, 1));
+        double dt = now_s() - t0;
+        CHECK(getReal(c, ovr, nout, v));
+        printf("# timed: %ld doSteps of %g s, getReal of %zu outputs every %ld: %.9f s, %.4f us per doStep\n", n, h,
+               nout, timed_every, dt, dt / (double)n * 1e6);
+        printf("%.10g", n * h);
+        for (size_t i = 0; i < nout; i++) printf(",%.17g", v[i]);
+        printf("\n");
+    } else {
+        for (long k = 0; k <= n; k++) {
+            if (k % every == 0) {
+                CHECK(getReal(c, ovr, nout, v));
+                printf("%.10g", k * h);
+                for (size_t i = 0; i < nout; i++) printf(",%.17g", v[i]);
+                printf("\n");
+            }
+            if (k < n) CHECK(doStep(c, k * h, h, 1));
+        }
     }
     free(v);
     CHECK(terminate(c));
@@ -123,8 +156,14 @@ static int run(lib_t lib, const char *dir, const char *guid, double stop, double
 }
 
 int main(int argc, char **argv) {
-    if (argc < 8) {
-        fprintf(stderr, "usage: %s DIR GUID STOP STEP RUDDER_VR RUDDER_RAD OUT_VR...\n", argv[0]);
+    long timed_every = -1;
+    if (argc > 2 && strcmp(argv[1], "-t") == 0) {
+        timed_every = atol(argv[2]);
+        argv += 2;
+        argc -= 2;
+    }
+    if (argc < 8 || timed_every < -1) {
+        fprintf(stderr, "usage: %s [-t K] DIR GUID STOP STEP RUDDER_VR RUDDER_RAD OUT_VR...\n", argv[0]);
         return 2;
     }
     const char *dir = argv[1], *guid = argv[2];
@@ -150,9 +189,9 @@ int main(int argc, char **argv) {
     lib_t lib = lib_open(so);
     if (!lib) { fprintf(stderr, "cannot load %s: %s\n", so, lib_error()); return 1; }
     /* first instance: run and print; second instance after freeing the first: run, print again */
-    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, 1)) return 1;
+    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, timed_every)) return 1;
     printf("# second instance\n");
-    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, 1)) return 1;
+    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, timed_every)) return 1;
     lib_close(lib);
     free(ovr);
     return 0;

@@ -1,0 +1,59 @@
+/* The C core's own cost, no FMI: µs per right-hand-side evaluation (simulator_rhs, what RK4 calls) and per
+ * simulator_advance of 0.1 s and 0.01 s, in a steady 35° turn (sohn_kim, GM 0.3 m, 70 rpm).
+ * Compiled by benchmarks/bench_native.py with the FMU's flags and sources:
+ *
+ *   rhs_timing N_RHS N_STEPS   ->   "rhs <µs>", "advance 0.1 <µs>", "advance 0.01 <µs>" (best of 5)
+ */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "ship.h"
+
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double advance_us(Simulator *sim, double H, long n) {
+    char msg[SIM_MSG];
+    int warnings;
+    double t0 = now_s();
+    for (long k = 0; k < n; k++) {
+        if (simulator_advance(sim, H, &warnings, msg, sizeof msg) != SIM_OK) {
+            fprintf(stderr, "step refused: %s\n", msg);
+            exit(1);
+        }
+    }
+    return (now_s() - t0) / (double)n * 1e6;
+}
+
+int main(int argc, char **argv) {
+    long n_rhs = argc > 1 ? atol(argv[1]) : 2000000, n_steps = argc > 2 ? atol(argv[2]) : 200000;
+    Setup setup;
+    Simulator sim;
+    setup_defaults(&setup);
+    if (simulator_init(&sim, &setup, 70.0, 0.6109, 0.3) != 0) return 1;
+    advance_us(&sim, 0.1, 3000); /* into the steady turn */
+    double best_rhs = 1e300, best01 = 1e300, best001 = 1e300, sink = 0.0;
+    for (int rep = 0; rep < 5; rep++) {
+        double x[N_STATES], dx[N_STATES];
+        for (int i = 0; i < N_STATES; i++) x[i] = sim.state[i];
+        double t0 = now_s();
+        for (long k = 0; k < n_rhs; k++) {
+            simulator_rhs(&sim, x, dx);
+            x[5] += 1e-12 * dx[5]; /* a dependence between calls: none can be skipped or overlapped away */
+        }
+        double us = (now_s() - t0) / (double)n_rhs * 1e6;
+        sink += x[5];
+        if (us < best_rhs) best_rhs = us;
+        us = advance_us(&sim, 0.1, n_steps);
+        if (us < best01) best01 = us;
+        us = advance_us(&sim, 0.01, n_steps);
+        if (us < best001) best001 = us;
+    }
+    printf("rhs %.5f\nadvance 0.1 %.5f\nadvance 0.01 %.5f\n", best_rhs, best01, best001);
+    return sink == 12345.678 ? 2 : 0; /* keeps sink alive */
+}
