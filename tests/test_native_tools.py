@@ -168,3 +168,22 @@ def test_trial_on_a_missing_native_fmu_without_compiler_says_which(tmp_path, mon
     assert len(err) == 1 and err[0].startswith(f"shipfmu trial turning: error: --fmu {f}: cannot build binaries")
     assert "no system C compiler (cc) and the ziglang wheel is not installed" in err[0]
     assert not f.exists()
+
+
+def test_drivers_read_the_model_identifier_and_release_either_fmu(native_fmu, fmu):
+    """shipfmu.fmi opens ShipNative.so by the modelDescription's identifier; release() resets pythonfmu's
+    interpreter holder only where the binary has one (the native binary does not)."""
+    from shipfmu.fmi import FMURefused, Stepper
+    errors = {}
+    for name, f in (("native", native_fmu), ("python", fmu)):
+        with Stepper(f, {"rudder": 0.3}) as s:
+            assert Path(s.slave.dll._name).name == ("ShipNative.so" if name == "native" else "Ship.so")
+            assert hasattr(s.slave.dll, "finalizePythonInterpreter") == (name == "python")
+            s.step(1.0)
+            assert s.outputs()["r"] > 0
+        with pytest.raises(FMURefused) as e:
+            Stepper(f, {"h_max": 0.0})
+        errors[name] = (str(e.value), e.value.function)
+    assert errors["native"][0] == errors["python"][0]  # the same reason, in the same words
+    assert errors["native"][0].startswith("the FMU refused its start values: initialisation refused")
+    assert errors["native"][1] == errors["python"][1] == "fmi2ExitInitializationMode"
