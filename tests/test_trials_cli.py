@@ -7,7 +7,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -62,9 +61,14 @@ def test_cli_spiral_ctrl_c_keeps_partial_results(fmu, tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "shipfmu.cli", "trial", "spiral", "--fmu", str(fmu), "--h-max", "0.1",
                           "--step", "2", "--hold-min", "900", "--json", "--out", str(png)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(5.0)  # imports, then the first rudder angles (the whole spiral takes minutes)
+    seen = ""
+    while "1/33 pts" not in seen:  # the first point is done: the loop (and its Ctrl-C handler) runs
+        c = p.stderr.read(1)
+        assert c, f"the spiral ended before its first point: {seen}"
+        seen += c
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    out, err = p.communicate(timeout=600)
+    err = seen + err
     assert p.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err
     m = json.loads(out)
