@@ -103,3 +103,57 @@ def test_me_state_machine(native_fmu):
         assert "is a Model Exchange function; this instance is Co-Simulation" in cs.errors()[-1]
     finally:
         cs.close()
+
+
+def test_model_exchange_refuses_garbage_states_and_derivatives(native_fmu):
+    """A hostile ME host: NaN or absurd continuous states are refused (state kept), derivatives read
+    through fmi2GetReal are checked like fmi2GetDerivatives, and a push beyond Fn 0.6 ends the run."""
+    from fmpy.fmi1 import FMICallException
+    from native_helpers import Host
+    from shipfmu.variables import VARIABLES
+    der_u = len(VARIABLES)  # der(u): the first state derivative after the table's variables
+    h = Host(native_fmu, me=True)
+    try:
+        h.s.newDiscreteStates()
+        h.s.enterContinuousTimeMode()
+        for bad in ([math.nan] + [0.0] * 9, [1e308] * 10, [7.0, 0, 0, 0, 0, 0, 0, 0, 2.0, 70.0]):
+            with pytest.raises(FMICallException, match="error"):
+                h.s.setContinuousStates((ctypes.c_double * 10)(*bad), 10)
+            assert "fmi2SetContinuousStates: state" in h.errors()[-1]
+        assert all(math.isfinite(v) for v in h.out().values())
+        h.set("rpm", math.nan)
+        with pytest.raises(FMICallException, match="error"):
+            h.s.getReal([der_u])
+        assert "derivatives refused: input rpm = nan is not finite" in h.errors()[-1]
+        h.set("rpm", 70.0)
+        assert math.isfinite(h.s.getReal([der_u])[0])
+    finally:
+        h.close()
+    from fmpy import simulate_fmu
+    msgs = []
+    U_seen = []
+    try:  # CVode stops at the FMU's refusal of a trial state beyond the bounds, or the FMU ends the run
+        simulate_fmu(str(native_fmu), fmi_type="ModelExchange", start_values={"X_ext": 1e7}, stop_time=400.0,
+                     logger=lambda env, inst, st, cat, msg: msgs.append(msg.decode()),
+                     step_finished=lambda t, rec: U_seen.append(rec.fmu.getReal([vr("U")])[0]) or True)
+    except RuntimeError as e:
+        assert "right-hand side" in str(e)
+    assert U_seen and max(U_seen) <= 25.0, "never integrated beyond the model's data"
+    assert any(("beyond Fn 0.6" in m and "simulation terminated" in m) or "state 0 = " in m for m in msgs), msgs
+
+
+def test_derivatives_during_initialisation_follow_the_values_set(native_fmu):
+    from native_helpers import Host
+    from shipfmu.variables import VARIABLES
+    der = list(range(len(VARIABLES), len(VARIABLES) + 10))
+    h = Host(native_fmu, init=False)
+    try:
+        h.s.setupExperiment(startTime=0.0)
+        h.s.enterInitializationMode()
+        h.set("rudder0", 0.5)
+        h.set("rudder", 0.5)
+        during = h.s.getReal(der)
+        h.s.exitInitializationMode()
+        assert h.s.getReal(der) == during and during[2] != 0.0  # der(r): the rudder already turns the ship
+    finally:
+        h.close()

@@ -25,6 +25,15 @@
 #include "ship.h"
 #include "variables.h"
 
+/* what a state the FMU can reach may hold: fmu_slave._STATE_BOUNDS (0: rudder_max). A Model Exchange
+   integrator overshoots the rudder and shaft limits by a little (CVode: 2e-5 relative), hence state_bound. */
+static const double STATE_BOUNDS[N_STATES] = {25.0, 25.0, 2.0, 1e9, 1e9, 1e7, 5.0, SHIP_PI / 2, 0.0, 160.0};
+
+static double state_bound(int i, double rudder_max) {
+    double b = STATE_BOUNDS[i] > 0.0 ? STATE_BOUNDS[i] : rudder_max;
+    return (i == 8 || i == 9) ? b * 1.01 : b * (1.0 + 1e-9);
+}
+
 /* ------------------------------------------------------------------------------------ instance */
 
 typedef enum {
@@ -209,8 +218,7 @@ static int make_simulator(const double *v, Simulator *sim) {
     return simulator_init(sim, &s, v[VR_rpm], v[VR_rudder], v[VR_GM]);
 }
 
-static void hold_inputs(Instance *inst) {
-    Simulator *sim = &inst->sim;
+static void hold_inputs_into(const Instance *inst, Simulator *sim) {
     sim->rudder = inst->values[VR_rudder];
     sim->rpm = inst->values[VR_rpm];
     sim->GM = inst->values[VR_GM];
@@ -219,6 +227,8 @@ static void hold_inputs(Instance *inst) {
     sim->loads[2] = inst->values[VR_K_ext];
     sim->loads[3] = inst->values[VR_N_ext];
 }
+
+static void hold_inputs(Instance *inst) { hold_inputs_into(inst, &inst->sim); }
 
 /* outputs; in initialization mode those of the values set so far (when they are valid) */
 static void outputs(Instance *inst, double out[N_OUTPUTS]) {
@@ -234,12 +244,36 @@ static void outputs(Instance *inst, double out[N_OUTPUTS]) {
     simulator_outputs(&inst->sim, out);
 }
 
-static void rhs(Instance *inst, double dx[N_STATES]) {
-    hold_inputs(inst);
+/* the state derivatives at the current state and inputs (during initialisation: of the values set so
+   far), checked like any output: 0, or -1 with the reason logged. Nothing of the instance changes. */
+static int rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
+    char errs[MSG] = "";
+    Simulator s = inst->sim;
+    if (inst->failed) {
+        logf_(inst, fmi2Error, "%s: cannot evaluate the derivatives: %s", fn, inst->failed_msg);
+        return -1;
+    }
+    if (inst->state & (S_INSTANTIATED | S_INIT)) {
+        value_errors(inst->values, 1, 1, errs, sizeof errs);
+        if (!errs[0] && make_simulator(inst->values, &s) != 0) snprintf(errs, sizeof errs, "no model for these values");
+    } else {
+        input_errors(inst->values, errs, sizeof errs);
+    }
+    if (errs[0]) {
+        logf_(inst, fmi2Error, "%s: derivatives refused: %s", fn, errs);
+        return -1;
+    }
+    hold_inputs_into(inst, &s);
     /* Model Exchange: the free-surface factors at the current Fn (continuous in the state); the
        2e-5 dead band of the Co-Simulation stepping is a property of its fixed-step loop */
-    derivatives(&inst->sim.model, inst->sim.state, inst->sim.rudder, inst->sim.rpm, inst->sim.GM,
-                inst->sim.loads, NULL, dx);
+    derivatives(&s.model, s.state, s.rudder, s.rpm, s.GM, s.loads, NULL, dx);
+    for (int i = 0; i < N_STATES; i++) {
+        if (!isfinite(dx[i])) {
+            logf_(inst, fmi2Error, "%s: the derivatives are not finite at this state", fn);
+            return -1;
+        }
+    }
+    return 0;
 }
 
 /* ------------------------------------------------------------------------------ FMU basics */
@@ -423,7 +457,10 @@ static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueRefe
         if (check_vr(inst, fn, vr[i], type, 0, 0.0)) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] >= (fmi2ValueReference)N_VARIABLES) {
-            if (!have_dx) { rhs(inst, dx); have_dx = 1; }
+            if (!have_dx) {
+                if (rhs(inst, fn, dx) != 0) return fmi2Error;
+                have_dx = 1;
+            }
             out[i] = dx[vr[i] - VR_DER0];
         } else if (VARIABLES[vr[i]].output) {
             if (!have_o) { outputs(inst, o); have_o = 1; }
@@ -518,8 +555,6 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 #define BLOB_SIZE (8 + 4 + 4 + BLOB_GUID + 4 + 8 * N_VARIABLES + 8 + 8 + 4 + 4 + 1024 \
                    + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 + 8)
 
-/* what a state the FMU can reach may hold: fmu_slave._STATE_BOUNDS (0: rudder_max) */
-static const double STATE_BOUNDS[N_STATES] = {25.0, 25.0, 2.0, 1e9, 1e9, 1e7, 5.0, SHIP_PI / 2, 0.0, 160.0};
 
 typedef struct { unsigned char *p; size_t o; } Cursor;
 
@@ -637,10 +672,10 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(s->state[i]);
     for (int i = 0; i < N_LOADS; i++) finite = finite && isfinite(s->loads[i]);
     if (!finite) append(why, sizeof why, "non-finite simulator state");
-    else if (!out->failed && *mstate != S_INIT) {
+    else if (*mstate != S_INIT) {
         for (int i = 0; i < N_STATES; i++) {
-            double bound = STATE_BOUNDS[i] > 0.0 ? STATE_BOUNDS[i] : out->values[VR_rudder_max];
-            if (!(fabs(s->state[i]) <= bound * (1.0 + 1e-9))) {
+            double bound = state_bound(i, out->failed ? SHIP_PI / 2 : out->values[VR_rudder_max]);
+            if (!(fabs(s->state[i]) <= bound)) {
                 char m[128], b[40];
                 snprintf(m, sizeof m, "state %d = %s beyond %s", i, py_repr(s->state[i], r, sizeof r),
                          py_repr(bound, b, sizeof b));
@@ -694,6 +729,7 @@ static fmi2Status restore(Instance *inst, const char *fn, const unsigned char *b
     if (!pre_now) inst->sim = tmp.sim;
     memcpy(inst->values, tmp.values, sizeof inst->values);
     inst->time = tmp.time;
+    inst->stop_time = tmp.stop_time;
     inst->failed = tmp.failed;
     memcpy(inst->failed_msg, tmp.failed_msg, sizeof inst->failed_msg);
     if (inst->state == S_TERMINATED) inst->state = inst->type == fmi2CoSimulation ? S_STEP_COMPLETE : S_EVENT;
@@ -888,7 +924,7 @@ static fmi2Status me_only(Instance *inst, const char *fn) {
     if (!(inst->state & (mask))) return bad_state(inst, fn)
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    BEGIN_ME("fmi2EnterEventMode", S_EVENT | S_CONTINUOUS);
+    BEGIN_ME("fmi2EnterEventMode", S_CONTINUOUS);
     inst->state = S_EVENT;
     return fmi2OK;
 }
@@ -922,9 +958,17 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     char m[512];
     int finite = 1;
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(inst->sim.state[i]);
-    if (!finite || fabs(inst->sim.state[7]) > inst->sim.model.lim.phi_capsize) {
-        logf_(inst, fmi2Error, "t = %.6g s: %s: simulation terminated", inst->time,
-              finite ? "roll |phi| beyond 90 deg (capsize, outside the model)" : "the state became non-finite");
+    const Limits *lim = &inst->sim.model.lim;
+    double U = finite ? py_hypot(inst->sim.state[0], inst->sim.state[1]) : 0.0;
+    double root = sqrt(inst->sim.model.P.g * inst->sim.model.P.L);
+    if (!finite || fabs(inst->sim.state[7]) > lim->phi_capsize || U > lim->Fn_max * root) {
+        char why[160];
+        if (!finite) snprintf(why, sizeof why, "the state became non-finite");
+        else if (U > lim->Fn_max * root)
+            snprintf(why, sizeof why, "speed U = %.3g m/s (Fn %.3g) beyond Fn %g, far outside the model's data", U,
+                     U / root, lim->Fn_max);
+        else snprintf(why, sizeof why, "roll |phi| = %.1f deg: the ship capsizes", fabs(inst->sim.state[7]) * (180.0 / SHIP_PI));
+        logf_(inst, fmi2Error, "t = %.6g s: %s: simulation terminated", inst->time, why);
         *terminateSimulation = fmi2True;
         return fmi2OK;
     }
@@ -957,6 +1001,15 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
         logf_(inst, fmi2Error, "fmi2SetContinuousStates: nx = %zu, this FMU has %d states", nx, N_STATES);
         return fmi2Error;
     }
+    for (size_t i = 0; i < N_STATES; i++) {
+        double bound = state_bound((int)i, inst->values[VR_rudder_max]);
+        if (!(fabs(x[i]) <= bound)) { /* NaN fails too */
+            char r[40], b[40];
+            logf_(inst, fmi2Error, "fmi2SetContinuousStates: state %zu = %s beyond %s: refused, state kept", i,
+                  py_repr(x[i], r, sizeof r), py_repr(bound, b, sizeof b));
+            return fmi2Error;
+        }
+    }
     memcpy(inst->sim.state, x, sizeof inst->sim.state);
     return fmi2OK;
 }
@@ -968,17 +1021,9 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives_[], size_t n
         logf_(inst, fmi2Error, "fmi2GetDerivatives: nx = %zu, this FMU has %d states", nx, N_STATES);
         return fmi2Error;
     }
-    if (inst->failed) {
-        logf_(inst, fmi2Error, "cannot evaluate the derivatives: %s", inst->failed_msg);
-        return fmi2Error;
-    }
-    char errs[MSG] = "";
-    input_errors(inst->values, errs, sizeof errs);
-    if (errs[0]) {
-        logf_(inst, fmi2Error, "derivatives refused: %s", errs);
-        return fmi2Error;
-    }
-    rhs(inst, derivatives_);
+    double dx[N_STATES];
+    if (rhs(inst, "fmi2GetDerivatives", dx) != 0) return fmi2Error;
+    memcpy(derivatives_, dx, sizeof dx);
     return fmi2OK;
 }
 

@@ -315,6 +315,7 @@ class Ship(Fmi2Slave):
         if len(vrs) != len(values):
             self._error(f"{fn}: {len(vrs)} value references but {len(values)} values; nothing set")
             return
+        accepted = []  # checked whole first, as the native FMU does: a call with one bad value sets nothing
         for vr, x in zip(vrs, values):
             v = self._lookup(fn, vr, kind)
             if v is None:
@@ -330,9 +331,14 @@ class Ship(Fmi2Slave):
             elif not accept(x):
                 self._call_error(f"{fn}: {v.name} = {x!r} is not a {v.type} value; ignored")
             else:
-                self.values[v.name] = float(x) if kind == "Real" else x if kind == "Integer" else bool(x)
-                if self.phase != STEPPING:
-                    self._stale = True
+                accepted.append((v.name, float(x) if kind == "Real" else x if kind == "Integer" else bool(x)))
+        if self._n_call_errors:
+            if accepted:
+                self._call_error(f"{fn}: nothing set (the call had a bad value reference or value)")
+        else:
+            self.values.update(accepted)
+            if accepted and self.phase != STEPPING:
+                self._stale = True
         self._end_call(fn)
 
     @_entry(_none)
