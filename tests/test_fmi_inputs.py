@@ -112,15 +112,22 @@ step = st.tuples(
 @given(roll_model=st.sampled_from([1, 2, 3]), seq=st.lists(st.tuples(step, st.integers(1, 40)),
                                                             min_size=5, max_size=12))
 def test_random_input_sequences_never_fail(fmu, roll_model, seq):
+    """Random but physical inputs: every step runs, except that a tender ship (GM 0.1 m) under a
+    full side force may capsize, which the FMU refuses (and only that)."""
     h = Host(fmu, params={"roll_model": roll_model})
     t = 0.0
     try:
         for (rudder, rpm, GM, Y, dt), n in seq:
             for name, v in (("rudder", rudder), ("rpm", rpm), ("GM", GM), ("Y_ext", Y)):
                 h.set(name, v)
-            for _ in range(n):
-                h.s.doStep(t, dt)  # raises on any status above warning
-                t += dt
+            try:
+                for _ in range(n):
+                    h.s.doStep(t, dt)  # raises on any status above warning
+                    t += dt
+            except FMICallException:
+                last = [m for st, m in h.msgs if st >= 2][-1]
+                assert "the ship capsizes" in last and abs(h.out()["phi"]) > math.radians(45), last
+                return
             o = h.out()
             assert all(math.isfinite(v) for v in o.values())
         assert not [m for st, m in h.msgs if st >= 2]
