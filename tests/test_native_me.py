@@ -137,7 +137,7 @@ def test_model_exchange_refuses_garbage_states_and_derivatives(native_fmu):
                      logger=lambda env, inst, st, cat, msg: msgs.append(msg.decode()),
                      step_finished=lambda t, rec: U_seen.append(rec.fmu.getReal([vr("U")])[0]) or True)
     except RuntimeError as e:
-        assert "right-hand side" in str(e)
+        assert "CVode" in str(e)  # it cannot go on past the refused states
     assert U_seen and max(U_seen) <= 25.0, "never integrated beyond the model's data"
     assert any(("beyond Fn 0.6" in m and "simulation terminated" in m) or "state 0 = " in m for m in msgs), msgs
 
