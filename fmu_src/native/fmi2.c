@@ -209,6 +209,15 @@ static void value_errors(const double *v, int params, int inputs, char *errs, si
     }
 }
 
+/* the per-step check as plain bounds (value_errors words the message only when one fails) */
+static int inputs_ok(const double *v) {
+    for (int i = 0; i < N_VARIABLES; i++) {
+        const VarInfo *vi = &VARIABLES[i];
+        if (vi->causality == VC_INPUT && (!isfinite(v[i]) || (vi->has_range && !in_range(vi, v[i])))) return 0;
+    }
+    return (int)v[VR_roll_model] == FROZEN_ROLL || (v[VR_GM] > 0.0 && v[VR_GM] <= GM_MAX);
+}
+
 static void parameter_errors(const double *v, char *errs, size_t size) { value_errors(v, 1, 0, errs, size); }
 static void input_errors(const double *v, char *errs, size_t size) { value_errors(v, 0, 1, errs, size); }
 
@@ -833,12 +842,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     BEGIN("fmi2DoStep", S_STEP_COMPLETE);
-    char errs[MSG] = "", m[512], a[40], b[40];
+    char errs[MSG], m[512], a[40], b[40];
+    errs[0] = '\0'; /* (not = "": that would clear all MSG bytes at every step) */
     if (inst->failed) {
         logf_(inst, fmi2Error, "step refused: %s", inst->failed_msg);
         return fmi2Discard;
     }
-    input_errors(inst->values, errs, sizeof errs);
+    if (!inputs_ok(inst->values)) input_errors(inst->values, errs, sizeof errs);
     double t = currentCommunicationPoint, H = communicationStepSize;
     if (!(H > 0.0) || !isfinite(H)) {
         snprintf(m, sizeof m, "communicationStepSize = %s s must be finite and > 0", py_repr(H, a, sizeof a));
