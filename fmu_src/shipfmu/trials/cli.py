@@ -222,10 +222,11 @@ def _checked(a) -> None:
         raise SystemExit(EXIT_USAGE) from None
 
 
-def _run_trial(a) -> int:
+def _guarded(a, run) -> int:
+    """run(a), its refusals and file errors as one line on stderr (exit 1)."""
     _checked(a)
     try:
-        return _trial(a)
+        return run(a)
     except FMURefused as e:
         return _fail(a, str(e))
     except NativeBuildError as e:  # --fmu names a native FMU that is missing and cannot be built here
@@ -234,6 +235,10 @@ def _run_trial(a) -> int:
         return _fail(a, f"--fmu {a.fmu}: not an FMU (not a zip file)")
     except OSError as e:
         return _fail(a, str(e))
+
+
+def _run_trial(a) -> int:
+    return _guarded(a, _trial)
 
 
 def _trial(a) -> int:
@@ -299,17 +304,7 @@ def _trial(a) -> int:
 
 
 def _report(a) -> int:
-    _checked(a)
-    try:
-        return _report_run(a)
-    except FMURefused as e:
-        return _fail(a, str(e))
-    except NativeBuildError as e:  # --fmu names a native FMU that is missing and cannot be built here
-        return _fail(a, f"--fmu {a.fmu}: {e}")
-    except zipfile.BadZipFile:
-        return _fail(a, f"--fmu {a.fmu}: not an FMU (not a zip file)")
-    except OSError as e:
-        return _fail(a, str(e))
+    return _guarded(a, _report_run)
 
 
 def _report_run(a) -> int:
