@@ -8,12 +8,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from conftest import check_metrics, load_reference
+from conftest import load_reference
 from native_helpers import Host, build_once, needs_compiler, unzipped
-from shipfmu.fmi import simulate_turn, simulate_zigzag
-from shipfmu.metrics import turning_metrics, zigzag_metrics
 from shipfmu.variables import OUTPUTS, VARIABLES
-from test_reference import check_track
 
 pytestmark = needs_compiler
 
@@ -87,27 +84,7 @@ def test_bit_identical_to_the_pythonfmu_fmu_in_one_process(native_fmu, fmu, sc):
         b.close()
 
 
-@pytest.mark.parametrize("name, rudder_deg, delta_max_deg", [
-    ("turn_d35_gm0.3", 35.0, 35.0),
-    ("turn_d10_gm0.3_dmax10", 10.0, 10.0),
-])
-def test_turning_circle_matches_reference(native_fmu, reference_metrics, name, rudder_deg, delta_max_deg):
-    run = simulate_turn(native_fmu, rudder_deg=rudder_deg, roll_model="son_nomoto", GM=0.3,
-                        rudder_max_deg=delta_max_deg)
-    check_track(run, load_reference(name))
-    assert check_metrics(turning_metrics(run), reference_metrics["turning"][name], rel=5e-4) >= 25
-
-
-def test_zigzag_matches_reference(native_fmu, reference_metrics):
-    run, reversals = simulate_zigzag(native_fmu, A_deg=20.0, stop_time=600.0, step=0.01, roll_model="son_nomoto")
-    check_track(run, load_reference("zigzag_20_gm0.3"))
-    ref = reference_metrics["zigzag"]["zigzag_20_gm0.3"]
-    assert reversals == pytest.approx(ref["rudder_reversal_times_s"], abs=1e-6)
-    ours = zigzag_metrics(run, reversals, 20.0)
-    assert check_metrics(ours, ref, rel=5e-3) >= 7
-    for a, b in zip(ours["heading_extrema"], ref["heading_extrema"]):
-        assert a["overshoot_deg"] == pytest.approx(b["overshoot_deg"], rel=5e-3)
-    assert ours["periods_s"] == pytest.approx(ref["periods_s"], rel=5e-3)
+# the reference runs through this FMU: tests/test_reference.py (parametrised over both FMUs)
 
 
 def test_straight_running_matches_reference(native_fmu, reference_metrics):

@@ -1,4 +1,5 @@
-"""son_nomoto through the built FMU against the independent MSS container.m reference runs."""
+"""son_nomoto through the built FMUs (pythonfmu and native, the same tolerances) against the independent
+MSS container.m reference runs."""
 from __future__ import annotations
 
 import math
@@ -7,11 +8,24 @@ import numpy as np
 import pytest
 
 from conftest import check_metrics, load_reference
-from shipfmu.fmi import simulate_zigzag
+from shipfmu.fmi import simulate_turn, simulate_zigzag
 from shipfmu.metrics import turning_metrics, zigzag_metrics
 
 # track tolerances of the issue: trajectories 0.1 m, heading 0.01 deg, roll 0.005 deg, whole run
 TOL_XY_M, TOL_PSI_DEG, TOL_PHI_DEG = 0.1, 0.01, 0.005
+
+
+@pytest.fixture(scope="module", params=["pythonfmu", "native"])
+def any_fmu(request, fmu, tmp_path_factory):
+    """Each built FMU in turn: the reference runs hold for both."""
+    if request.param == "pythonfmu":
+        return fmu
+    from native_helpers import REASON, build_once
+    if REASON is not None:
+        pytest.skip(f"native FMU not buildable here: {REASON}")
+    return build_once(tmp_path_factory)
+
+
 def check_track(run: dict, ref: dict) -> None:
     assert np.allclose(run["time"], ref["time"], atol=1e-9)
     for k in ("x", "y"):
@@ -29,14 +43,14 @@ def check_track(run: dict, ref: dict) -> None:
     ("turn_d35_gm0.3", 35.0, 35.0),
     ("turn_d10_gm0.3_dmax10", 10.0, 10.0),
 ])
-def test_turning_circle_matches_reference(turn, reference_metrics, name, rudder_deg, delta_max_deg):
-    run = turn(rudder_deg, roll_model="son_nomoto", GM=0.3, rudder_max_deg=delta_max_deg)
+def test_turning_circle_matches_reference(any_fmu, reference_metrics, name, rudder_deg, delta_max_deg):
+    run = simulate_turn(any_fmu, rudder_deg=rudder_deg, roll_model="son_nomoto", GM=0.3, rudder_max_deg=delta_max_deg)
     check_track(run, load_reference(name))
     assert check_metrics(turning_metrics(run), reference_metrics["turning"][name], rel=5e-4) >= 25
 
 
-def test_zigzag_matches_reference(fmu, reference_metrics):
-    run, reversals = simulate_zigzag(fmu, A_deg=20.0, stop_time=600.0, step=0.01, roll_model="son_nomoto")
+def test_zigzag_matches_reference(any_fmu, reference_metrics):
+    run, reversals = simulate_zigzag(any_fmu, A_deg=20.0, stop_time=600.0, step=0.01, roll_model="son_nomoto")
     check_track(run, load_reference("zigzag_20_gm0.3"))
     ref = reference_metrics["zigzag"]["zigzag_20_gm0.3"]
     # reversal times lie on the 0.01 s grid: they must be the same steps
