@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{b943a9b3-6ff1-5553-923a-a88090e74103}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{3ab4c162-3222-5ff0-94b8-3adb08afdb92}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Ship" needsExecutionTool="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -31,16 +31,10 @@
       <BaseUnit kg="1" m="2" s="-2"/>
       <DisplayUnit name="kN.m" factor="0.001"/>
     </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2"/>
+    </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="RollModel">
-      <Enumeration>
-        <Item name="sohn_kim" value="1" description="Sohn &amp; Kim's |v|phi, |r|phi roll coupling and K_H = K_phi phi - z_H Y_H (default)"/>
-        <Item name="son_nomoto" value="2" description="Son &amp; Nomoto's cubic roll coupling and their own K-derivatives"/>
-        <Item name="frozen_roll" value="3" description="3-DOF surge-sway-yaw model with p = phi = 0"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusWarning" description="Validity warnings (fmi2Warning status): reverse rpm, low speed, large roll, saturated rpm."/>
     <Category name="logStatusError" description="Refusals (fmi2Error status): bad inputs, parameters, calls and FMU states, and rejected steps."/>
@@ -125,7 +119,7 @@
     </ScalarVariable>
     <!-- index 20 -->
     <ScalarVariable name="roll_model" valueReference="19" description="Roll-coupling model: 1 sohn_kim, 2 son_nomoto, 3 frozen_roll" causality="parameter" variability="fixed">
-      <Enumeration declaredType="RollModel" start="1"/>
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- index 21 -->
     <ScalarVariable name="rudder_max" valueReference="20" description="Rudder angle limit delta_max" causality="parameter" variability="fixed">
@@ -192,8 +186,76 @@
       <Real min="0.05" max="0.6" start="0.177"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="Fn" valueReference="36" description="Froude number U/sqrt(g L)" causality="output" variability="continuous">
+    <ScalarVariable name="Fn" valueReference="36" description="Froude number U/sqrt(g L), U through the water" causality="output" variability="continuous">
       <Real/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="current_speed" valueReference="37" description="Speed of a uniform current (the water over the ground)" causality="input" variability="continuous">
+      <Real unit="m/s" displayUnit="kn" min="0.0" max="10.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="current_direction" valueReference="38" description="Direction the current flows towards, clockwise from North (oceanographic convention)" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" min="-12.566370614359172" max="12.566370614359172" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="wind_speed" valueReference="39" description="True wind speed at 10 m height (over the ground)" causality="input" variability="continuous">
+      <Real unit="m/s" displayUnit="kn" min="0.0" max="70.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="wind_direction" valueReference="40" description="Direction the true wind comes from, clockwise from North (meteorological convention)" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" min="-12.566370614359172" max="12.566370614359172" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="A_F_wind" valueReference="41" description="Frontal projected area above the waterline (Blendermann wind loads)" causality="parameter" variability="fixed">
+      <Real unit="m2" min="0.0" max="100000.0" start="500.0"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="A_L_wind" valueReference="42" description="Lateral projected area above the waterline (Blendermann wind loads)" causality="parameter" variability="fixed">
+      <Real unit="m2" min="1.0" max="100000.0" start="2400.0"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="s_L_wind" valueReference="43" description="Longitudinal position of the lateral area's centroid from midship, positive forward" causality="parameter" variability="fixed">
+      <Real unit="m" min="-500.0" max="500.0" start="-3.4"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="s_H_wind" valueReference="44" description="Height of the lateral area's centroid above the waterline" causality="parameter" variability="fixed">
+      <Real unit="m" min="0.0" max="100.0" start="7.0"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="L_oa" valueReference="45" description="Length overall (Blendermann wind loads)" causality="parameter" variability="fixed">
+      <Real unit="m" min="1.0" max="1000.0" start="183.0"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="sog" valueReference="46" description="Speed over ground" causality="output" variability="continuous">
+      <Real unit="m/s" displayUnit="kn"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="cog" valueReference="47" description="Course over ground, clockwise from North, in [0, 2 pi)" causality="output" variability="continuous">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="X_wind" valueReference="48" description="Wind load, surge (body x, forward)" causality="output" variability="continuous">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="Y_wind" valueReference="49" description="Wind load, sway (body y, starboard)" causality="output" variability="continuous">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="K_wind" valueReference="50" description="Wind heeling moment about G, positive starboard side down" causality="output" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="N_wind" valueReference="51" description="Wind yaw moment about G, positive bow to starboard" causality="output" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="wind_speed_rel" valueReference="52" description="Apparent (relative) wind speed" causality="output" variability="continuous">
+      <Real unit="m/s" displayUnit="kn"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="wind_angle_rel" valueReference="53" description="Apparent wind angle: the direction it comes from off the bow, clockwise (from starboard &gt; 0), in (-pi, pi]" causality="output" variability="continuous">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -211,6 +273,14 @@
       <Unknown index="18" dependencies=""/>
       <Unknown index="19" dependencies=""/>
       <Unknown index="37" dependencies=""/>
+      <Unknown index="47" dependencies=""/>
+      <Unknown index="48" dependencies=""/>
+      <Unknown index="49" dependencies=""/>
+      <Unknown index="50" dependencies=""/>
+      <Unknown index="51" dependencies=""/>
+      <Unknown index="52" dependencies=""/>
+      <Unknown index="53" dependencies=""/>
+      <Unknown index="54" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="8"/>
@@ -226,6 +296,14 @@
       <Unknown index="18"/>
       <Unknown index="19"/>
       <Unknown index="37"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -103,7 +103,7 @@ def test_fixed_parameters_cannot_change_after_initialisation(fmu):
     ("Fn_ref", 0.9, "Fn_ref = 0.9 must be in [0.05, 0.6]"),
     ("Y_vphi", 5.0, "Y_vphi = 5.0 must be in [-0.03, 0.03]"),
     ("psi0", math.nan, "psi0 = nan is not finite"),
-    ("roll_model", 0, "roll_model = 0 must be one of 1 (sohn_kim)"),
+    ("roll_model", 0, "roll_model = 0 must be in [1, 3] (1 sohn_kim, 2 son_nomoto, 3 frozen_roll)"),
     ("GM", 50.0, "GM = 50.0 m must be in (0, 10] m"),
     ("rudder", math.nan, "rudder = nan is not finite"),
 ])

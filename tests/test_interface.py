@@ -61,9 +61,9 @@ def test_model_description_content(fmu):
             else:
                 assert float(got) == pytest.approx(float(expected), rel=0, abs=0)
     rm = next(m for m in md.modelVariables if m.name == "roll_model")
-    assert rm.declaredType.name == "RollModel"
-    assert {i.name: int(i.value) for i in rm.declaredType.items} == {
-        n: k for k, (n, _) in ENUMERATIONS["RollModel"].items()}
+    # an Integer, not an Enumeration: libcosim ignores Enumeration variables (OSP files could not set it)
+    assert rm.type == "Integer" and rm.declaredType is None and (rm.min, rm.max) == ("1", "3")
+    assert all(f"{k} {n}" in rm.description for k, (n, _) in ENUMERATIONS["RollModel"].items())
     outs = [u.variable.name for u in md.outputs]
     assert outs == list(OUTPUTS)
     assert all(u.dependencies == [] for u in md.outputs), "outputs have no direct feedthrough"

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from shipfmu import native
-from shipfmu.dynamics import derivatives, steady_straight_speed
+from shipfmu.dynamics import current_offset, derivatives, steady_straight_speed
 from shipfmu.integrator import RK4, rk_step, substeps
 from shipfmu.simulator import Setup
+from shipfmu.wind import environment, wind_loads
 
 REASON = native.have_compiler()
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"native core not buildable: {REASON}")
@@ -27,7 +28,11 @@ P = ctypes.POINTER(D)
 @pytest.fixture(scope="module")
 def core(tmp_path_factory):
     lib = ctypes.CDLL(str(native.build_core_library(tmp_path_factory.mktemp("core") / "libshipcore.so")))
-    lib.ship_test_derivatives.argtypes = [P, P, D, D, D, P, P, P]
+    lib.ship_test_derivatives.argtypes = [P, P, D, D, D, P, P, P, P, P]
+    lib.ship_test_environment.argtypes = [D, D, D, D, P]
+    lib.ship_test_wind_loads.argtypes = [D, D, D, D, D, P, P, P]
+    lib.ship_test_current_offset.argtypes = [P, P, D, D, P]
+    lib.ship_test_mod.argtypes, lib.ship_test_mod.restype = [D, D], D
     lib.ship_test_linear.argtypes = [P, D, P]
     lib.ship_test_steady_speed.argtypes = [P, D]
     lib.ship_test_steady_speed.restype = D
@@ -63,6 +68,17 @@ def assert_same(c_vals, py_vals, what):
     assert [bits(a) for a in c_vals] == [bits(b) for b in py_vals], f"{what}: not bit-identical"
 
 
+def windage(setup: Setup):
+    return arr([setup.A_F_wind, setup.A_L_wind, setup.s_L_wind, setup.s_H_wind, setup.L_oa])
+
+
+def random_env(rng, k):
+    """Current and wind as environment() gives them: none, current only, wind only, both."""
+    cs = rng.uniform(0, 3) if k % 4 in (1, 3) else 0.0
+    ws = rng.uniform(0, 40) if k % 4 in (2, 3) else 0.0
+    return environment(cs, rng.uniform(-7, 7), ws, rng.uniform(-7, 7))
+
+
 def random_case(rng, k):
     """A random state, inputs and loads; every 10th case starts at rest or with the shaft stopped."""
     x = [rng.uniform(-2, 15), rng.uniform(-3, 3), rng.uniform(-0.05, 0.05), rng.uniform(-1e4, 1e4),
@@ -80,7 +96,8 @@ def random_case(rng, k):
 SETUPS = [Setup(roll_model=rm, free_surface=fs) for rm in (1, 2, 3) for fs in (False, True)] + [
     Setup(roll_model=1, free_surface=True, Fn_ref=0.3, Y_vphi=0.004, N_rphi=-0.003, rudder_max=0.3,
           rudder_rate_max=0.2, U_min=1.5),
-    Setup(roll_model=2, free_surface=True, Fn_ref=0.05, U_min=0.01),
+    Setup(roll_model=2, free_surface=True, Fn_ref=0.05, U_min=0.01, A_F_wind=300.0, A_L_wind=4000.0,
+          s_L_wind=12.0, s_H_wind=15.0, L_oa=200.0),
 ]
 
 
@@ -90,17 +107,42 @@ def test_rhs_agrees_to_the_last_bit(core, setup):
     rng = np.random.default_rng(1000 * setup.roll_model + int(setup.free_surface) + int(setup.Fn_ref * 100))
     out = (D * 10)()
     n = 0
+    W = windage(setup)
     for k in range(1500):
         x, dc, nc, GM, loads = random_case(rng, k)
+        env = random_env(rng, k)
         # lin=None: the rhs finds Y_v ... at the state's Fn (the free-surface table when on)
-        assert core.ship_test_derivatives(p, arr(x), dc, nc, GM, arr(loads), None, out) == 0
-        assert_same(out, derivatives(model, x, dc, nc, GM, loads), f"derivatives case {k}")
+        assert core.ship_test_derivatives(p, arr(x), dc, nc, GM, arr(loads), None, arr(env), W, out) == 0
+        assert_same(out, derivatives(model, x, dc, nc, GM, loads, env=env), f"derivatives case {k}")
         # lin given, as the simulator passes it
         lin = [v * rng.uniform(0.8, 1.2) for v in model.base_linear]
-        core.ship_test_derivatives(p, arr(x), dc, nc, GM, arr(loads), arr(lin), out)
-        assert_same(out, derivatives(model, x, dc, nc, GM, loads, lin=lin), f"derivatives(lin) case {k}")
+        core.ship_test_derivatives(p, arr(x), dc, nc, GM, arr(loads), arr(lin), arr(env), W, out)
+        assert_same(out, derivatives(model, x, dc, nc, GM, loads, lin=lin, env=env), f"derivatives(lin) case {k}")
         n += 20
     assert n == 30000
+
+
+@pytest.mark.parametrize("setup", [SETUPS[0], SETUPS[4], SETUPS[-1]], ids=lambda s: f"rm{s.roll_model}")
+def test_environment_wind_and_current_jump_agree(core, setup):
+    """environment(), the wind loads (all angles, at rest too) and the current's jump, bit for bit."""
+    model, p, W = setup.model(), params(setup), windage(setup)
+    rng = np.random.default_rng(99 + setup.roll_model)
+    env_c, loads_c, jump_c = (D * 4)(), (D * 4)(), (D * 4)()
+    for k in range(3000):
+        cs, cd, ws, wd = rng.uniform(0, 10), rng.uniform(-13, 13), rng.uniform(0, 70), rng.uniform(-13, 13)
+        if k % 7 == 0:
+            cs = 0.0
+        core.ship_test_environment(cs, cd, ws, wd, env_c)
+        env = environment(cs, cd, ws, wd)
+        assert_same(env_c, env, f"environment case {k}")
+        x, _, _, GM, _ = random_case(rng, k)
+        u, v = (0.0, 0.0) if k % 5 == 0 else (x[0], x[1])
+        core.ship_test_wind_loads(u, v, x[5], x[7], GM, arr(env), W, loads_c)
+        assert_same(loads_c, wind_loads(u, v, x[5], x[7], GM, env, model.W, model.P), f"wind loads case {k}")
+        core.ship_test_current_offset(p, arr(x), env[0], env[1], jump_c)
+        assert_same(jump_c, current_offset(model, x, env[0], env[1]), f"current jump case {k}")
+    for a, b in [(7.0, 2 * math.pi), (-1e-17, 2 * math.pi), (-7.0, 2 * math.pi), (0.0, 2 * math.pi), (-0.0, 3.0)]:
+        assert_same([core.ship_test_mod(a, b)], [a % b], f"{a!r} % {b!r}")
 
 
 @pytest.mark.parametrize("setup", SETUPS[:2] + SETUPS[-2:], ids=lambda s: f"fs{int(s.free_surface)}-Fn{s.Fn_ref}")

@@ -71,4 +71,18 @@ static const Coefficients SR108_COEFFICIENTS = {
 
 #define DEFAULT_GM 0.3 /* metacentric height [m] */
 
+/* Windage (data.Windage): the ship above the waterline, for Blendermann's wind loads (MODEL.md §13) */
+typedef struct {
+    double A_F, A_L, s_L, s_H, L_oa;
+} Windage;
+#define SHIP_SR108_WINDAGE { .A_F = 500.0, .A_L = 2400.0, .s_L = -3.4, .s_H = 7.0, .L_oa = 183.0 }
+
+/* Blendermann (data.Blendermann): "container ship, loaded" of MSS blendermann94.m */
+typedef struct {
+    double CD_t, CD_lAF_bow, CD_lAF_stern, delta, kappa;
+} Blendermann;
+#define SHIP_CONTAINER_SHIP { .CD_t = 0.90, .CD_lAF_bow = 0.55, .CD_lAF_stern = 0.55, .delta = 0.40, .kappa = 1.4 }
+
+#define RHO_AIR 1.225 /* density of air at 15 deg C, sea level (ISA) [kg/m^3] */
+
 #endif

@@ -39,6 +39,10 @@ int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const L
     m->free_surface = free_surface;
     if (free_surface) free_surface_init(&m->fs, Fn_ref);
     mass_matrix_inverse(c, roll_model == FROZEN_ROLL, m->M_inv);
+    {
+        const Windage W = SHIP_SR108_WINDAGE;
+        m->W = W;
+    }
     m->base_linear[0] = c->Y_v; m->base_linear[1] = c->Y_r;
     m->base_linear[2] = c->N_v; m->base_linear[3] = c->N_r;
     return 0;
@@ -66,7 +70,7 @@ double speed(double u, double v, double U_min) { return py_max(sqrt(u * u + v * 
 
 /* ẋ for state x, the right-hand side of MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
 void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
-                 const double loads[N_LOADS], const double *lin, double dx[N_STATES]) {
+                 const double loads[N_LOADS], const double *lin, const double env[N_ENV], double dx[N_STATES]) {
     const MainParticulars *P = &m->P;
     const Coefficients *c = &m->c;
     const Limits *lim = &m->lim;
@@ -97,9 +101,15 @@ void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, d
     rudder_forces(c, P, delta, u_R(c, uP, KTn2, P->D) / U, v_R(c, v, r), R);
     double XR = R[0], YR = R[1], KR = R[2], NR = R[3];
 
-    double X = XH + XP + XR + (c->m + c->m_y) * v * r + loads[0] / q;
-    double Y = YH + YR - (c->m + c->m_x) * u * r + loads[1] / q;
-    double N = NH + NR + loads[3] / (q * L);
+    double X_e = loads[0], Y_e = loads[1], K_e = loads[2], N_e = loads[3];
+    if (env[2] != 0.0 || env[3] != 0.0) { /* wind on (a current alone adds to the track only) */
+        double Wl[4];
+        wind_loads(u_d, v_d, psi, phi, GM, env, &m->W, P, Wl);
+        X_e = X_e + Wl[0]; Y_e = Y_e + Wl[1]; K_e = K_e + Wl[2]; N_e = N_e + Wl[3];
+    }
+    double X = XH + XP + XR + (c->m + c->m_y) * v * r + X_e / q;
+    double Y = YH + YR - (c->m + c->m_x) * u * r + Y_e / q;
+    double N = NH + NR + N_e / (q * L);
 
     double Ms = U * U / L; /* v̇ = (U²/L) v̇', ṙ = (U²/L²) ṙ' */
     double du = X / (c->m + c->m_x) * Ms;
@@ -111,7 +121,7 @@ void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, d
         dp = dphi = 0.0;
     } else {
         double W = P->rho * P->g * P->nabla / q;
-        double K = KH + KR + c->m_x * c->l_x * u * r - W * (GM / L) * phi + loads[2] / (q * L);
+        double K = KH + KR + c->m_x * c->l_x * u * r - W * (GM / L) * phi + K_e / (q * L);
         dv = (Mi[0][0] * Y + Mi[0][1] * K + Mi[0][2] * N) * Ms;
         dp = (Mi[1][0] * Y + Mi[1][1] * K + Mi[1][2] * N) * Ms / L;
         dr = (Mi[2][0] * Y + Mi[2][1] * K + Mi[2][2] * N) * Ms / L;
@@ -122,8 +132,8 @@ void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, d
     dx[0] = du;
     dx[1] = dv;
     dx[2] = dr;
-    dx[3] = u_d * cpsi - v_d * cphi * spsi;
-    dx[4] = u_d * spsi + v_d * cphi * cpsi;
+    dx[3] = u_d * cpsi - v_d * cphi * spsi + env[0];
+    dx[4] = u_d * spsi + v_d * cphi * cpsi + env[1];
     dx[5] = r_d * cphi;
     dx[6] = dp;
     dx[7] = dphi;
@@ -131,10 +141,32 @@ void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, d
     dx[9] = 60.0 * n_dot(n, n_c_rpm / 60.0, lim);
 }
 
+/* current_offset of dynamics.py: M dnu_r = -M_RB dnu_c, the current's impulse reaches the ship through its
+   added mass (the sway impulse also turns and heels it: the added mass acts at l_y, alpha_y from G) */
+void current_offset(const ShipModel *m, const double x[N_STATES], double c_N, double c_E, double out[4]) {
+    const Coefficients *c = &m->c;
+    double psi = x[5], phi = x[7];
+    double cpsi = cos(psi), spsi = sin(psi);
+    double du_c = c_N * cpsi + c_E * spsi;
+    double dv_c = (c_E * cpsi - c_N * spsi) * cos(phi);
+    double L = m->P.L;
+    const double (*Mi)[3] = m->M_inv;
+    out[0] = -(c->m / (c->m + c->m_x)) * du_c;
+    out[1] = -(Mi[0][0] * c->m) * dv_c;
+    if (m->roll_model == FROZEN_ROLL) {
+        out[2] = -(Mi[1][0] * c->m) * dv_c / L;
+        out[3] = 0.0;
+    } else {
+        out[2] = -(Mi[2][0] * c->m) * dv_c / L;
+        out[3] = -(Mi[1][0] * c->m) * dv_c / L;
+    }
+}
+
 static double surge_accel(const ShipModel *m, double u, double n_rpm) {
     static const double no_loads[N_LOADS] = {0.0, 0.0, 0.0, 0.0};
+    static const double no_env[N_ENV] = {0.0, 0.0, 0.0, 0.0};
     double x[N_STATES] = {u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, n_rpm}, dx[N_STATES];
-    derivatives(m, x, 0.0, n_rpm, 0.3, no_loads, NULL, dx);
+    derivatives(m, x, 0.0, n_rpm, 0.3, no_loads, NULL, no_env, dx);
     return dx[0];
 }
 

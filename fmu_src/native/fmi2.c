@@ -163,6 +163,11 @@ static Setup setup_of(const double *v) {
     s.N_rphi = v[VR_N_rphi];
     s.free_surface = v[VR_free_surface] != 0.0;
     s.Fn_ref = v[VR_Fn_ref];
+    s.A_F_wind = v[VR_A_F_wind];
+    s.A_L_wind = v[VR_A_L_wind];
+    s.s_L_wind = v[VR_s_L_wind];
+    s.s_H_wind = v[VR_s_H_wind];
+    s.L_oa = v[VR_L_oa];
     return s;
 }
 
@@ -185,9 +190,8 @@ static void value_errors(const double *v, int params, int inputs, char *errs, si
         if (vi->type == VT_REAL && !isfinite(v[i])) {
             snprintf(m, sizeof m, "%s %s = %s is not finite", kind, vi->name, py_repr(v[i], r, sizeof r));
             append(errs, size, m);
-        } else if (vi->type == VT_ENUMERATION && !(v[i] >= 1.0 && v[i] <= 3.0)) {
-            snprintf(m, sizeof m, "%s %s = %d must be one of 1 (%s), 2 (%s), 3 (%s)", kind, vi->name, (int)v[i],
-                     ROLL_MODEL_NAMES[1], ROLL_MODEL_NAMES[2], ROLL_MODEL_NAMES[3]);
+        } else if (vi->type == VT_INTEGER && vi->has_range && !in_range(vi, v[i])) {
+            snprintf(m, sizeof m, "%s %s = %d%s", kind, vi->name, (int)v[i], vi->interval);
             append(errs, size, m);
         } else if (vi->type == VT_REAL && vi->has_range && !in_range(vi, v[i])) {
             snprintf(m, sizeof m, "%s %s = %s%s%s%s", kind, vi->name, py_repr(v[i], r, sizeof r), vi->unit[0] ? " " : "",
@@ -224,7 +228,10 @@ static void input_errors(const double *v, char *errs, size_t size) { value_error
 /* the simulator of the current values (initialisation; the steady start speed is found here) */
 static int make_simulator(const double *v, Simulator *sim) {
     Setup s = setup_of(v);
-    return simulator_init(sim, &s, v[VR_rpm], v[VR_rudder], v[VR_GM]);
+    if (simulator_init(sim, &s, v[VR_rpm], v[VR_rudder], v[VR_GM]) != 0) return -1;
+    /* the outputs at initialisation see the environment's start values (the wind loads, sog, cog) */
+    simulator_set_environment(sim, v[VR_current_speed], v[VR_current_direction], v[VR_wind_speed], v[VR_wind_direction]);
+    return 0;
 }
 
 static void hold_inputs_into(const Instance *inst, Simulator *sim) {
@@ -235,6 +242,8 @@ static void hold_inputs_into(const Instance *inst, Simulator *sim) {
     sim->loads[1] = inst->values[VR_Y_ext];
     sim->loads[2] = inst->values[VR_K_ext];
     sim->loads[3] = inst->values[VR_N_ext];
+    simulator_set_environment(sim, inst->values[VR_current_speed], inst->values[VR_current_direction],
+                              inst->values[VR_wind_speed], inst->values[VR_wind_direction]);
 }
 
 static void hold_inputs(Instance *inst) { hold_inputs_into(inst, &inst->sim); }
@@ -275,7 +284,7 @@ static int rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
     hold_inputs_into(inst, &s);
     /* Model Exchange: the free-surface factors at the current Fn (continuous in the state); the
        2e-5 dead band of the Co-Simulation stepping is a property of its fixed-step loop */
-    derivatives(&s.model, s.state, s.rudder, s.rpm, s.GM, s.loads, NULL, dx);
+    derivatives(&s.model, s.state, s.rudder, s.rpm, s.GM, s.loads, NULL, s.env, dx);
     for (int i = 0; i < N_STATES; i++) {
         if (!isfinite(dx[i])) {
             logf_(inst, fmi2Error, "%s: the derivatives are not finite at this state", fn);
@@ -398,6 +407,14 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
     make_simulator(inst->values, &inst->sim);
+    if (inst->type == fmi2ModelExchange) {
+        /* Model Exchange: the current at initialisation is the initial condition; a change in Event Mode
+           is the sudden change of simulator_advance (fmi2NewDiscreteStates) */
+        hold_inputs(inst);
+        inst->sim.current_applied[0] = inst->sim.env[0];
+        inst->sim.current_applied[1] = inst->sim.env[1];
+        inst->sim.has_applied = 1;
+    }
     return fmi2OK;
 }
 
@@ -554,15 +571,15 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ------------------------------------------------------------------------------ FMU state */
 
-/* Layout (version 2, little-endian): magic "SHIPFMUN", u32 version, u32 total size, char guid[40],
+/* Layout (version 3, little-endian): magic "SHIPFMUN", u32 version, u32 total size, char guid[40],
    u32 N_VARIABLES, f64 values[N_VARIABLES], f64 time, f64 stop time, i32 machine state, i32 failed,
-   char msg[1024], f64 state[10], rudder, rpm, GM, loads[4], i32 warned, f64 Fn_lin, u64 FNV-1a of
-   all before. The free-surface factors are recomputed from Fn_lin (as the Python slave), never read. */
+   char msg[1024], f64 state[10], rudder, rpm, GM, loads[4], i32 warned, f64 Fn_lin, env_inputs[4],
+   i32 has_applied, f64 current_applied[2], u64 FNV-1a of all before. The free-surface factors are recomputed from Fn_lin (as the Python slave), never read. */
 #define BLOB_MAGIC "SHIPFMUN"
-#define BLOB_VERSION 2u
+#define BLOB_VERSION 3u
 #define BLOB_GUID 40
 #define BLOB_SIZE (8 + 4 + 4 + BLOB_GUID + 4 + 8 * N_VARIABLES + 8 + 8 + 4 + 4 + 1024 \
-                   + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 + 8)
+                   + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 + 8 * 4 + 4 + 8 * 2 + 8)
 
 
 typedef struct { unsigned char *p; size_t o; } Cursor;
@@ -605,6 +622,10 @@ static void serialize(const Instance *inst, unsigned char *buf) {
     for (int i = 0; i < N_LOADS; i++) put_f64(&c, s->loads[i]);
     put_u32(&c, (uint32_t)s->warned);
     put_f64(&c, s->Fn_lin);
+    for (int i = 0; i < 4; i++) put_f64(&c, s->env_inputs[i]);
+    put_u32(&c, (uint32_t)s->has_applied);
+    put_f64(&c, s->current_applied[0]);
+    put_f64(&c, s->current_applied[1]);
     put_u64(&c, fnv1a(buf, c.o));
 }
 
@@ -658,6 +679,11 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     for (int i = 0; i < N_LOADS; i++) s->loads[i] = get_f64(&c);
     s->warned = (int)get_u32(&c);
     s->Fn_lin = get_f64(&c);
+    double env_in[4], applied[2];
+    for (int i = 0; i < 4; i++) env_in[i] = get_f64(&c);
+    int has_applied = (int)get_u32(&c);
+    applied[0] = get_f64(&c);
+    applied[1] = get_f64(&c);
 
     /* validated like any input: a crafted blob with a good checksum is still checked */
     for (int i = 0; i < N_VARIABLES; i++) {
@@ -680,8 +706,23 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     int finite = isfinite(s->rudder) && isfinite(s->rpm) && isfinite(s->GM) && isfinite(s->Fn_lin);
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(s->state[i]);
     for (int i = 0; i < N_LOADS; i++) finite = finite && isfinite(s->loads[i]);
+    for (int i = 0; i < 2; i++) finite = finite && isfinite(applied[i]);
+    for (int i = 0; i < 4; i++) finite = finite && isfinite(env_in[i]);
     if (!finite) append(why, sizeof why, "non-finite simulator state");
-    else if (*mstate != S_INIT) {
+    else {
+        /* the environment held must be one the inputs may hold */
+        double held[N_VARIABLES];
+        char herr[MSG] = "";
+        memcpy(held, out->values, sizeof held);
+        held[VR_current_speed] = env_in[0]; held[VR_current_direction] = env_in[1];
+        held[VR_wind_speed] = env_in[2]; held[VR_wind_direction] = env_in[3];
+        held[VR_GM] = 1.0; /* checked elsewhere */
+        input_errors(held, herr, sizeof herr);
+        if (herr[0]) { append(why, sizeof why, "held environment: "); append(why, sizeof why, herr); }
+        if (has_applied != 0 && has_applied != 1) append(why, sizeof why, "bad current-applied flag");
+        if (!(fabs(applied[0]) <= 10.0 && fabs(applied[1]) <= 10.0)) append(why, sizeof why, "current applied beyond 10 m/s");
+    }
+    if (finite && *mstate != S_INIT) {
         for (int i = 0; i < N_STATES; i++) {
             double bound = state_bound(i, out->failed ? SHIP_PI / 2 : out->values[VR_rudder_max]);
             if (!(fabs(s->state[i]) <= bound)) {
@@ -720,6 +761,10 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
         else model_linear(&fresh.model, fresh.Fn_lin, fresh.lin);
         fresh.warned = warned;
         fresh.setup = setup_of(out->values);
+        simulator_set_environment(&fresh, env_in[0], env_in[1], env_in[2], env_in[3]);
+        fresh.has_applied = has_applied;
+        fresh.current_applied[0] = applied[0];
+        fresh.current_applied[1] = applied[1];
         *s = fresh;
     }
     return 0;
@@ -942,11 +987,29 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     BEGIN_ME("fmi2NewDiscreteStates", S_EVENT);
     NEED(info != NULL, "fmi2NewDiscreteStates", "fmi2EventInfo is NULL");
-    /* no discrete states and no events: the saturations and the rate limiter are inside the rhs */
+    /* no discrete states and no events: the saturations and the rate limiter are inside the rhs. A current
+       changed at this event changed suddenly: the velocity through the water jumps (as in a doStep) */
+    int jumped = 0;
+    if (!inst->failed && inputs_ok(inst->values)) {
+        hold_inputs(inst);
+        Simulator *s = &inst->sim;
+        if (s->has_applied && (s->env[0] != s->current_applied[0] || s->env[1] != s->current_applied[1])) {
+            double d[4];
+            current_offset(&s->model, s->state, s->env[0] - s->current_applied[0], s->env[1] - s->current_applied[1], d);
+            s->state[0] += d[0];
+            s->state[1] += d[1];
+            s->state[2] += d[2];
+            s->state[6] += d[3];
+            jumped = 1;
+        }
+        s->current_applied[0] = s->env[0];
+        s->current_applied[1] = s->env[1];
+        s->has_applied = 1;
+    }
     info->newDiscreteStatesNeeded = fmi2False;
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = jumped ? fmi2True : fmi2False;
     info->nextEventTimeDefined = fmi2False;
     info->nextEventTime = 0.0;
     return fmi2OK;

@@ -91,6 +91,17 @@ double py_floordiv(double vx, double wx) {
     return floordiv;
 }
 
+/* a % b for floats (CPython's float_rem): the sign of b */
+double py_mod(double vx, double wx) {
+    double mod = fmod(vx, wx);
+    if (mod) {
+        if ((wx < 0) != (mod < 0)) mod += wx;
+    } else {
+        mod = copysign(0.0, wx);
+    }
+    return mod;
+}
+
 double py_max(double a, double b) { return b > a ? b : a; }
 
 char *py_repr(double x, char *buf, size_t size) {

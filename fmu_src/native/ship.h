@@ -15,10 +15,12 @@
 
 #define N_STATES 10 /* u, v, r, x, y, psi, p, phi, delta, n (MSS container.m order) */
 #define N_LOADS 4   /* X_ext, Y_ext, K_ext, N_ext */
+#define N_ENV 4     /* c_N, c_E, w_N, w_E: current and wind velocities [m/s] (wind.py: environment) */
 
 /* pycompat.c: the few CPython float operations whose C spelling differs */
 double py_hypot(double x, double y);             /* math.hypot (CPython's vector_norm, not libm's) */
 double py_floordiv(double a, double b);          /* a // b for floats */
+double py_mod(double a, double b);               /* a % b for floats */
 double py_max(double a, double b);               /* max(a, b): a unless b > a */
 char *py_repr(double x, char *buf, size_t size); /* repr(float): shortest round-trip */
 
@@ -61,6 +63,16 @@ void free_surface_factors(const FreeSurface *fs, double Fn, double k[4]); /* k_Y
 double free_surface_fn_min(void);
 double free_surface_fn_max(void);
 
+/* wind.py */
+void environment(double current_speed, double current_direction, double wind_speed, double wind_direction,
+                 double env[N_ENV]);
+void ground_velocity(double u, double v, double psi, double phi, double c_N, double c_E, double *u_g, double *v_g);
+void relative_wind(double u_g, double v_g, double psi, double w_N, double w_E, double *u_rw, double *v_rw);
+void blendermann_coefficients(double gamma, const Windage *W, const Blendermann *B, double C[4]);
+void blendermann_loads(double u_rw, double v_rw, const Windage *W, double arm_G, double out[4]);
+void wind_loads(double u, double v, double psi, double phi, double GM, const double env[N_ENV], const Windage *W,
+                const MainParticulars *P, double out[4]);
+
 /* dynamics.py */
 typedef struct {
     int roll_model;
@@ -71,14 +83,17 @@ typedef struct {
     FreeSurface fs;
     double M_inv[3][3];     /* 2x2 in the top-left corner for frozen_roll */
     double base_linear[4];  /* Y_v, Y_r, N_v, N_r */
+    Windage W;
 } ShipModel;
 int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const Limits *lim,
-                    int free_surface, double Fn_ref);
+                    int free_surface, double Fn_ref);  /* W: SR108's windage; set m->W after */
 void model_linear(const ShipModel *m, double Fn, double lin[4]);
 double froude(const ShipModel *m, const double x[N_STATES]);
 double speed(double u, double v, double U_min);
 void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
-                 const double loads[N_LOADS], const double *lin, double dx[N_STATES]);
+                 const double loads[N_LOADS], const double *lin, const double env[N_ENV], double dx[N_STATES]);
+/* the jump (du, dv, dr, dp) of the velocity through the water at a sudden current change (c_N, c_E) */
+void current_offset(const ShipModel *m, const double x[N_STATES], double c_N, double c_E, double out[4]);
 double steady_straight_speed(const ShipModel *m, double n_rpm);
 
 /* integrator.py */
@@ -98,6 +113,7 @@ typedef struct {
     double u0, rudder0, Y_vphi, Y_rphi, N_vphi, N_rphi;
     int free_surface;
     double Fn_ref;
+    double A_F_wind, A_L_wind, s_L_wind, s_H_wind, L_oa;
 } Setup;
 
 typedef struct {
@@ -106,6 +122,10 @@ typedef struct {
     double state[N_STATES];
     double rudder, rpm, GM;
     double loads[N_LOADS];
+    double env_inputs[4]; /* current_speed, current_direction, wind_speed, wind_direction held */
+    double env[N_ENV];    /* the same as velocities (simulator_set_environment) */
+    int has_applied;      /* current_applied is set (after the first step) */
+    double current_applied[2]; /* the current (c_N, c_E) the state is relative to */
     int warned;    /* WARN_* bits: each validity warning is issued once per run */
     double lin[4]; /* (Y_v, Y_r, N_v, N_r) of the current internal step */
     double Fn_lin; /* the Froude number lin was evaluated at (free surface on) */
@@ -117,6 +137,8 @@ enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };
 void setup_defaults(Setup *s);
 int simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM);
 void simulator_rhs(void *sim, const double x[N_STATES], double dx[N_STATES]);
+void simulator_set_environment(Simulator *sim, double current_speed, double current_direction, double wind_speed,
+                               double wind_direction);
 /* Integrate over H with the inputs held. Returns SIM_*; on failure the state is kept and msg says why.
    new_warnings gets the WARN_* bits raised by this step (texts: simulator_warning). */
 int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size);
@@ -124,7 +146,8 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
 int simulator_check_validity(Simulator *sim);
 void simulator_warning(const Simulator *sim, int which, char *buf, size_t size);
 enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_angle, OUT_shaft_rpm,
-       OUT_U, OUT_beta, OUT_Fn, N_OUTPUTS };
+       OUT_U, OUT_beta, OUT_Fn, OUT_sog, OUT_cog, OUT_X_wind, OUT_Y_wind, OUT_K_wind, OUT_N_wind,
+       OUT_wind_speed_rel, OUT_wind_angle_rel, N_OUTPUTS };
 void simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]);
 
 #endif

@@ -28,6 +28,14 @@ void setup_defaults(Setup *s) {
     s->N_rphi = SR108_COEFFICIENTS.N_rphi;
     s->free_surface = 0;
     s->Fn_ref = 0.177;
+    {
+        const Windage W = SHIP_SR108_WINDAGE;
+        s->A_F_wind = W.A_F;
+        s->A_L_wind = W.A_L;
+        s->s_L_wind = W.s_L;
+        s->s_H_wind = W.s_H;
+        s->L_oa = W.L_oa;
+    }
 }
 
 /* Setup.model(): the coefficients and limits with the setup's values replaced */
@@ -41,7 +49,13 @@ static int setup_model(const Setup *s, ShipModel *m) {
     lim.rudder_max = s->rudder_max;
     lim.rudder_rate_max = s->rudder_rate_max;
     lim.U_min = s->U_min;
-    return ship_model_init(m, s->roll_model, &c, &lim, s->free_surface, s->Fn_ref);
+    if (ship_model_init(m, s->roll_model, &c, &lim, s->free_surface, s->Fn_ref) != 0) return -1;
+    m->W.A_F = s->A_F_wind;
+    m->W.A_L = s->A_L_wind;
+    m->W.s_L = s->s_L_wind;
+    m->W.s_H = s->s_H_wind;
+    m->W.L_oa = s->L_oa;
+    return 0;
 }
 
 /* initial state from the setup: steady straight running at rpm when start_steady, else u0 */
@@ -64,7 +78,17 @@ int simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder
 
 void simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]) {
     const Simulator *sim = (const Simulator *)ctx;
-    derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, sim->loads, sim->lin, dx);
+    derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, sim->loads, sim->lin, sim->env, dx);
+}
+
+/* hold current [m/s, rad towards] and wind [m/s, rad from] for the next steps */
+void simulator_set_environment(Simulator *sim, double current_speed, double current_direction, double wind_speed,
+                               double wind_direction) {
+    double in[4] = {current_speed, current_direction, wind_speed, wind_direction};
+    if (memcmp(in, sim->env_inputs, sizeof in) != 0) {
+        memcpy(sim->env_inputs, in, sizeof in);
+        environment(current_speed, current_direction, wind_speed, wind_direction, sim->env);
+    }
 }
 
 int simulator_check_validity(Simulator *sim) {
@@ -130,6 +154,16 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         return SIM_TOO_MANY_STEPS;
     }
     memcpy(x, sim->state, sizeof x);
+    /* a current that differs from the one of the previous step changed suddenly at the step's start */
+    double c_now[2] = {sim->env[0], sim->env[1]};
+    if (sim->has_applied && (c_now[0] != sim->current_applied[0] || c_now[1] != sim->current_applied[1])) {
+        double d[4];
+        current_offset(&sim->model, x, c_now[0] - sim->current_applied[0], c_now[1] - sim->current_applied[1], d);
+        x[0] += d[0];
+        x[1] += d[1];
+        x[2] += d[2];
+        x[6] += d[3];
+    }
     if (!sim->model.free_surface) {
         for (i = 0; i < n; i++) {
             rk_step(simulator_rhs, sim, x, h, y);
@@ -158,6 +192,9 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         }
     }
     memcpy(sim->state, x, sizeof x);
+    sim->current_applied[0] = c_now[0];
+    sim->current_applied[1] = c_now[1];
+    sim->has_applied = 1;
     *new_warnings = simulator_check_validity(sim);
     return SIM_OK;
 }
@@ -179,4 +216,24 @@ void simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
     out[OUT_U] = U;
     out[OUT_beta] = (u != 0.0 || v != 0.0) ? atan2(-v, u) : 0.0;
     out[OUT_Fn] = U / sqrt(sim->model.P.g * sim->model.P.L);
+    /* over the ground: the kinematics of derivatives() */
+    double psi = s[5], phi = s[7];
+    double c_N = sim->env[0], c_E = sim->env[1], w_N = sim->env[2], w_E = sim->env[3];
+    double cpsi = cos(psi), spsi = sin(psi), cphi = cos(phi);
+    double dx_N = u * cpsi - v * cphi * spsi + c_N;
+    double dy_E = u * spsi + v * cphi * cpsi + c_E;
+    double cog = (dx_N != 0.0 || dy_E != 0.0) ? atan2(dy_E, dx_N) : psi;
+    cog = py_mod(cog, 2.0 * SHIP_PI);
+    double u_g, v_g, u_rw, v_rw, Wl[4];
+    ground_velocity(u, v, psi, phi, c_N, c_E, &u_g, &v_g);
+    relative_wind(u_g, v_g, psi, w_N, w_E, &u_rw, &v_rw);
+    wind_loads(u, v, psi, phi, sim->GM, sim->env, &sim->model.W, &sim->model.P, Wl);
+    out[OUT_sog] = py_hypot(dx_N, dy_E);
+    out[OUT_cog] = cog < 2.0 * SHIP_PI ? cog : 0.0;
+    out[OUT_X_wind] = Wl[0];
+    out[OUT_Y_wind] = Wl[1];
+    out[OUT_K_wind] = Wl[2];
+    out[OUT_N_wind] = Wl[3];
+    out[OUT_wind_speed_rel] = py_hypot(u_rw, v_rw);
+    out[OUT_wind_angle_rel] = (u_rw != 0.0 || v_rw != 0.0) ? atan2(v_rw, u_rw) : 0.0;
 }

@@ -20,12 +20,32 @@ static int model_from(const double p[10], ShipModel *m) {
 
 /* derivatives(); lin may be NULL (then model.linear at the state's Fn) */
 HOOK int ship_test_derivatives(const double p[10], const double x[N_STATES], double delta_c, double n_c, double GM,
-                               const double loads[N_LOADS], const double *lin, double dx[N_STATES]) {
+                               const double loads[N_LOADS], const double *lin, const double env[N_ENV],
+                               const double windage[5], double dx[N_STATES]) {
     ShipModel m;
     if (model_from(p, &m) != 0) return -1;
-    derivatives(&m, x, delta_c, n_c, GM, loads, lin, dx);
+    m.W.A_F = windage[0]; m.W.A_L = windage[1]; m.W.s_L = windage[2]; m.W.s_H = windage[3]; m.W.L_oa = windage[4];
+    derivatives(&m, x, delta_c, n_c, GM, loads, lin, env, dx);
     return 0;
 }
+
+/* environment(), wind_loads() and current_offset() */
+HOOK void ship_test_environment(double cs, double cd, double ws, double wd, double env[N_ENV]) {
+    environment(cs, cd, ws, wd, env);
+}
+HOOK void ship_test_wind_loads(double u, double v, double psi, double phi, double GM, const double env[N_ENV],
+                               const double windage[5], double out[4]) {
+    const MainParticulars P = SR108;
+    Windage W = {windage[0], windage[1], windage[2], windage[3], windage[4]};
+    wind_loads(u, v, psi, phi, GM, env, &W, &P, out);
+}
+HOOK int ship_test_current_offset(const double p[10], const double x[N_STATES], double c_N, double c_E, double out[4]) {
+    ShipModel m;
+    if (model_from(p, &m) != 0) return -1;
+    current_offset(&m, x, c_N, c_E, out);
+    return 0;
+}
+HOOK double ship_test_mod(double a, double b) { return py_mod(a, b); }
 
 HOOK int ship_test_linear(const double p[10], double Fn, double lin[4]) {
     ShipModel m;
@@ -66,7 +86,7 @@ HOOK void ship_test_rk_step(const double p[10], const double x[N_STATES], double
     Simulator sim;
     memset(&sim, 0, sizeof sim);
     model_from(p, &sim.model);
-    sim.rudder = delta_c; sim.rpm = n_c; sim.GM = GM;
+    sim.rudder = delta_c; sim.rpm = n_c; sim.GM = GM; /* env: zero (memset) */
     memcpy(sim.loads, loads, sizeof sim.loads);
     memcpy(sim.lin, sim.model.base_linear, sizeof sim.lin);
     rk_step(simulator_rhs, &sim, x, h, out);

@@ -14,7 +14,7 @@ PKG = Path(__file__).resolve().parent
 #: modules the FMU runs; tooling (build, cli, metrics, examples' helpers) stays out of it
 FMU_MODULES = ("__init__.py", "data.py", "hull.py", "propeller.py", "rudder.py", "actuators.py",
                "dynamics.py", "integrator.py", "simulator.py", "variables.py", "modeldescription.py",
-               "free_surface.py", "nonaka_table.json", "fmu_slave.py")
+               "free_surface.py", "wind.py", "nonaka_table.json", "fmu_slave.py")
 
 
 def curated_xml_path() -> Path | None:
@@ -48,6 +48,12 @@ with Son &amp; Nomoto's inflow, rate-limited steering gear (unit time constant) 
 <li>Optional free-surface (Froude-number) correction after Nonaka (<code>free_surface</code>): Y_v, N_v, Y_r,
 N_r scaled by the ratios R(Fn)/R(Fn_ref) of Nonaka's slender-body wave-making theory, interpolated from a table
 shipped in <code>resources/shipfmu_&lt;hash&gt;/nonaka_table.json</code>.</li>
+<li>Environment: a uniform current (<code>current_speed</code>, <code>current_direction</code>, the direction it
+flows towards): the hull, propeller and rudder see the velocity through the water (<code>u</code>, <code>v</code>,
+<code>U</code>), the track adds the current (<code>sog</code>, <code>cog</code>); a sudden change of the current reaches
+the ship through its added mass. Wind (<code>wind_speed</code> at 10 m, <code>wind_direction</code> it comes from):
+Blendermann's (1994) container-ship loads on the windage (<code>A_F_wind</code>, <code>A_L_wind</code>,
+<code>s_L_wind</code>, <code>s_H_wind</code>, <code>L_oa</code>) from the relative wind, in excess of those of still air.</li>
 <li>Fixed-step classical RK4, steps of at most <code>h_max</code>, landing exactly on every communication point;
 inputs are held over a communication step.</li>
 <li>Validity: forward-speed manoeuvring model; below <code>U_min</code>, with |&phi;| &gt; 30&deg; or with reverse rpm

@@ -144,6 +144,39 @@ class Limits:
     Fn_max: float = 0.6  #: Froude number beyond any data (SR-108 makes 0.41 at 160 rpm): steps are refused [-]
 
 
+@dataclass(frozen=True)
+class Windage:
+    """The ship above the waterline, for Blendermann's (1994) wind loads (MODEL.md §13).
+
+    SR-108's windage is not published; the defaults are derived from its main dimensions
+    (the S-175 hull: depth 15.4 m, so 6.9 m freeboard at d = 8.5 m; two tiers of containers
+    with coaming, 6.7 m, over 0.75 L; an aft deckhouse 15 m long rising 15 m above the deck):
+    A_L = 183 × 6.9 + 131 × 6.7 + 15 × 15 ≈ 2400 m², A_F = 25.4 × (6.9 + 6.7) + 20 × 8 ≈ 500 m²,
+    centroid 7.0 m above the waterline and 3.4 m aft of midship. They sit inside the container-ship
+    ranges A_L/L² = 0.07-0.10 and A_F/B² = 0.6-0.8. Set your ship's values from its general arrangement.
+    """
+
+    A_F: float = 500.0  #: frontal projected area above the waterline [m^2]
+    A_L: float = 2400.0  #: lateral projected area above the waterline [m^2]
+    s_L: float = -3.4  #: longitudinal position of A_L's centroid from midship, + forward [m]
+    s_H: float = 7.0  #: height of A_L's centroid above the waterline [m]
+    L_oa: float = 183.0  #: length overall [m]
+
+
+@dataclass(frozen=True)
+class Blendermann:
+    """Blendermann's (1994) wind-load parameters of one ship type (his Table 1, as carried by
+    Fossen's MSS `blendermann94.m`, row 4 "container ship, loaded")."""
+
+    CD_t: float = 0.90  #: transverse drag coefficient (beam wind, on A_L)
+    CD_lAF_bow: float = 0.55  #: longitudinal drag coefficient on A_F, wind from ahead (|gamma| <= 90 deg)
+    CD_lAF_stern: float = 0.55  #: the same, wind from astern
+    delta: float = 0.40  #: cross-force parameter
+    kappa: float = 1.4  #: rolling-moment factor
+
+
+RHO_AIR = 1.225  #: density of air at 15 °C, sea level (ISA) [kg/m^3]
+
 ROLL_MODELS = {1: "sohn_kim", 2: "son_nomoto", 3: "frozen_roll"}
 SOHN_KIM, SON_NOMOTO, FROZEN_ROLL = 1, 2, 3
 
@@ -151,4 +184,6 @@ SR108 = MainParticulars()
 SR108_COEFFICIENTS = Coefficients()
 DEFAULT_LIMITS = Limits()
 DEFAULT_GM = 0.3  #: metacentric height [m]
+SR108_WINDAGE = Windage()
+CONTAINER_SHIP = Blendermann()
 

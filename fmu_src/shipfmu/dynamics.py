@@ -3,8 +3,9 @@
 State vector, dimensional (the order of MSS `container.m`):
     x = [u, v, r, x_N, y_E, psi, p, phi, delta, n]
     u, v [m/s]; r, p [rad/s]; x_N, y_E [m]; psi, phi, delta [rad]; n [rpm].
-Inputs held over a step: delta_c [rad], n_c [rpm], GM [m], and external loads
-(X_ext, Y_ext [N], K_ext, N_ext [N·m]) in body axes about G.
+u, v are the velocity through the water (MODEL.md §13): the current only adds to the track.
+Inputs held over a step: delta_c [rad], n_c [rpm], GM [m], external loads (X_ext, Y_ext [N],
+K_ext, N_ext [N·m]) in body axes about G, and the environment env = wind.environment(...).
 """
 from __future__ import annotations
 
@@ -13,11 +14,12 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
 from .actuators import delta_dot, n_dot
-from .data import (DEFAULT_LIMITS, FROZEN_ROLL, ROLL_MODELS, SR108, SR108_COEFFICIENTS,
-                   Coefficients, Limits, MainParticulars)
+from .data import (DEFAULT_LIMITS, FROZEN_ROLL, ROLL_MODELS, SR108, SR108_COEFFICIENTS, SR108_WINDAGE,
+                   Coefficients, Limits, MainParticulars, Windage)
 from .hull import hull_forces
 from .propeller import KT_n2, thrust, u_P
 from .rudder import rudder_forces, u_R, v_R
+from .wind import NO_ENV, wind_loads
 
 STATE_NAMES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "delta", "n")
 NO_LOADS = (0.0, 0.0, 0.0, 0.0)
@@ -36,6 +38,7 @@ class ShipModel:
     c: Coefficients = SR108_COEFFICIENTS
     lim: Limits = DEFAULT_LIMITS
     scale_linear: Optional[Callable[[float], Sequence[float]]] = None
+    W: Windage = SR108_WINDAGE
     # derived constants, filled in __post_init__
     M_inv: tuple = field(init=False, repr=False, compare=False)
     base_linear: tuple = field(init=False, repr=False, compare=False)  #: (Y_v, Y_r, N_v, N_r)
@@ -83,8 +86,9 @@ def speed(u: float, v: float, U_min: float) -> float:
 
 def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: float, GM: float,
                 loads: Sequence[float] = NO_LOADS, delta_max: Optional[float] = None,
-                delta_rate_max: Optional[float] = None, lin: Optional[Sequence[float]] = None) -> list[float]:
-    """ẋ for state x (see module docstring), the right-hand side of MODEL.md §3.
+                delta_rate_max: Optional[float] = None, lin: Optional[Sequence[float]] = None,
+                env: Sequence[float] = NO_ENV) -> list[float]:
+    """ẋ for state x (see module docstring), the right-hand side of MODEL.md §3 and §13.
 
     delta_max, delta_rate_max [rad, rad/s] default to model.lim. `lin` = (Y_v, Y_r, N_v, N_r)
     when the caller has them already (model.linear(Fn)); otherwise they are model.linear at
@@ -110,9 +114,13 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
     XP = (1.0 - c.t) * thrust(c, n, uP, P.D, P.rho) / q
     XR, YR, KR, NR = rudder_forces(c, P, delta, u_R(c, uP, KTn2, P.D) / U, v_R(c, v, r))
 
-    X = XH + XP + XR + (c.m + c.m_y) * v * r + loads[0] / q
-    Y = YH + YR - (c.m + c.m_x) * u * r + loads[1] / q
-    N = NH + NR + loads[3] / (q * L)
+    X_e, Y_e, K_e, N_e = loads
+    if env[2] != 0.0 or env[3] != 0.0:  # wind on (a current alone adds to the track only)
+        Xw, Yw, Kw, Nw = wind_loads(u_d, v_d, psi, phi, GM, env, model.W, P)
+        X_e, Y_e, K_e, N_e = X_e + Xw, Y_e + Yw, K_e + Kw, N_e + Nw
+    X = XH + XP + XR + (c.m + c.m_y) * v * r + X_e / q
+    Y = YH + YR - (c.m + c.m_x) * u * r + Y_e / q
+    N = NH + NR + N_e / (q * L)
 
     Ms = U * U / L  # v̇ = (U²/L) v̇', ṙ = (U²/L²) ṙ'
     du = X / (c.m + c.m_x) * Ms
@@ -123,7 +131,7 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
         dp = dphi = 0.0
     else:
         W = P.rho * P.g * P.nabla / q
-        K = KH + KR + c.m_x * c.l_x * u * r - W * (GM / L) * phi + loads[2] / (q * L)
+        K = KH + KR + c.m_x * c.l_x * u * r - W * (GM / L) * phi + K_e / (q * L)
         dv = (Mi[0][0] * Y + Mi[0][1] * K + Mi[0][2] * N) * Ms
         dp = (Mi[1][0] * Y + Mi[1][1] * K + Mi[1][2] * N) * Ms / L
         dr = (Mi[2][0] * Y + Mi[2][1] * K + Mi[2][2] * N) * Ms / L
@@ -131,8 +139,8 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
 
     cpsi, spsi, cphi = math.cos(psi), math.sin(psi), math.cos(phi)
     return [du, dv, dr,
-            u_d * cpsi - v_d * cphi * spsi,
-            u_d * spsi + v_d * cphi * cpsi,
+            u_d * cpsi - v_d * cphi * spsi + env[0],
+            u_d * spsi + v_d * cphi * cpsi + env[1],
             r_d * cphi,
             dp, dphi,
             delta_dot(delta, delta_c,
@@ -165,9 +173,12 @@ def steady_straight_speed(model: ShipModel, n_rpm: float) -> float:
 
 
 def steady_state(model: ShipModel, delta: float, n_rpm: float, GM: float, loads: Sequence[float] = NO_LOADS,
-                 guess: Optional[Sequence[float]] = None, tol: float = 1e-13, max_iter: int = 60) -> list[float]:
+                 guess: Optional[Sequence[float]] = None, tol: float = 1e-13, max_iter: int = 60,
+                 env: Sequence[float] = NO_ENV, psi: float = 0.0) -> list[float]:
     """Steady motion (u, v, r, phi) with u̇ = v̇ = ṙ = ṗ = 0 and p = 0, for a held rudder angle
     δ [rad] (already reached by the steering gear), shaft speed [rpm], GM [m] and external loads.
+    With wind (env) the loads depend on the heading psi [rad]: a steady state with wind is a straight
+    run (r = 0) at that heading, or a turn in which the heading is frozen at psi (for the balance).
 
     Newton's method with a finite-difference Jacobian on the same right-hand side the simulator
     integrates; phi is 0 for frozen_roll. Raises RuntimeError if it does not converge.
@@ -178,8 +189,8 @@ def steady_state(model: ShipModel, delta: float, n_rpm: float, GM: float, loads:
     eqs = (0, 1, 2) if frozen else (0, 1, 2, 6)  # u̇, v̇, ṙ[, ṗ]
 
     def F(zz):
-        x = [zz[0], zz[1], zz[2], 0.0, 0.0, 0.0, 0.0, 0.0 if frozen else zz[3], delta, n_rpm]
-        d = derivatives(model, x, delta, n_rpm, GM, loads)
+        x = [zz[0], zz[1], zz[2], 0.0, 0.0, psi, 0.0, 0.0 if frozen else zz[3], delta, n_rpm]
+        d = derivatives(model, x, delta, n_rpm, GM, loads, env=env)
         return [d[i] for i in eqs]
 
     k = len(idx)
@@ -199,6 +210,29 @@ def steady_state(model: ShipModel, delta: float, n_rpm: float, GM: float, loads:
         step = _solve(J, [-v for v in f])
         z = [a + b for a, b in zip(z, step)]
     raise RuntimeError(f"steady_state did not converge (residual {max(abs(v) for v in F(z)):.3g})")
+
+
+def current_offset(model: ShipModel, x: Sequence[float], c_N: float, c_E: float) -> tuple:
+    """(Δu, Δv, Δr, Δp) [m/s, m/s, rad/s, rad/s]: the jump of the velocity through the water when the
+    current changes suddenly by (c_N, c_E) [m/s] at state x (MODEL.md §13).
+
+    The rigid body's inertia acts on the velocity over the ground, the hydrodynamic forces (added
+    mass among them) on the velocity through the water (Fossen 2021, §10.3). A sudden change Δc of
+    a uniform current is an impulse on the water, which reaches the ship only through its added mass:
+    M Δν_r = -M_RB Δν_c, with M_RB = diag(m, I_x, I_z) (the rigid body about G) and Δν_c the change in
+    body axes (surge; sway along the heeled y axis, × cos φ). The sway impulse also turns and heels
+    the ship, because the added mass acts at l_y and α_y from G."""
+    c = model.c
+    psi, phi = x[5], x[7]
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    du_c = c_N * cpsi + c_E * spsi
+    dv_c = (c_E * cpsi - c_N * spsi) * math.cos(phi)
+    L = model.P.L
+    Mi = model.M_inv
+    du = -(c.m / (c.m + c.m_x)) * du_c
+    if model.roll_model == FROZEN_ROLL:
+        return du, -(Mi[0][0] * c.m) * dv_c, -(Mi[1][0] * c.m) * dv_c / L, 0.0
+    return du, -(Mi[0][0] * c.m) * dv_c, -(Mi[2][0] * c.m) * dv_c / L, -(Mi[1][0] * c.m) * dv_c / L
 
 
 def _solve(A: list, b: list) -> list:

@@ -87,9 +87,10 @@ _PHASE = ("instantiated", "initialization mode", "step mode", "terminated")
 # (inf: none), phase, init-failed flag, and the simulator's snapshot (its free-surface factors
 # are recomputed from the Froude number they were taken at, never read).
 _MAGIC = b"SR108FMU"
-_VERSION = 2
+_VERSION = 3
 _HEAD = struct.Struct("<8sII")
-_N_SIM = 10 + 3 + 4 + 1 + 1  # state, rudder/rpm/GM, loads, warned mask, Fn_lin
+# state, rudder/rpm/GM, loads, warned mask, Fn_lin, environment held, current applied (N, E, flag)
+_N_SIM = 10 + 3 + 4 + 1 + 1 + 4 + 3
 _BODY = struct.Struct(f"<{len(_SETTABLE) + 4 + _N_SIM}d")
 _CRC = struct.Struct("<I")
 STATE_SIZE = _HEAD.size + _BODY.size + _CRC.size
@@ -234,7 +235,10 @@ class Ship(Fmi2Slave):
 
     def _new_simulator(self) -> Simulator:
         p = self.values
-        return Simulator(self._setup(), rpm=p["rpm"], rudder=p["rudder"], GM=p["GM"])
+        sim = Simulator(self._setup(), rpm=p["rpm"], rudder=p["rudder"], GM=p["GM"])
+        # the outputs at initialisation see the environment's start values (the wind loads, sog, cog)
+        sim.set_environment(p["current_speed"], p["current_direction"], p["wind_speed"], p["wind_direction"])
+        return sim
 
     def _init_errors(self) -> list:
         return value_errors(self.values, PARAMETERS + INPUTS)
@@ -438,6 +442,7 @@ class Ship(Fmi2Slave):
         sim = self.sim
         sim.rudder, sim.rpm, sim.GM = p["rudder"], p["rpm"], p["GM"]
         sim.loads = tuple(p[n] for n in _LOADS)
+        sim.set_environment(p["current_speed"], p["current_direction"], p["wind_speed"], p["wind_direction"])
         try:
             warnings = sim.advance(step_size)
         except SimulationError as e:
@@ -457,7 +462,8 @@ class Ship(Fmi2Slave):
         warned = sum(1 << i for i, k in enumerate(_WARN_KEYS) if k in s["warned"])
         body = _BODY.pack(*(float(self.values[n]) for n in _SETTABLE), self.time, self.stop_time,
                           float(self.phase), 1.0 if self.failed else 0.0, *s["state"], s["rudder"], s["rpm"],
-                          s["GM"], *s["loads"], float(warned), s["Fn_lin"])
+                          s["GM"], *s["loads"], float(warned), s["Fn_lin"], *s["env"],
+                          *(s["current_applied"] or (0.0, 0.0)), 0.0 if s["current_applied"] is None else 1.0)
         blob = _HEAD.pack(_MAGIC, _VERSION, _build_tag()) + body
         return blob + _CRC.pack(zlib.crc32(blob))
 
@@ -528,7 +534,9 @@ class Ship(Fmi2Slave):
             return f"time = {time!r} s, stop time = {stop_time!r} s", None
         sim = d[k + 4:]
         state, (rudder, rpm, GM), loads, warned, Fn_lin = list(sim[:10]), sim[10:13], sim[13:17], sim[17], sim[18]
-        if not all(math.isfinite(x) for x in sim) or warned not in tuple(float(i) for i in range(16)):
+        env, applied, has_applied = sim[19:23], sim[23:25], sim[25]
+        if not all(math.isfinite(x) for x in sim) or warned not in tuple(float(i) for i in range(16)) \
+                or has_applied not in (0.0, 1.0):
             return "the integrator state is not finite", None
         phase = int(phase)
         errs = parameter_errors(values)
@@ -543,6 +551,12 @@ class Ship(Fmi2Slave):
             return bad, None
         if not (Fn_lin == -1.0 or (values["free_surface"] and 0.0 <= Fn_lin <= 1.0)):
             return f"free-surface Froude number {Fn_lin!r} out of range", None
+        held = dict(zip(("current_speed", "current_direction", "wind_speed", "wind_direction"), env))
+        bad = value_errors(held, tuple(held)) or [f"current applied {a!r} m/s beyond 10 m/s" for a in applied
+                                                 if not abs(a) <= 10.0]
+        if bad:
+            return "held environment: " + "; ".join(bad), None
         snap = {"state": state, "rudder": rudder, "rpm": rpm, "GM": GM, "loads": list(loads),
-                "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1], "Fn_lin": Fn_lin}
+                "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1], "Fn_lin": Fn_lin,
+                "env": list(env), "current_applied": list(applied) if has_applied else None}
         return None, (values, time, stop_time, phase, failed_msg, snap)

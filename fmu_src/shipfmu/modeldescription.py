@@ -92,15 +92,17 @@ def render() -> str:
             L.append(f'      <DisplayUnit name={quoteattr(dname)} factor="{_num(dfac)}"{off}/>')
         L.append("    </Unit>")
     L.append("  </UnitDefinitions>")
-    L.append("  <TypeDefinitions>")
-    for tname, items in ENUMERATIONS.items():
-        L.append(f"    <SimpleType name={quoteattr(tname)}>")
-        L.append("      <Enumeration>")
-        for value, (iname, idesc) in items.items():
-            L.append(f'        <Item name={quoteattr(iname)} value="{value}" description={quoteattr(idesc)}/>')
-        L.append("      </Enumeration>")
-        L.append("    </SimpleType>")
-    L.append("  </TypeDefinitions>")
+    used = [t for t in ENUMERATIONS if any(v.declared_type == t for v in VARIABLES)]
+    if used:
+        L.append("  <TypeDefinitions>")
+        for tname in used:
+            L.append(f"    <SimpleType name={quoteattr(tname)}>")
+            L.append("      <Enumeration>")
+            for value, (iname, idesc) in ENUMERATIONS[tname].items():
+                L.append(f'        <Item name={quoteattr(iname)} value="{value}" description={quoteattr(idesc)}/>')
+            L.append("      </Enumeration>")
+            L.append("    </SimpleType>")
+        L.append("  </TypeDefinitions>")
     L.append("  <LogCategories>")
     for cname, cdesc in LOG_CATEGORIES.items():
         L.append(f"    <Category name={quoteattr(cname)} description={quoteattr(cdesc)}/>")

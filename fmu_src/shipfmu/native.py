@@ -36,7 +36,7 @@ PKG = Path(__file__).resolve().parent
 MODEL_IDENTIFIER = "ShipNative"
 #: compiled into the FMU, in link order (generated headers aside)
 C_SOURCES = ("pycompat.c", "hull.c", "propeller.c", "rudder.c", "actuators.c", "free_surface.c",
-             "dynamics.c", "integrator.c", "simulator.c", "fmi2.c")
+             "wind.c", "dynamics.c", "integrator.c", "simulator.c", "fmi2.c")
 C_HEADERS = ("data.h", "ship.h")
 CORE_SOURCES = C_SOURCES[:-1] + ("testhook.c",)  # the test library: the core without FMI
 
@@ -59,7 +59,9 @@ STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm
 STATE_UNITS = ("m/s2", "rad/s2", "rad/s2", "m/s", "m/s", "rad/s", "rad/s2", "rad/s", "rad/s", "rpm/s")
 OUTPUT_ENUM = {"x": "OUT_x", "y": "OUT_y", "psi": "OUT_psi", "phi": "OUT_phi", "u": "OUT_u", "v": "OUT_v",
                "r": "OUT_r", "p": "OUT_p", "rudder_angle": "OUT_rudder_angle", "shaft_rpm": "OUT_shaft_rpm",
-               "U": "OUT_U", "beta": "OUT_beta", "Fn": "OUT_Fn"}
+               "U": "OUT_U", "beta": "OUT_beta", "Fn": "OUT_Fn", "sog": "OUT_sog", "cog": "OUT_cog",
+               "X_wind": "OUT_X_wind", "Y_wind": "OUT_Y_wind", "K_wind": "OUT_K_wind", "N_wind": "OUT_N_wind",
+               "wind_speed_rel": "OUT_wind_speed_rel", "wind_angle_rel": "OUT_wind_angle_rel"}
 
 def _range_text(v) -> str:
     """The tail of variables.range_error's message for v: ' must be in [lo, hi] unit (why)'."""
@@ -126,7 +128,7 @@ def variables_header(guid: str) -> str:
     for v in VARIABLES:
         start = "0.0" if v.start is None else _c(v.start)
         out = f"1 + {OUTPUT_ENUM[v.name]}" if v.causality == "output" else "0"
-        ranged = v.type == "Real" and (v.min is not None or v.max is not None)
+        ranged = v.type in ("Real", "Integer") and (v.min is not None or v.max is not None)
         lo = -math.inf if v.min is None else v.min
         hi = math.inf if v.max is None else v.max
         L.append(f"    {{{_cstr(v.name)}, {types[v.type]}, {caus[v.causality]}, {start}, {_cstr(v.unit or '')}, "

@@ -10,9 +10,10 @@ from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 from .actuators import sat
-from .data import DEFAULT_GM, DEFAULT_LIMITS, SR108_COEFFICIENTS, FROZEN_ROLL
-from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
+from .data import DEFAULT_GM, DEFAULT_LIMITS, SR108_COEFFICIENTS, SR108_WINDAGE, FROZEN_ROLL, Windage
+from .dynamics import NO_LOADS, ShipModel, current_offset, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
+from .wind import NO_ENV, environment, ground_velocity, relative_wind, wind_loads
 
 
 FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface factors [-]
@@ -46,6 +47,11 @@ class Setup:
     N_rphi: float = SR108_COEFFICIENTS.N_rphi
     free_surface: bool = False  #: Nonaka's correction of Y_v, N_v, Y_r, N_r (MODEL.md §10)
     Fn_ref: float = 0.177  #: Froude number of the captive tests [-]
+    A_F_wind: float = SR108_WINDAGE.A_F  #: [m^2] (MODEL.md §13)
+    A_L_wind: float = SR108_WINDAGE.A_L  #: [m^2]
+    s_L_wind: float = SR108_WINDAGE.s_L  #: [m]
+    s_H_wind: float = SR108_WINDAGE.s_H  #: [m]
+    L_oa: float = SR108_WINDAGE.L_oa  #: [m]
 
     def model(self) -> ShipModel:
         c = replace(SR108_COEFFICIENTS, Y_vphi=self.Y_vphi, Y_rphi=self.Y_rphi,
@@ -56,7 +62,8 @@ class Setup:
         if self.free_surface:
             from .free_surface import free_surface
             scale = free_surface(self.Fn_ref)
-        return ShipModel(roll_model=self.roll_model, c=c, lim=lim, scale_linear=scale)
+        W = Windage(A_F=self.A_F_wind, A_L=self.A_L_wind, s_L=self.s_L_wind, s_H=self.s_H_wind, L_oa=self.L_oa)
+        return ShipModel(roll_model=self.roll_model, c=c, lim=lim, scale_linear=scale, W=W)
 
 
 class Simulator:
@@ -76,28 +83,45 @@ class Simulator:
         self.state = [float(v) for v in state]
         self.rudder, self.rpm, self.GM = rudder, rpm, GM
         self.loads = NO_LOADS
+        self.env_inputs = (0.0, 0.0, 0.0, 0.0)  #: current_speed, current_direction, wind_speed, wind_direction
+        self.env = NO_ENV  #: the same as velocities (c_N, c_E, w_N, w_E), wind.environment
+        #: the current (c_N, c_E) the state is relative to; None until the first step, whose current is
+        #: the initial condition (the ship starts moving with the water)
+        self.current_applied: Optional[tuple] = None
         self.warned: set[str] = set()
         self._lin = self.model.base_linear  # (Y_v, Y_r, N_v, N_r) of the current internal step
         self._Fn_lin = -1.0  # the Froude number _lin was evaluated at (free surface on)
+
+    def set_environment(self, current_speed: float, current_direction: float, wind_speed: float,
+                        wind_direction: float) -> None:
+        """Hold current [m/s, rad towards] and wind [m/s, rad from] for the next steps."""
+        inputs = (current_speed, current_direction, wind_speed, wind_direction)
+        if inputs != self.env_inputs:
+            self.env_inputs = inputs
+            self.env = environment(*inputs)
 
     def snapshot(self) -> dict:
         """Everything that evolves during a run, as plain JSON-able data (for FMU states)."""
         return {"state": list(self.state), "rudder": self.rudder, "rpm": self.rpm, "GM": self.GM,
                 "loads": list(self.loads), "warned": sorted(self.warned),
-                "Fn_lin": self._Fn_lin}
+                "Fn_lin": self._Fn_lin, "env": list(self.env_inputs),
+                "current_applied": None if self.current_applied is None else list(self.current_applied)}
 
     def restore(self, snap: dict) -> None:
         """Return to a snapshot() of a simulator with the same setup."""
         self.state = [float(v) for v in snap["state"]]
         self.rudder, self.rpm, self.GM = snap["rudder"], snap["rpm"], snap["GM"]
         self.loads = tuple(snap["loads"])
+        self.set_environment(*snap.get("env", (0.0, 0.0, 0.0, 0.0)))
+        applied = snap.get("current_applied")
+        self.current_applied = None if applied is None else (float(applied[0]), float(applied[1]))
         self.warned = set(snap["warned"])
         # the factors are a function of the Froude number they were taken at: recompute, bit for bit
         self._Fn_lin = snap["Fn_lin"]
         self._lin = self.model.base_linear if self._Fn_lin == -1.0 else self.model.linear(self._Fn_lin)
 
     def rhs(self, x: Sequence[float]) -> list[float]:
-        return derivatives(self.model, x, self.rudder, self.rpm, self.GM, self.loads, lin=self._lin)
+        return derivatives(self.model, x, self.rudder, self.rpm, self.GM, self.loads, lin=self._lin, env=self.env)
 
     def advance(self, H: float) -> list[str]:
         """Integrate over a communication step H [s] with the inputs held.
@@ -106,6 +130,9 @@ class Simulator:
         Raises SimulationError, keeping the old state, if H needs more than MAX_SUBSTEPS internal
         steps, if an internal step ends where the model has no meaning (capsized, |phi| >
         phi_capsize; or U beyond Fn_max) or if the new state is not finite.
+
+        A current that differs from the one of the previous step changed suddenly at the step's
+        start: the velocity through the water jumps first (dynamics.current_offset).
         """
         h_max = self.setup.h_max
         if not H / h_max <= MAX_SUBSTEPS:
@@ -114,6 +141,15 @@ class Simulator:
                                   "use shorter communication steps")
         n, h = substeps(H, h_max)
         x = self.state
+        c_now = (self.env[0], self.env[1])
+        applied = self.current_applied
+        if applied is not None and c_now != applied:
+            du, dv, dr, dp = current_offset(self.model, x, c_now[0] - applied[0], c_now[1] - applied[1])
+            x = list(x)
+            x[0] += du
+            x[1] += dv
+            x[2] += dr
+            x[6] += dp
         fs = self.model.scale_linear
         f = self.rhs
         cap = self.model.lim.phi_capsize
@@ -138,6 +174,7 @@ class Simulator:
         if not all(math.isfinite(xi) for xi in x):
             raise SimulationError(f"the state became non-finite within the step of {H} s; state kept")
         self.state = x
+        self.current_applied = c_now
         return self._check_validity()
 
     def _refuse_invalid(self, x: Sequence[float]) -> None:
@@ -178,7 +215,21 @@ class Simulator:
         """Output quantities of the current state (SI units, rpm for shaft speed)."""
         u, v, r, x, y, psi, p, phi, delta, n = self.state
         U = math.hypot(u, v)
+        c_N, c_E, w_N, w_E = self.env
+        cpsi, spsi, cphi = math.cos(psi), math.sin(psi), math.cos(phi)
+        # over the ground: the kinematics of dynamics.derivatives
+        dx_N = u * cpsi - v * cphi * spsi + c_N
+        dy_E = u * spsi + v * cphi * cpsi + c_E
+        cog = math.atan2(dy_E, dx_N) if (dx_N or dy_E) else psi
+        cog = cog % (2.0 * math.pi)
+        u_g, v_g = ground_velocity(u, v, psi, phi, c_N, c_E)
+        u_rw, v_rw = relative_wind(u_g, v_g, psi, w_N, w_E)
+        X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, self.GM, self.env, self.model.W, self.model.P)
         return {"x": x, "y": y, "psi": psi, "phi": phi, "u": u, "v": v, "r": r, "p": p,
                 "rudder_angle": delta, "shaft_rpm": n, "U": U,
                 "beta": math.atan2(-v, u) if (u or v) else 0.0,
-                "Fn": U / math.sqrt(self.model.P.g * self.model.P.L)}
+                "Fn": U / math.sqrt(self.model.P.g * self.model.P.L),
+                "sog": math.hypot(dx_N, dy_E), "cog": cog if cog < 2.0 * math.pi else 0.0,
+                "X_wind": X_w, "Y_wind": Y_w, "K_wind": K_w, "N_wind": N_w,
+                "wind_speed_rel": math.hypot(u_rw, v_rw),
+                "wind_angle_rel": math.atan2(v_rw, u_rw) if (u_rw or v_rw) else 0.0}

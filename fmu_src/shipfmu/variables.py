@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
-from .data import DEFAULT_GM, DEFAULT_LIMITS, ROLL_MODELS, SR108_COEFFICIENTS
+from .data import DEFAULT_GM, DEFAULT_LIMITS, ROLL_MODELS, SR108_COEFFICIENTS, SR108_WINDAGE
 
 
 @dataclass(frozen=True)
@@ -50,9 +50,11 @@ UNITS = {
     "rpm": ({"rad": 1, "s": -1}, 2.0 * math.pi / 60.0, {}),
     "N": ({"kg": 1, "m": 1, "s": -2}, 1.0, {"kN": (1e-3, 0.0)}),
     "N.m": ({"kg": 1, "m": 2, "s": -2}, 1.0, {"kN.m": (1e-3, 0.0)}),
+    "m2": ({"m": 2}, 1.0, {}),
 }
 
-#: Enumeration types: name -> {value: (item name, description)}
+#: Enumeration types: name -> {value: (item name, description)}. roll_model is an Integer with these
+#: items (libcosim ignores Enumeration variables, so an OSP file could not set it); the table names them.
 ENUMERATIONS = {
     "RollModel": {
         1: ("sohn_kim", "Sohn & Kim's |v|phi, |r|phi roll coupling and K_H = K_phi phi - z_H Y_H (default)"),
@@ -65,6 +67,7 @@ assert {k: v[0] for k, v in ENUMERATIONS["RollModel"].items()} == ROLL_MODELS
 c = SR108_COEFFICIENTS
 _LOAD = dict(min=-1e7, max=1e7, why="a harbour tug pulls 1e6 N, a gale on SR-108's side about 3e6 N")
 _MOMENT = dict(min=-2e9, max=2e9, why="the load bound at 100 m from G")
+_ANGLE = dict(min=-4 * math.pi, max=4 * math.pi, why="a direction; wrap it into +-2 turns")
 _COUPLING = dict(min=-0.03, max=0.03, why="about 10 times the largest Sohn & Kim value")
 VARIABLES: tuple[Var, ...] = (
     # inputs
@@ -96,8 +99,8 @@ VARIABLES: tuple[Var, ...] = (
     Var("beta", "Real", "output", "Drift angle atan2(-v, u), positive in a steady starboard turn", "rad",
         display_unit="deg"),
     # parameters
-    Var("roll_model", "Enumeration", "parameter", "Roll-coupling model: 1 sohn_kim, 2 son_nomoto, 3 frozen_roll",
-        start=1, declared_type="RollModel"),
+    Var("roll_model", "Integer", "parameter", "Roll-coupling model: 1 sohn_kim, 2 son_nomoto, 3 frozen_roll",
+        start=1, min=1, max=3, why="1 sohn_kim, 2 son_nomoto, 3 frozen_roll"),
     Var("rudder_max", "Real", "parameter", "Rudder angle limit delta_max", "rad", DEFAULT_LIMITS.rudder_max,
         display_unit="deg", min=0.0, max=math.pi / 2, min_open=True),
     Var("rudder_rate_max", "Real", "parameter", "Rudder rate limit", "rad/s", DEFAULT_LIMITS.rudder_rate_max,
@@ -126,7 +129,38 @@ VARIABLES: tuple[Var, ...] = (
         "Y_r, N_r: scaled by R(Fn)/R(Fn_ref)", start=False),
     Var("Fn_ref", "Real", "parameter", "Froude number of the captive tests the derivatives come from "
         "(default: the standard start, 7.33 m/s)", None, 0.177, min=0.05, max=0.6),
-    Var("Fn", "Real", "output", "Froude number U/sqrt(g L)"),
+    Var("Fn", "Real", "output", "Froude number U/sqrt(g L), U through the water"),
+    # environment (MODEL.md §13): appended, so that the references above keep their values
+    Var("current_speed", "Real", "input", "Speed of a uniform current (the water over the ground)", "m/s", 0.0,
+        display_unit="kn", min=0.0, max=10.0, why="the strongest tidal races run at 5 m/s"),
+    Var("current_direction", "Real", "input", "Direction the current flows towards, clockwise from North "
+        "(oceanographic convention)", "rad", 0.0, display_unit="deg", **_ANGLE),
+    Var("wind_speed", "Real", "input", "True wind speed at 10 m height (over the ground)", "m/s", 0.0,
+        display_unit="kn", min=0.0, max=70.0, why="a category-5 hurricane's 1-min mean exceeds 70 m/s"),
+    Var("wind_direction", "Real", "input", "Direction the true wind comes from, clockwise from North "
+        "(meteorological convention)", "rad", 0.0, display_unit="deg", **_ANGLE),
+    Var("A_F_wind", "Real", "parameter", "Frontal projected area above the waterline (Blendermann wind loads)",
+        "m2", SR108_WINDAGE.A_F, min=0.0, max=1e5),
+    Var("A_L_wind", "Real", "parameter", "Lateral projected area above the waterline (Blendermann wind loads)",
+        "m2", SR108_WINDAGE.A_L, min=1.0, max=1e5),
+    Var("s_L_wind", "Real", "parameter", "Longitudinal position of the lateral area's centroid from midship, "
+        "positive forward", "m", SR108_WINDAGE.s_L, min=-500.0, max=500.0),
+    Var("s_H_wind", "Real", "parameter", "Height of the lateral area's centroid above the waterline", "m",
+        SR108_WINDAGE.s_H, min=0.0, max=100.0),
+    Var("L_oa", "Real", "parameter", "Length overall (Blendermann wind loads)", "m", SR108_WINDAGE.L_oa,
+        min=1.0, max=1000.0),
+    Var("sog", "Real", "output", "Speed over ground", "m/s", display_unit="kn"),
+    Var("cog", "Real", "output", "Course over ground, clockwise from North, in [0, 2 pi)", "rad",
+        display_unit="deg"),
+    Var("X_wind", "Real", "output", "Wind load, surge (body x, forward)", "N", display_unit="kN"),
+    Var("Y_wind", "Real", "output", "Wind load, sway (body y, starboard)", "N", display_unit="kN"),
+    Var("K_wind", "Real", "output", "Wind heeling moment about G, positive starboard side down", "N.m",
+        display_unit="kN.m"),
+    Var("N_wind", "Real", "output", "Wind yaw moment about G, positive bow to starboard", "N.m",
+        display_unit="kN.m"),
+    Var("wind_speed_rel", "Real", "output", "Apparent (relative) wind speed", "m/s", display_unit="kn"),
+    Var("wind_angle_rel", "Real", "output", "Apparent wind angle: the direction it comes from off the bow, "
+        "clockwise (from starboard > 0), in (-pi, pi]", "rad", display_unit="deg"),
 )
 del c
 

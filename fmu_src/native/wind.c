@@ -1,0 +1,79 @@
+/* Wind loads: Blendermann (1994) on the ship's windage, from the relative wind (MODEL.md §13):
+ * shipfmu/wind.py, the same functions and order of operations (see its docstring for the formulas
+ * and the two readings of MSS blendermann94.m).
+ */
+#include <math.h>
+
+#include "ship.h"
+
+/* (c_N, c_E, w_N, w_E): current velocity (towards current_direction), wind velocity (from wind_direction) */
+void environment(double current_speed, double current_direction, double wind_speed, double wind_direction,
+                 double env[N_ENV]) {
+    env[0] = current_speed * cos(current_direction);
+    env[1] = current_speed * sin(current_direction);
+    env[2] = -wind_speed * cos(wind_direction);
+    env[3] = -wind_speed * sin(wind_direction);
+}
+
+/* velocity over the ground in the heading axes from the velocity through the water and the current */
+void ground_velocity(double u, double v, double psi, double phi, double c_N, double c_E, double *u_g, double *v_g) {
+    double cpsi = cos(psi), spsi = sin(psi);
+    *u_g = u + (c_N * cpsi + c_E * spsi);
+    *v_g = v * cos(phi) + (c_E * cpsi - c_N * spsi);
+}
+
+/* the ship's velocity relative to the air, heading axes */
+void relative_wind(double u_g, double v_g, double psi, double w_N, double w_E, double *u_rw, double *v_rw) {
+    double cpsi = cos(psi), spsi = sin(psi);
+    *u_rw = u_g - (w_N * cpsi + w_E * spsi);
+    *v_rw = v_g - (w_E * cpsi - w_N * spsi);
+}
+
+/* (C_X, C_Y, C_K, C_N) at Fossen's relative wind angle gamma [rad] (0 head wind, +pi/2 from port) */
+void blendermann_coefficients(double gamma, const Windage *W, const Blendermann *B, double C[4]) {
+    double g = fabs(gamma);
+    double CD_lAF = g <= 0.5 * SHIP_PI ? B->CD_lAF_bow : B->CD_lAF_stern;
+    double CD_l = CD_lAF * W->A_F / W->A_L;
+    double s2 = sin(2.0 * gamma);
+    double D = 1.0 - 0.5 * B->delta * (1.0 - CD_l / B->CD_t) * (s2 * s2);
+    double C_Y = B->CD_t * sin(gamma) / D;
+    C[0] = -CD_lAF * cos(gamma) / D;
+    C[1] = C_Y;
+    C[2] = B->kappa * (W->s_H / (W->A_L / W->L_oa)) * C_Y;
+    C[3] = (W->s_L / W->L_oa - 0.18 * (g - 0.5 * SHIP_PI)) * C_Y;
+}
+
+/* (X, Y, K, N) of a relative wind, K about a point arm_G above the waterline */
+void blendermann_loads(double u_rw, double v_rw, const Windage *W, double arm_G, double out[4]) {
+    static const Blendermann B = SHIP_CONTAINER_SHIP;
+    double V2 = u_rw * u_rw + v_rw * v_rw;
+    if (V2 == 0.0) {
+        out[0] = out[1] = out[2] = out[3] = 0.0;
+        return;
+    }
+    double C[4];
+    blendermann_coefficients(-atan2(v_rw, u_rw), W, &B, C);
+    double q = 0.5 * RHO_AIR * V2;
+    double Y = q * C[1] * W->A_L;
+    out[0] = q * C[0] * W->A_F;
+    out[1] = Y;
+    out[2] = q * C[2] * W->A_L * (W->A_L / W->L_oa) - Y * arm_G;
+    out[3] = q * C[3] * W->A_L * W->L_oa;
+}
+
+/* the wind's loads about G in excess of those of still air (wind.py: wind_loads) */
+void wind_loads(double u, double v, double psi, double phi, double GM, const double env[N_ENV], const Windage *W,
+                const MainParticulars *P, double out[4]) {
+    double c_N = env[0], c_E = env[1], w_N = env[2], w_E = env[3];
+    if (w_N == 0.0 && w_E == 0.0) {
+        out[0] = out[1] = out[2] = out[3] = 0.0;
+        return;
+    }
+    double arm_G = (P->KM - GM) - P->d;
+    double u_g, v_g, u_rw, v_rw, F[4], F0[4];
+    ground_velocity(u, v, psi, phi, c_N, c_E, &u_g, &v_g);
+    relative_wind(u_g, v_g, psi, w_N, w_E, &u_rw, &v_rw);
+    blendermann_loads(u_rw, v_rw, W, arm_G, F);
+    blendermann_loads(u_g, v_g, W, arm_G, F0);
+    for (int i = 0; i < 4; i++) out[i] = F[i] - F0[i];
+}

@@ -1,0 +1,265 @@
+"""Current and wind (MODEL.md §13) through both built FMUs: the exact current check, the sudden
+current change through the added mass, the wind loads against Blendermann's formula, the signs of
+the wind's effects, the mirror symmetry and the force balance of a steady state with wind."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from fmihost import Host
+from shipfmu.data import CONTAINER_SHIP, RHO_AIR, SR108, SR108_COEFFICIENTS as C, SR108_WINDAGE as WG
+from shipfmu.dynamics import derivatives, steady_state, steady_straight_speed
+from shipfmu.simulator import Setup, Simulator
+from shipfmu.wind import blendermann_coefficients, environment, wind_loads
+
+DEG = math.pi / 180.0
+
+
+@pytest.fixture(scope="module", params=["pythonfmu", "native"])
+def any_fmu(request, fmu, tmp_path_factory):
+    if request.param == "pythonfmu":
+        return fmu
+    from native_helpers import REASON, build_once
+    if REASON is not None:
+        pytest.skip(f"native FMU not buildable here: {REASON}")
+    return build_once(tmp_path_factory)
+
+
+def run(fmu, T, h=1.0, params=None, zigzag=None, **inputs):
+    """Outputs every h over T s; zigzag=(rudder, heading) switches the rudder like a Z-test."""
+    host = Host(fmu, params={**(params or {}), **inputs})  # inputs set in initialisation mode
+    rows, t = [host.out()], 0.0
+    rud = inputs.get("rudder", 0.0)
+    try:
+        while t < T - 1e-9:
+            if zigzag:
+                d, psi_sw = zigzag
+                psi = rows[-1]["psi"]
+                if rud > 0 and psi >= psi_sw:
+                    rud = -d
+                elif rud < 0 and psi <= -psi_sw:
+                    rud = d
+                host.set("rudder", rud)
+            host.step(h)
+            t += h
+            rows.append(host.out())
+        assert not host.errors()
+    finally:
+        host.close()
+    return rows
+
+
+CURRENT = dict(current_speed=1.5, current_direction=130 * DEG)
+
+
+@pytest.mark.parametrize("manoeuvre", ["turn35", "zigzag10"])
+def test_uniform_current_adds_Vc_t_to_the_still_water_track(any_fmu, manoeuvre):
+    """In a uniform steady current the motion through the water is the still-water motion: the track
+    is the still-water track plus V_c t (to 1e-6 m), heading and roll are identical."""
+    kw = dict(rudder=35 * DEG) if manoeuvre == "turn35" else dict(rudder=10 * DEG, zigzag=(10 * DEG, 10 * DEG))
+    still = run(any_fmu, 600, **kw)
+    moved = run(any_fmu, 600, **kw, **CURRENT)
+    cN, cE = 1.5 * math.cos(130 * DEG), 1.5 * math.sin(130 * DEG)
+    for k, (a, b) in enumerate(zip(still, moved)):
+        t = 1.0 * k
+        assert abs(b["x"] - (a["x"] + cN * t)) <= 1e-6 and abs(b["y"] - (a["y"] + cE * t)) <= 1e-6, t
+        assert (b["psi"], b["phi"], b["u"], b["v"], b["r"]) == (a["psi"], a["phi"], a["u"], a["v"], a["r"]), t
+        # over the ground: the water-referenced velocity plus the current
+        vn = a["u"] * math.cos(a["psi"]) - a["v"] * math.cos(a["phi"]) * math.sin(a["psi"]) + cN
+        ve = a["u"] * math.sin(a["psi"]) + a["v"] * math.cos(a["phi"]) * math.cos(a["psi"]) + cE
+        assert b["sog"] == pytest.approx(math.hypot(vn, ve), rel=1e-12)
+        assert 0.0 <= b["cog"] < 2 * math.pi
+        assert b["cog"] == pytest.approx(math.atan2(ve, vn) % (2 * math.pi), abs=1e-12)
+        assert (b["U"], b["beta"], b["Fn"]) == (a["U"], a["beta"], a["Fn"])  # through the water
+    if manoeuvre == "turn35":  # the circle drifts with the water: 600 s at 1.5 m/s
+        assert math.hypot(moved[-1]["x"] - still[-1]["x"], moved[-1]["y"] - still[-1]["y"]) == pytest.approx(900.0)
+
+
+def test_a_sudden_current_reaches_the_ship_through_its_added_mass(any_fmu):
+    """A current from ahead switched on after the first step: the velocity through the water jumps by
+    -m/(m + m_x) of the change (the ship over the ground keeps all but the added-mass share), then the
+    ship regains its still-water speed through the water, and over the ground it drifts with the water."""
+    host = Host(any_fmu)
+    try:
+        host.step(1.0)
+        u_before = host.out()["u"]
+        host.set("current_speed", 2.0)
+        host.set("current_direction", math.pi)  # towards South: against a ship heading North
+        host.step(1e-3)
+        o = host.out()
+        jump = o["u"] - u_before
+        assert jump == pytest.approx(2.0 * C.m / (C.m + C.m_x), rel=1e-3)  # +1.94 m/s through the water
+        assert o["sog"] == pytest.approx(u_before - 2.0 * C.m_x / (C.m + C.m_x), rel=1e-3)
+        assert abs(o["r"]) < 1e-15 and abs(o["v"]) < 1e-13  # straight ahead: no sway impulse
+        for _ in range(1500):
+            host.step(1.0)
+        o = host.out()
+        assert o["u"] == pytest.approx(u_before, rel=1e-4)  # the still-water speed through the water again
+        assert o["sog"] == pytest.approx(u_before - 2.0, rel=1e-4)
+        assert not host.errors()
+    finally:
+        host.close()
+
+
+def test_a_sudden_beam_current_turns_and_heels_the_ship(any_fmu):
+    """Sway: M dnu_r = -M_RB dnu_c couples into yaw and roll (the added mass acts off G)."""
+    setup = Setup()
+    model = setup.model()
+    host = Host(any_fmu)
+    try:
+        host.step(1.0)
+        before = host.out()
+        host.set("current_speed", 1.0)
+        host.set("current_direction", math.pi / 2)  # towards East: from port for a ship heading North
+        host.step(1e-4)
+        o = host.out()
+        Mi = model.M_inv
+        assert o["v"] - before["v"] == pytest.approx(-Mi[0][0] * C.m * 1.0, rel=1e-3)
+        assert o["r"] - before["r"] == pytest.approx(-Mi[2][0] * C.m / SR108.L, rel=1e-2)
+        assert o["p"] - before["p"] == pytest.approx(-Mi[1][0] * C.m / SR108.L, rel=1e-2)
+        assert 0.0 < -(o["v"] - before["v"]) < 1.0  # part of the current passes to the ship at once
+    finally:
+        host.close()
+
+
+def test_the_current_of_the_first_step_is_the_initial_condition(any_fmu):
+    """A current present from the start gives no jump: the ship starts moving with the water."""
+    rows = run(any_fmu, 5, current_speed=2.0, current_direction=math.pi)
+    u0 = steady_straight_speed(Setup().model(), 70.0)
+    assert all(abs(r["u"] - u0) < 1e-9 for r in rows)
+    assert rows[-1]["sog"] == pytest.approx(u0 - 2.0, rel=1e-12)
+
+
+def q_air(V):
+    return 0.5 * RHO_AIR * V * V
+
+
+def test_wind_load_at_rest_is_the_coefficient_times_dynamic_pressure_times_area(any_fmu):
+    """Ship at rest, heading North: head wind, beam wind from starboard, and a quartering wind."""
+    V = 25.0
+    rest = dict(start_steady=False, u0=0.0, rpm=0.0)
+    B = CONTAINER_SHIP
+    host = Host(any_fmu, params=rest)
+    try:
+        for wd in (0.0, math.pi / 2, -3 * math.pi / 4, 40 * DEG):
+            host.set("wind_speed", V)
+            host.set("wind_direction", wd)
+            host.step(1e-6)  # the loads of the state at rest with this wind held
+            o = host.out()
+            angle = wd  # heading 0: the apparent wind comes from wd off the bow
+            assert o["wind_speed_rel"] == pytest.approx(V, rel=1e-6)
+            assert o["wind_angle_rel"] == pytest.approx(math.remainder(angle, 2 * math.pi), abs=1e-6)
+            CX, CY, CK, CN = blendermann_coefficients(-angle, WG)
+            # (the ship has moved by 1e-6 s of wind: 1e-3 N of 3e5 N)
+            assert o["X_wind"] == pytest.approx(CX * q_air(V) * WG.A_F, rel=1e-9, abs=1e-2)
+            assert o["Y_wind"] == pytest.approx(CY * q_air(V) * WG.A_L, rel=1e-9, abs=1e-2)
+            assert o["N_wind"] == pytest.approx(CN * q_air(V) * WG.A_L * WG.L_oa, rel=1e-9, abs=1.0)
+            arm_G = SR108.KM - 0.3 - SR108.d
+            assert o["K_wind"] == pytest.approx((B.kappa * WG.s_H - arm_G) * o["Y_wind"], rel=1e-9, abs=1e-1)
+        assert not host.errors()
+    finally:
+        host.close()
+
+
+def test_blendermann_coefficients_at_the_cardinal_angles():
+    """The formula's values where it is simple: head wind C_X = -C_Dl,AF, beam C_Y = C_Dt, etc."""
+    B = CONTAINER_SHIP
+    CX, CY, CK, CN = blendermann_coefficients(0.0, WG)
+    assert (CX, CY, CK, CN) == (-B.CD_lAF_bow, 0.0, 0.0, 0.0)
+    CX, CY, CK, CN = blendermann_coefficients(math.pi / 2, WG)  # from port
+    assert abs(CX) < 1e-16 and CY == pytest.approx(B.CD_t, rel=1e-15)
+    assert CN == pytest.approx(WG.s_L / WG.L_oa * CY) and CK == pytest.approx(B.kappa * WG.s_H * WG.L_oa / WG.A_L * CY)
+    for g in (0.3, 1.0, 2.0, 3.0):  # mirrored angle, mirrored loads
+        a, b = blendermann_coefficients(g, WG), blendermann_coefficients(-g, WG)
+        assert (b[0], b[1], b[2], b[3]) == (a[0], -a[1], -a[2], -a[3])
+    # at rest the load of a 10 m/s wind is independent of the air's still-air part: it is all wind
+    env = environment(0.0, 0.0, 10.0, 0.0)
+    X, Y, K, N = wind_loads(0.0, 0.0, 0.0, 0.0, 0.3, env, WG, SR108)
+    assert X == pytest.approx(-B.CD_lAF_bow * q_air(10.0) * WG.A_F) and Y == K == N == 0.0
+    # no wind: no loads at any speed, also in a current
+    assert wind_loads(7.0, -0.5, 1.0, 0.1, 0.3, environment(2.0, 1.0, 0.0, 0.0), WG, SR108) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_head_wind_lowers_the_steady_speed(any_fmu):
+    still = run(any_fmu, 1500, h=5.0)[-1]
+    head = run(any_fmu, 1500, h=5.0, wind_speed=20.0, wind_direction=0.0)[-1]
+    astern = run(any_fmu, 1500, h=5.0, wind_speed=20.0, wind_direction=math.pi)[-1]
+    assert head["u"] < still["u"] - 0.05 and astern["u"] > still["u"] + 0.01
+    assert head["psi"] == 0.0 and head["phi"] == 0.0  # exactly ahead: no side force
+    # the settled speed is the force balance of dynamics.steady_state with that wind
+    model = Setup().model()
+    u, v, r, phi = steady_state(model, 0.0, 70.0, 0.3, env=environment(0, 0, 20.0, 0.0))
+    assert head["u"] == pytest.approx(u, rel=1e-6) and (v, r, phi) == (0.0, 0.0, 0.0)
+    assert head["X_wind"] < 0.0
+
+
+def test_beam_wind_heels_and_drifts_the_ship_to_leeward(any_fmu):
+    """Wind from port (from West, ship heading North): leeward is starboard, phi > 0 and v > 0."""
+    still = run(any_fmu, 60)
+    wind = run(any_fmu, 60, wind_speed=25.0, wind_direction=-math.pi / 2)
+    for a, b in zip(still[10:], wind[10:]):
+        assert b["phi"] > 0.0 and b["v"] > 0.0 and b["y"] > a["y"]
+        assert b["Y_wind"] > 0.0 and b["K_wind"] > 0.0
+
+
+def test_wind_and_current_mirror_port_and_starboard(any_fmu):
+    """Mirrored about the ship's course (North): wind from +-60 deg, current towards -+30 deg, rudder +-15."""
+    a = run(any_fmu, 300, rudder=15 * DEG, wind_speed=18.0, wind_direction=60 * DEG, current_speed=1.0,
+            current_direction=-30 * DEG)
+    b = run(any_fmu, 300, rudder=-15 * DEG, wind_speed=18.0, wind_direction=-60 * DEG, current_speed=1.0,
+            current_direction=30 * DEG)
+    for ra, rb in zip(a, b):
+        for k in ("x", "u", "U", "X_wind", "sog", "wind_speed_rel", "shaft_rpm", "Fn"):
+            assert rb[k] == pytest.approx(ra[k], rel=1e-9, abs=1e-9), k
+        for k in ("y", "v", "r", "psi", "phi", "p", "Y_wind", "K_wind", "N_wind", "wind_angle_rel", "beta", "rudder_angle"):
+            assert rb[k] == pytest.approx(-ra[k], rel=1e-9, abs=1e-6 if "wind" in k else 1e-9), k
+        assert (rb["cog"] + ra["cog"]) % (2 * math.pi) == pytest.approx(0.0, abs=1e-9) or \
+            abs((rb["cog"] + ra["cog"]) - 2 * math.pi) < 1e-9
+
+
+def test_steady_straight_run_in_a_beam_wind_balances_the_forces():
+    """dynamics.steady_state with a wind from 60 deg on the port bow: the rudder that holds the heading
+    (found by bisection on r = 0) leaves the ship drifting and heeling to leeward; the derivatives of
+    that state are zero, and the loads of the wind equal minus the hydrodynamic ones."""
+    model = Setup().model()
+    env = environment(0.0, 0.0, 20.0, -60 * DEG)
+
+    def r_of(delta):
+        return steady_state(model, delta, 70.0, 0.3, env=env)[2]
+
+    lo, hi = -10 * DEG, 10 * DEG
+    assert r_of(lo) * r_of(hi) < 0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if r_of(mid) * r_of(lo) > 0 else (lo, mid)
+    delta = 0.5 * (lo + hi)
+    u, v, r, phi = steady_state(model, delta, 70.0, 0.3, env=env)
+    assert abs(r) < 1e-9 and v > 0.0 and phi > 0.0  # drifts and heels to starboard (leeward)
+    x = [u, v, r, 0.0, 0.0, 0.0, 0.0, phi, delta, 70.0]
+    d = derivatives(model, x, delta, 70.0, 0.3, env=env)
+    assert max(abs(d[i]) for i in (0, 1, 2, 6)) < 1e-10
+    # without the wind, the same state is not in balance: the wind's loads are what the hull holds
+    d0 = derivatives(model, x, delta, 70.0, 0.3)
+    assert max(abs(d0[i]) for i in (0, 1, 6)) > 1e-4
+
+
+def test_both_fmus_agree_to_the_bit_in_wind_and_current(fmu, tmp_path_factory):
+    from native_helpers import REASON, build_once
+    if REASON is not None:
+        pytest.skip(f"native FMU not buildable here: {REASON}")
+    kw = dict(rudder=20 * DEG, wind_speed=15.0, wind_direction=200 * DEG, current_speed=0.8, current_direction=1.0)
+    a = run(fmu, 200, h=2.0, params=dict(free_surface=True), **kw)
+    b = run(build_once(tmp_path_factory), 200, h=2.0, params=dict(free_surface=True), **kw)
+    assert a == b
+
+
+def test_simulator_keeps_the_applied_current_across_a_refused_step():
+    """A step refused after the current changed keeps the state and the current the state is relative to."""
+    sim = Simulator(Setup(h_max=0.5))
+    sim.advance(1.0)
+    state = list(sim.state)
+    sim.set_environment(2.0, 0.0, 0.0, 0.0)
+    with pytest.raises(Exception):
+        sim.advance(1e9)  # too many substeps: refused
+    assert sim.state == state and sim.current_applied == (0.0, 0.0)
