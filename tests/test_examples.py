@@ -60,3 +60,12 @@ def test_free_surface_example(tmp_path):
     assert Path(res["plot"]).stat().st_size > 20_000
     # the paper's finding that the simplified forms suffice to Fn 0.4: within 2 %
     assert max(res["max_rel_diff"].values()) < 0.02
+
+
+def test_environment_example(fmu, tmp_path, capsys):
+    """The README's environment figures: the circle drifts by V_c t, the beam wind heels to leeward."""
+    res = load("environment").run(fmu=fmu, out_dir=tmp_path)
+    assert "drift after 900 s 900.0 m" in capsys.readouterr().out
+    beam = res["beam"]
+    assert max(beam["phi"]) > 0.05 and min(beam["v"][5:]) > 0.0  # leeward: starboard down, drifting to starboard
+    assert all(Path(p).stat().st_size > 20_000 for p in res["plots"])
