@@ -263,3 +263,50 @@ def test_simulator_keeps_the_applied_current_across_a_refused_step():
     with pytest.raises(Exception):
         sim.advance(1e9)  # too many substeps: refused
     assert sim.state == state and sim.current_applied == (0.0, 0.0)
+
+
+def _native_or_skip(tmp_path_factory):
+    from native_helpers import REASON, build_once
+    if REASON is not None:
+        pytest.skip(f"native FMU not buildable here: {REASON}")
+    return build_once(tmp_path_factory)
+
+
+@pytest.mark.parametrize("shape", ["step", "ramp"])
+def test_model_exchange_follows_a_changing_current_like_co_simulation(tmp_path_factory, shape):
+    """ME (fmpy + CVode): a step of the current at an input event, or a ramp the host interpolates (the
+    FMU asks for a step event when it sees the current changed), gives the CS response: the jump through
+    the added mass is the same physics, only the time it is applied differs by an integrator step."""
+    import numpy as np
+    from fmpy import simulate_fmu
+    native = _native_or_skip(tmp_path_factory)
+    if shape == "step":
+        sig = np.array([(0.0, 0.0), (100.0, 0.0), (100.0, 2.0), (400.0, 2.0)],
+                       dtype=[("time", float), ("current_speed", float)])
+    else:
+        sig = np.array([(0.0, 0.0), (100.0, 0.0), (200.0, 2.0), (400.0, 2.0)],
+                       dtype=[("time", float), ("current_speed", float)])
+    start = dict(rudder=10 * DEG, current_direction=math.pi)
+    out = ["x", "y", "u", "v", "r", "sog", "psi"]
+    me = simulate_fmu(str(native), fmi_type="ModelExchange", stop_time=400.0, output_interval=1.0, input=sig,
+                      start_values=start, output=out, relative_tolerance=1e-8)
+    h = 1.0 if shape == "step" else 0.05  # CS samples the ramp: a staircase of small jumps
+    cs = simulate_fmu(str(native), fmi_type="CoSimulation", stop_time=400.0, output_interval=h, input=sig,
+                      start_values=start, output=out)
+    grid = np.arange(0.0, 401.0, 1.0)  # ME also records the event instants: compare on whole seconds
+
+    def at(res, name):
+        return np.interp(grid, res["time"], res[name])
+    still = simulate_fmu(str(native), fmi_type="ModelExchange", stop_time=400.0, output_interval=1.0,
+                         start_values=start, output=out, relative_tolerance=1e-8)
+    # the current matters (the track moves by hundreds of metres) and ME follows CS to metres
+    assert np.max(np.abs(at(me, "x") - at(still, "x"))) > 200.0
+    tol = 0.5 if shape == "step" else 2.0
+    for name in ("x", "y"):
+        assert np.max(np.abs(at(me, name) - at(cs, name))) < tol, name
+    assert np.max(np.abs(at(me, "u") - at(cs, "u"))[grid != 100.0]) < 0.02
+    if shape == "step":  # at the event: through the water +1.94 m/s cos(psi) (the added-mass share)
+        ev = np.flatnonzero(me["time"] == 100.0)
+        before, after = me[ev[0]], me[ev[-1]]
+        assert after["u"] - before["u"] == pytest.approx(2.0 * C.m / (C.m + C.m_x) * math.cos(before["psi"]),
+                                                          rel=1e-9)

@@ -1046,6 +1046,11 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
         return fmi2OK;
     }
     hold_inputs(inst);
+    /* a current that the host changed in continuous-time mode (an interpolated input): a step event, so
+       that fmi2NewDiscreteStates applies the change through the added mass as a doStep would */
+    if (inst->sim.has_applied && (inst->sim.env[0] != inst->sim.current_applied[0] ||
+                                  inst->sim.env[1] != inst->sim.current_applied[1]))
+        *enterEventMode = fmi2True;
     int w = simulator_check_validity(&inst->sim);
     for (int k = WARN_U_MIN; k <= WARN_RPM_MAX; k <<= 1) {
         if (w & k) {
