@@ -132,7 +132,7 @@ VARIABLES: tuple[Var, ...] = (
     Var("Fn", "Real", "output", "Froude number U/sqrt(g L), U through the water"),
     # environment (MODEL.md §13): appended, so that the references above keep their values
     Var("current_speed", "Real", "input", "Speed of a uniform current (the water over the ground)", "m/s", 0.0,
-        display_unit="kn", min=0.0, max=10.0, why="the strongest tidal races run at 5 m/s"),
+        display_unit="kn", min=0.0, max=10.0, why="the strongest tidal current, Saltstraumen, reaches about 10 m/s"),
     Var("current_direction", "Real", "input", "Direction the current flows towards, clockwise from North "
         "(oceanographic convention)", "rad", 0.0, display_unit="deg", **_ANGLE),
     Var("wind_speed", "Real", "input", "True wind speed at 10 m height (over the ground)", "m/s", 0.0,
