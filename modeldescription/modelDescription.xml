@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{3acaf4e1-e05c-5518-9887-022fa2a7d02e}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{bab78406-f0d3-519f-85d6-ea6d07d67922}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Ship" needsExecutionTool="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -242,7 +242,7 @@
       <Real unit="N" displayUnit="kN"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="K_wind" valueReference="50" description="Wind heeling moment about G, positive starboard side down" causality="output" variability="continuous">
+    <ScalarVariable name="K_wind" valueReference="50" description="Wind heeling moment about G (about the waterline with frozen_roll), positive starboard side down" causality="output" variability="continuous">
       <Real unit="N.m" displayUnit="kN.m"/>
     </ScalarVariable>
     <!-- index 52 -->

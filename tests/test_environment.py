@@ -175,10 +175,10 @@ def test_blendermann_coefficients_at_the_cardinal_angles():
         assert (b[0], b[1], b[2], b[3]) == (a[0], -a[1], -a[2], -a[3])
     # at rest the load of a 10 m/s wind is independent of the air's still-air part: it is all wind
     env = environment(0.0, 0.0, 10.0, 0.0)
-    X, Y, K, N = wind_loads(0.0, 0.0, 0.0, 0.0, 0.3, env, WG, SR108)
+    X, Y, K, N = wind_loads(0.0, 0.0, 0.0, 0.0, SR108.KM - 0.3 - SR108.d, env, WG)
     assert X == pytest.approx(-B.CD_lAF_bow * q_air(10.0) * WG.A_F) and Y == K == N == 0.0
     # no wind: no loads at any speed, also in a current
-    assert wind_loads(7.0, -0.5, 1.0, 0.1, 0.3, environment(2.0, 1.0, 0.0, 0.0), WG, SR108) == (0.0, 0.0, 0.0, 0.0)
+    assert wind_loads(7.0, -0.5, 1.0, 0.1, 1.6, environment(2.0, 1.0, 0.0, 0.0), WG) == (0.0, 0.0, 0.0, 0.0)
 
 
 def test_head_wind_lowers_the_steady_speed(any_fmu):
@@ -310,3 +310,53 @@ def test_model_exchange_follows_a_changing_current_like_co_simulation(tmp_path_f
         before, after = me[ev[0]], me[ev[-1]]
         assert after["u"] - before["u"] == pytest.approx(2.0 * C.m / (C.m + C.m_x) * math.cos(before["psi"]),
                                                           rel=1e-9)
+
+
+def test_frozen_roll_reports_the_heeling_moment_about_the_waterline(any_fmu):
+    """frozen_roll accepts any finite GM (it is not used): K_wind is then Blendermann's, about the
+    waterline, never a product with an absurd GM."""
+    for GM in (0.3, 1e308, -1e300):
+        o = run(any_fmu, 2, params=dict(roll_model=3, GM=GM), wind_speed=20.0, wind_direction=-math.pi / 2)[-1]
+        assert math.isfinite(o["K_wind"]) and o["K_wind"] == pytest.approx(
+            CONTAINER_SHIP.kappa * WG.s_H * o["Y_wind"], rel=1e-12)
+
+
+def test_a_current_jump_beyond_the_models_speed_is_refused_and_named(any_fmu):
+    """Reversing a 10 m/s current at once would throw the ship through the water at 26 m/s: refused, the
+    message names the current's change, and the state is kept."""
+    host = Host(any_fmu, params=dict(current_speed=10.0, current_direction=0.0))
+    try:
+        host.step(1.0)
+        before = host.out()
+        host.set("current_direction", math.pi)
+        with pytest.raises(Exception):
+            host.step(1.0)
+        msg = host.errors()[-1]
+        assert "the current's change by (-20, " in msg and "beyond Fn 0.6" in msg and "state kept" in msg, msg
+        assert host.out() == before
+    finally:
+        host.close()
+
+
+def test_model_exchange_takes_the_current_of_the_first_event_as_the_initial_condition(tmp_path_factory):
+    """As in CS (the first doStep): a current set after fmi2ExitInitializationMode and before the initial
+    event iteration gives no jump; one set at a later event does."""
+    native = _native_or_skip(tmp_path_factory)
+    from shipfmu.variables import value_reference as vr
+    host = Host(native, me=True)
+    try:
+        s = host.s
+        u0 = host.out()["u"]
+        s.setReal([vr("current_speed")], [1.0])
+        info = s.newDiscreteStates()
+        assert info[3] is False or info[3] == 0  # valuesOfContinuousStatesChanged
+        assert host.out()["u"] == u0
+        s.enterContinuousTimeMode()
+        s.enterEventMode()
+        s.setReal([vr("current_speed")], [2.0])
+        info = s.newDiscreteStates()
+        assert info[3]
+        # 1 m/s more towards North, from astern: through the water the ship loses 97 % of it
+        assert host.out()["u"] == pytest.approx(u0 - C.m / (C.m + C.m_x), rel=1e-12)
+    finally:
+        host.close()

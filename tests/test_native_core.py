@@ -16,7 +16,7 @@ from shipfmu import native
 from shipfmu.dynamics import current_offset, derivatives, steady_straight_speed
 from shipfmu.integrator import RK4, rk_step, substeps
 from shipfmu.simulator import Setup
-from shipfmu.wind import environment, wind_loads
+from shipfmu.wind import environment, heeling_arm, wind_loads
 
 REASON = native.have_compiler()
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"native core not buildable: {REASON}")
@@ -30,7 +30,7 @@ def core(tmp_path_factory):
     lib = ctypes.CDLL(str(native.build_core_library(tmp_path_factory.mktemp("core") / "libshipcore.so")))
     lib.ship_test_derivatives.argtypes = [P, P, D, D, D, P, P, P, P, P]
     lib.ship_test_environment.argtypes = [D, D, D, D, P]
-    lib.ship_test_wind_loads.argtypes = [D, D, D, D, D, P, P, P]
+    lib.ship_test_wind_loads.argtypes = [D, D, D, D, D, ctypes.c_int, P, P, P]
     lib.ship_test_current_offset.argtypes = [P, P, D, D, P]
     lib.ship_test_mod.argtypes, lib.ship_test_mod.restype = [D, D], D
     lib.ship_test_linear.argtypes = [P, D, P]
@@ -122,7 +122,8 @@ def test_rhs_agrees_to_the_last_bit(core, setup):
     assert n == 30000
 
 
-@pytest.mark.parametrize("setup", [SETUPS[0], SETUPS[4], SETUPS[-1]], ids=lambda s: f"rm{s.roll_model}")
+@pytest.mark.parametrize("setup", [SETUPS[0], SETUPS[4], SETUPS[5], SETUPS[-1]],
+                         ids=lambda s: f"rm{s.roll_model}-fs{int(s.free_surface)}")
 def test_environment_wind_and_current_jump_agree(core, setup):
     """environment(), the wind loads (all angles, at rest too) and the current's jump, bit for bit."""
     model, p, W = setup.model(), params(setup), windage(setup)
@@ -137,8 +138,10 @@ def test_environment_wind_and_current_jump_agree(core, setup):
         assert_same(env_c, env, f"environment case {k}")
         x, _, _, GM, _ = random_case(rng, k)
         u, v = (0.0, 0.0) if k % 5 == 0 else (x[0], x[1])
-        core.ship_test_wind_loads(u, v, x[5], x[7], GM, arr(env), W, loads_c)
-        assert_same(loads_c, wind_loads(u, v, x[5], x[7], GM, env, model.W, model.P), f"wind loads case {k}")
+        frozen = setup.roll_model == 3
+        core.ship_test_wind_loads(u, v, x[5], x[7], GM, int(frozen), arr(env), W, loads_c)
+        arm = heeling_arm(model.P, GM, frozen)
+        assert_same(loads_c, wind_loads(u, v, x[5], x[7], arm, env, model.W), f"wind loads case {k}")
         core.ship_test_current_offset(p, arr(x), env[0], env[1], jump_c)
         assert_same(jump_c, current_offset(model, x, env[0], env[1]), f"current jump case {k}")
     for a, b in [(7.0, 2 * math.pi), (-1e-17, 2 * math.pi), (-7.0, 2 * math.pi), (0.0, 2 * math.pi), (-0.0, 3.0)]:

@@ -104,7 +104,7 @@ void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, d
     double X_e = loads[0], Y_e = loads[1], K_e = loads[2], N_e = loads[3];
     if (env[2] != 0.0 || env[3] != 0.0) { /* wind on (a current alone adds to the track only) */
         double Wl[4];
-        wind_loads(u_d, v_d, psi, phi, GM, env, &m->W, P, Wl);
+        wind_loads(u_d, v_d, psi, phi, heeling_arm(P, GM, frozen), env, &m->W, Wl);
         X_e = X_e + Wl[0]; Y_e = Y_e + Wl[1]; K_e = K_e + Wl[2]; N_e = N_e + Wl[3];
     }
     double X = XH + XP + XR + (c->m + c->m_y) * v * r + X_e / q;

@@ -407,14 +407,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
     make_simulator(inst->values, &inst->sim);
-    if (inst->type == fmi2ModelExchange) {
-        /* Model Exchange: the current at initialisation is the initial condition; a change in Event Mode
-           is the sudden change of simulator_advance (fmi2NewDiscreteStates) */
-        hold_inputs(inst);
-        inst->sim.current_applied[0] = inst->sim.env[0];
-        inst->sim.current_applied[1] = inst->sim.env[1];
-        inst->sim.has_applied = 1;
-    }
+    /* Model Exchange: the current held at the first fmi2NewDiscreteStates (the initial event iteration) is the
+       initial condition, as the first doStep's in CS; later changes are the sudden change of simulator_advance */
     return fmi2OK;
 }
 
@@ -912,9 +906,20 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         logf_(inst, fmi2Error, "step rejected, state kept: %s", errs);
         return fmi2Discard;
     }
+    /* a refused step changes nothing: also the inputs held (the outputs depend on them) */
+    Simulator *sim = &inst->sim;
+    double held[3 + N_LOADS + 4 + N_ENV];
+    held[0] = sim->rudder; held[1] = sim->rpm; held[2] = sim->GM;
+    memcpy(held + 3, sim->loads, sizeof sim->loads);
+    memcpy(held + 3 + N_LOADS, sim->env_inputs, sizeof sim->env_inputs);
+    memcpy(held + 3 + N_LOADS + 4, sim->env, sizeof sim->env);
     hold_inputs(inst);
     int warnings;
-    if (simulator_advance(&inst->sim, H, &warnings, m, sizeof m) != SIM_OK) {
+    if (simulator_advance(sim, H, &warnings, m, sizeof m) != SIM_OK) {
+        sim->rudder = held[0]; sim->rpm = held[1]; sim->GM = held[2];
+        memcpy(sim->loads, held + 3, sizeof sim->loads);
+        memcpy(sim->env_inputs, held + 3 + N_LOADS, sizeof sim->env_inputs);
+        memcpy(sim->env, held + 3 + N_LOADS + 4, sizeof sim->env);
         logf_(inst, fmi2Error, "step from t = %s s rejected: %s", py_repr(t, a, sizeof a), m);
         return fmi2Discard;
     }

@@ -70,8 +70,9 @@ void ground_velocity(double u, double v, double psi, double phi, double c_N, dou
 void relative_wind(double u_g, double v_g, double psi, double w_N, double w_E, double *u_rw, double *v_rw);
 void blendermann_coefficients(double gamma, const Windage *W, const Blendermann *B, double C[4]);
 void blendermann_loads(double u_rw, double v_rw, const Windage *W, double arm_G, double out[4]);
-void wind_loads(double u, double v, double psi, double phi, double GM, const double env[N_ENV], const Windage *W,
-                const MainParticulars *P, double out[4]);
+double heeling_arm(const MainParticulars *P, double GM, int frozen);
+void wind_loads(double u, double v, double psi, double phi, double arm_G, const double env[N_ENV], const Windage *W,
+                double out[4]);
 
 /* dynamics.py */
 typedef struct {

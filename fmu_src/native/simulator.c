@@ -163,6 +163,14 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         x[1] += d[1];
         x[2] += d[2];
         x[6] += d[3];
+        if (!(x[0] * x[0] + x[1] * x[1] <= U2_max)) {
+            const Limits *lim = &sim->model.lim;
+            snprintf(msg, msg_size, "the current's change by (%.3g, %.3g) m/s (North, East) makes the speed through "
+                     "the water U = %.3g m/s, beyond Fn %g (%.3g m/s); state kept", c_now[0] - sim->current_applied[0],
+                     c_now[1] - sim->current_applied[1], py_hypot(x[0], x[1]), lim->Fn_max,
+                     lim->Fn_max * sqrt(sim->model.P.g * sim->model.P.L));
+            return SIM_INVALID;
+        }
     }
     if (!sim->model.free_surface) {
         for (i = 0; i < n; i++) {
@@ -227,7 +235,8 @@ void simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
     double u_g, v_g, u_rw, v_rw, Wl[4];
     ground_velocity(u, v, psi, phi, c_N, c_E, &u_g, &v_g);
     relative_wind(u_g, v_g, psi, w_N, w_E, &u_rw, &v_rw);
-    wind_loads(u, v, psi, phi, sim->GM, sim->env, &sim->model.W, &sim->model.P, Wl);
+    wind_loads(u, v, psi, phi, heeling_arm(&sim->model.P, sim->GM, sim->model.roll_model == FROZEN_ROLL), sim->env,
+               &sim->model.W, Wl);
     out[OUT_sog] = py_hypot(dx_N, dy_E);
     out[OUT_cog] = cog < 2.0 * SHIP_PI ? cog : 0.0;
     out[OUT_X_wind] = Wl[0];

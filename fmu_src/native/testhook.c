@@ -33,11 +33,11 @@ HOOK int ship_test_derivatives(const double p[10], const double x[N_STATES], dou
 HOOK void ship_test_environment(double cs, double cd, double ws, double wd, double env[N_ENV]) {
     environment(cs, cd, ws, wd, env);
 }
-HOOK void ship_test_wind_loads(double u, double v, double psi, double phi, double GM, const double env[N_ENV],
-                               const double windage[5], double out[4]) {
+HOOK void ship_test_wind_loads(double u, double v, double psi, double phi, double GM, int frozen,
+                               const double env[N_ENV], const double windage[5], double out[4]) {
     const MainParticulars P = SR108;
     Windage W = {windage[0], windage[1], windage[2], windage[3], windage[4]};
-    wind_loads(u, v, psi, phi, GM, env, &W, &P, out);
+    wind_loads(u, v, psi, phi, heeling_arm(&P, GM, frozen), env, &W, out);
 }
 HOOK int ship_test_current_offset(const double p[10], const double x[N_STATES], double c_N, double c_E, double out[4]) {
     ShipModel m;

@@ -61,15 +61,17 @@ void blendermann_loads(double u_rw, double v_rw, const Windage *W, double arm_G,
     out[3] = q * C[3] * W->A_L * W->L_oa;
 }
 
+/* height of G above the waterline, KG - d; 0 with frozen roll (GM not used: K about the waterline) */
+double heeling_arm(const MainParticulars *P, double GM, int frozen) { return frozen ? 0.0 : (P->KM - GM) - P->d; }
+
 /* the wind's loads about G in excess of those of still air (wind.py: wind_loads) */
-void wind_loads(double u, double v, double psi, double phi, double GM, const double env[N_ENV], const Windage *W,
-                const MainParticulars *P, double out[4]) {
+void wind_loads(double u, double v, double psi, double phi, double arm_G, const double env[N_ENV], const Windage *W,
+                double out[4]) {
     double c_N = env[0], c_E = env[1], w_N = env[2], w_E = env[3];
     if (w_N == 0.0 && w_E == 0.0) {
         out[0] = out[1] = out[2] = out[3] = 0.0;
         return;
     }
-    double arm_G = (P->KM - GM) - P->d;
     double u_g, v_g, u_rw, v_rw, F[4], F0[4];
     ground_velocity(u, v, psi, phi, c_N, c_E, &u_g, &v_g);
     relative_wind(u_g, v_g, psi, w_N, w_E, &u_rw, &v_rw);

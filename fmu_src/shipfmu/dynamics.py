@@ -19,7 +19,7 @@ from .data import (DEFAULT_LIMITS, FROZEN_ROLL, ROLL_MODELS, SR108, SR108_COEFFI
 from .hull import hull_forces
 from .propeller import KT_n2, thrust, u_P
 from .rudder import rudder_forces, u_R, v_R
-from .wind import NO_ENV, wind_loads
+from .wind import NO_ENV, heeling_arm, wind_loads
 
 STATE_NAMES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "delta", "n")
 NO_LOADS = (0.0, 0.0, 0.0, 0.0)
@@ -116,7 +116,7 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
 
     X_e, Y_e, K_e, N_e = loads
     if env[2] != 0.0 or env[3] != 0.0:  # wind on (a current alone adds to the track only)
-        Xw, Yw, Kw, Nw = wind_loads(u_d, v_d, psi, phi, GM, env, model.W, P)
+        Xw, Yw, Kw, Nw = wind_loads(u_d, v_d, psi, phi, heeling_arm(P, GM, frozen), env, model.W)
         X_e, Y_e, K_e, N_e = X_e + Xw, Y_e + Yw, K_e + Kw, N_e + Nw
     X = XH + XP + XR + (c.m + c.m_y) * v * r + X_e / q
     Y = YH + YR - (c.m + c.m_x) * u * r + Y_e / q

@@ -440,12 +440,16 @@ class Ship(Fmi2Slave):
             self._error("step rejected, state kept: " + "; ".join(errs))
             return False
         sim = self.sim
+        held = sim.rudder, sim.rpm, sim.GM, sim.loads, sim.env_inputs
         sim.rudder, sim.rpm, sim.GM = p["rudder"], p["rpm"], p["GM"]
         sim.loads = tuple(p[n] for n in _LOADS)
         sim.set_environment(p["current_speed"], p["current_direction"], p["wind_speed"], p["wind_direction"])
         try:
             warnings = sim.advance(step_size)
         except SimulationError as e:
+            # a refused step changes nothing: also the inputs held (the outputs and states depend on them)
+            sim.rudder, sim.rpm, sim.GM, sim.loads = held[:4]
+            sim.set_environment(*held[4])
             self._error(f"step from t = {current_time!r} s rejected: {e}")
             return False
         for w in warnings:

@@ -13,7 +13,7 @@ from .actuators import sat
 from .data import DEFAULT_GM, DEFAULT_LIMITS, SR108_COEFFICIENTS, SR108_WINDAGE, FROZEN_ROLL, Windage
 from .dynamics import NO_LOADS, ShipModel, current_offset, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
-from .wind import NO_ENV, environment, ground_velocity, relative_wind, wind_loads
+from .wind import NO_ENV, environment, ground_velocity, heeling_arm, relative_wind, wind_loads
 
 
 FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface factors [-]
@@ -141,6 +141,10 @@ class Simulator:
                                   "use shorter communication steps")
         n, h = substeps(H, h_max)
         x = self.state
+        fs = self.model.scale_linear
+        f = self.rhs
+        cap = self.model.lim.phi_capsize
+        U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
         c_now = (self.env[0], self.env[1])
         applied = self.current_applied
         if applied is not None and c_now != applied:
@@ -150,10 +154,12 @@ class Simulator:
             x[1] += dv
             x[2] += dr
             x[6] += dp
-        fs = self.model.scale_linear
-        f = self.rhs
-        cap = self.model.lim.phi_capsize
-        U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
+            lim, P = self.model.lim, self.model.P
+            if not x[0] * x[0] + x[1] * x[1] <= U2_max:
+                raise SimulationError(
+                    f"the current's change by ({c_now[0] - applied[0]:.3g}, {c_now[1] - applied[1]:.3g}) m/s "
+                    f"(North, East) makes the speed through the water U = {math.hypot(x[0], x[1]):.3g} m/s, beyond "
+                    f"Fn {lim.Fn_max:g} ({lim.Fn_max * math.sqrt(P.g * P.L):.3g} m/s); state kept")
         if fs is None:
             for _ in range(n):
                 x = rk_step(f, x, h, RK4)
@@ -224,7 +230,8 @@ class Simulator:
         cog = cog % (2.0 * math.pi)
         u_g, v_g = ground_velocity(u, v, psi, phi, c_N, c_E)
         u_rw, v_rw = relative_wind(u_g, v_g, psi, w_N, w_E)
-        X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, self.GM, self.env, self.model.W, self.model.P)
+        arm = heeling_arm(self.model.P, self.GM, self.model.roll_model == FROZEN_ROLL)
+        X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
         return {"x": x, "y": y, "psi": psi, "phi": phi, "u": u, "v": v, "r": r, "p": p,
                 "rudder_angle": delta, "shaft_rpm": n, "U": U,
                 "beta": math.atan2(-v, u) if (u or v) else 0.0,

@@ -154,7 +154,8 @@ VARIABLES: tuple[Var, ...] = (
         display_unit="deg"),
     Var("X_wind", "Real", "output", "Wind load, surge (body x, forward)", "N", display_unit="kN"),
     Var("Y_wind", "Real", "output", "Wind load, sway (body y, starboard)", "N", display_unit="kN"),
-    Var("K_wind", "Real", "output", "Wind heeling moment about G, positive starboard side down", "N.m",
+    Var("K_wind", "Real", "output", "Wind heeling moment about G (about the waterline with frozen_roll), "
+        "positive starboard side down", "N.m",
         display_unit="kN.m"),
     Var("N_wind", "Real", "output", "Wind yaw moment about G, positive bow to starboard", "N.m",
         display_unit="kN.m"),

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from .data import CONTAINER_SHIP, RHO_AIR, Blendermann, MainParticulars, Windage
+from .data import CONTAINER_SHIP, RHO_AIR, Blendermann, MainParticulars, Windage  # noqa: F401
 
 NO_ENV = (0.0, 0.0, 0.0, 0.0)  #: (c_N, c_E, w_N, w_E): no current, no wind [m/s]
 
@@ -78,18 +78,23 @@ def blendermann_loads(u_rw: float, v_rw: float, W: Windage, arm_G: float,
     return X, Y, K, N
 
 
-def wind_loads(u: float, v: float, psi: float, phi: float, GM: float, env: Sequence[float],
-               W: Windage, P: MainParticulars) -> tuple:
+def heeling_arm(P: MainParticulars, GM: float, frozen: bool) -> float:
+    """Height of G above the waterline, KG - d with KG = KM - GM [m]; 0 with frozen roll, where GM is not
+    used (any finite value runs), so the heeling moment is then Blendermann's, about the waterline."""
+    return 0.0 if frozen else (P.KM - GM) - P.d
+
+
+def wind_loads(u: float, v: float, psi: float, phi: float, arm_G: float, env: Sequence[float],
+               W: Windage) -> tuple:
     """(X, Y, K, N) [N, N, N·m, N·m] of the wind, body axes about G: the loads of the relative wind in
     excess of those of still air. The hull data (captive tests, and the reference runs) carry no air
     loads, so a ship moving through still air feels none; this is ITTC 7.5-04-01-01.1's wind
     correction ΔR_AA in form, and it makes a calm (wind_speed = 0) run exactly the still-air one.
 
-    u, v [m/s] through the water; psi, phi [rad]; GM [m]; env = environment(...)."""
+    u, v [m/s] through the water; psi, phi [rad]; arm_G [m] = heeling_arm(...); env = environment(...)."""
     c_N, c_E, w_N, w_E = env
     if w_N == 0.0 and w_E == 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    arm_G = (P.KM - GM) - P.d
     u_g, v_g = ground_velocity(u, v, psi, phi, c_N, c_E)
     u_rw, v_rw = relative_wind(u_g, v_g, psi, w_N, w_E)
     X, Y, K, N = blendermann_loads(u_rw, v_rw, W, arm_G)
