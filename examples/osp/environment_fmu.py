@@ -1,0 +1,134 @@
+"""Wind and current FMU for the OSP/SSP examples: slowly varying environment for the ship's inputs.
+
+Outputs (the ship's conventions): current_speed [m/s] and current_direction [rad], the direction
+the current flows TOWARDS, clockwise from North; wind_speed [m/s] (true wind at 10 m) and
+wind_direction [rad], the direction the wind comes FROM, clockwise from North.
+
+Scripted, deterministic:
+- current: 0 at t = 0, ramped in to current_speed_mean over t_current_ramp, direction fixed;
+- wind: wind_speed_mean (+ gusts), ramped in over t_wind_ramp (the ramp scales the gusts too);
+  its direction turns by wind_direction_change over t_wind_change_ramp from t_wind_change on.
+Ramps are half-cosines, k = (1 - cos(pi s)) / 2 for s in [0, 1]: no jump in value or slope.
+Gusts (gust_seed > 0; 0 = none): the NPD (Froya) spectrum of the wind speed at 10 m
+(DNV-RP-C205 2010, sec. 2.3.4; NORSOK N-003), with U0 = wind_speed_mean as its 1-hour mean,
+    S(f) = 320 (U0/10)^2 / (1 + fr^n)^(5/(3n)) [m^2/s],  fr = 172 f (U0/10)^-0.75,  n = 0.468,
+realised as gust_components cosines at the centres f_i of equal bins of [gust_f_min, gust_f_max],
+amplitudes sqrt(2 S(f_i) df) (so their variance is the spectrum's over that band) and phases
+2 pi * random.Random(gust_seed).random(): the same seed gives the same wind in every host
+(CPython's Mersenne Twister random() is stable across versions and platforms).
+Speeds are clipped to the ship's input ranges (wind [0, 70], current [0, 10] m/s).
+Outputs are values at the end of each step (and at the start time after initialisation).
+"""
+import math
+import random
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+NPD_N = 0.468
+
+
+def npd_spectrum(f: float, u0: float) -> float:
+    """NPD/Froya one-sided wind-speed spectrum at 10 m [m^2/s] at frequency f [Hz], 1-h mean u0 [m/s]."""
+    fr = 172.0 * f * (u0 / 10.0) ** -0.75
+    return 320.0 * (u0 / 10.0) ** 2 / (1.0 + fr ** NPD_N) ** (5.0 / (3.0 * NPD_N))
+
+
+def ramp(t: float, t0: float, duration: float) -> float:
+    """Half-cosine ramp from 0 (t <= t0) to 1 (t >= t0 + duration); a step at t0 if duration <= 0."""
+    if duration <= 0.0:
+        return 1.0 if t >= t0 else 0.0
+    s = min(1.0, max(0.0, (t - t0) / duration))
+    return 0.5 * (1.0 - math.cos(math.pi * s))
+
+
+class Environment(Fmi2Slave):
+    author = "shipfmu developers"
+    description = "Scripted current and gusty wind for the SR-108 ship FMU (example)"
+
+    PARAMETERS = (
+        ("current_speed_mean", 0.5, "current speed after the ramp [m/s]"),
+        ("current_direction_mean", math.radians(90.0), "direction the current flows towards, clockwise from North [rad]"),
+        ("t_current_ramp", 120.0, "current ramp-in time from t = 0 [s]"),
+        ("wind_speed_mean", 12.0, "mean true wind speed at 10 m after the ramp [m/s]"),
+        ("wind_direction_mean", math.radians(270.0), "direction the wind comes from, clockwise from North [rad]"),
+        ("t_wind_ramp", 120.0, "wind ramp-in time from t = 0 [s]"),
+        ("wind_direction_change", 0.0, "turn of the wind direction, clockwise (veering) positive [rad]"),
+        ("t_wind_change", 300.0, "start of the wind direction change [s]"),
+        ("t_wind_change_ramp", 120.0, "duration of the wind direction change [s]"),
+        ("gust_f_min", 0.002, "lowest gust frequency [Hz]"),
+        ("gust_f_max", 0.1, "highest gust frequency [Hz]"),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.current_speed = 0.0
+        self.current_direction = 0.0
+        self.wind_speed = 0.0
+        self.wind_direction = 0.0
+        self.gust_seed = 0
+        self.gust_components = 64
+        self._gusts = ()
+        self.t0 = 0.0
+        self.failed = ""
+        for name, desc in (("current_speed", "current speed [m/s]"),
+                           ("current_direction", "direction the current flows towards, clockwise from North [rad]"),
+                           ("wind_speed", "true wind speed at 10 m [m/s]"),
+                           ("wind_direction", "direction the wind comes from, clockwise from North [rad]")):
+            self.register_variable(Real(name, causality=Fmi2Causality.output, description=desc))
+        for name, start, desc in self.PARAMETERS:
+            setattr(self, name, start)
+            self.register_variable(Real(name, causality=Fmi2Causality.parameter,
+                                        variability=Fmi2Variability.fixed, description=desc))
+        self.register_variable(Integer("gust_seed", causality=Fmi2Causality.parameter,
+                                       variability=Fmi2Variability.fixed,
+                                       description="seed of the gust phases; 0 = no gusts"))
+        self.register_variable(Integer("gust_components", causality=Fmi2Causality.parameter,
+                                       variability=Fmi2Variability.fixed,
+                                       description="number of gust cosines (1..10000)"))
+
+    def exit_initialization_mode(self):
+        try:
+            self._gusts = self.gust_table()
+        except ValueError as e:  # pythonfmu can only answer fmi2OK here: refuse the steps instead
+            self.failed = str(e)
+            self.log(self.failed, Fmi2Status.error)
+        self.update(self.t0)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self.t0 = start_time
+
+    def gust_table(self):
+        """[(amplitude, 2 pi f, phase)] of the gust cosines (empty without gusts)."""
+        n, lo, hi, u0 = int(self.gust_components), self.gust_f_min, self.gust_f_max, self.wind_speed_mean
+        if self.gust_seed == 0 or u0 <= 0.0:
+            return ()
+        if not (1 <= n <= 10000 and 0.0 < lo < hi):
+            raise ValueError(f"gust_components = {n} must be in 1..10000 and 0 < gust_f_min = {lo} "
+                             f"< gust_f_max = {hi} Hz")
+        rng = random.Random(int(self.gust_seed))
+        df = (hi - lo) / n
+        table = []
+        for i in range(n):
+            f = lo + (i + 0.5) * df
+            table.append((math.sqrt(2.0 * npd_spectrum(f, u0) * df), 2.0 * math.pi * f, 2.0 * math.pi * rng.random()))
+        return tuple(table)
+
+    def gust(self, t: float) -> float:
+        return sum(a * math.cos(w * t + ph) for a, w, ph in self._gusts)
+
+    def update(self, t: float) -> None:
+        kc = ramp(t, 0.0, self.t_current_ramp)
+        self.current_speed = min(10.0, max(0.0, kc * self.current_speed_mean))
+        self.current_direction = self.current_direction_mean
+        kw = ramp(t, 0.0, self.t_wind_ramp)
+        self.wind_speed = min(70.0, max(0.0, kw * (self.wind_speed_mean + self.gust(t))))
+        self.wind_direction = self.wind_direction_mean + self.wind_direction_change * ramp(
+            t, self.t_wind_change, self.t_wind_change_ramp)
+
+    def do_step(self, current_time, step_size):
+        if self.failed:
+            self.log(f"step refused: {self.failed}", Fmi2Status.error)
+            return False
+        self.update(current_time + step_size)
+        return True
