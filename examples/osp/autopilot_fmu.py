@@ -1,7 +1,8 @@
 """Heading autopilot FMU for the OSP example: PID on heading with rudder limit (pythonfmu slave).
 
 rudder = sat(Kp·e + Ki·∫e dt − Kd·r, rudder_limit), e = psi_order − psi wrapped to (−π, π];
-the order steps from psi_order0 to psi_order1 at t_change. The integral only runs within
+the order steps from psi_order0 to psi_order1 at the communication point nearest t_change (a master
+that adds up its step, as fmpy's simulate_ssp does, reaches 59.99999999996 instead of 60). The integral only runs within
 10° of the order (no wind-up during the course change). Output held over each step.
 """
 import math
@@ -42,7 +43,7 @@ class Autopilot(Fmi2Slave):
         self.t = start_time
 
     def do_step(self, current_time, step_size):
-        order = self.psi_order1 if current_time >= self.t_change else self.psi_order0
+        order = self.psi_order1 if current_time + 0.5 * step_size >= self.t_change else self.psi_order0
         e = math.remainder(order - self.psi, 2.0 * math.pi)
         if abs(e) < math.radians(10.0):
             self.integral += e * step_size

@@ -15,10 +15,12 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 TRACKED = ("x", "y", "psi", "phi", "rudder_angle", "U")
+XML = ("OspSystemStructure.xml", "OspSystemStructure_turn.xml", "Ship_OspModelDescription.xml",
+       "CurrentLoad_OspModelDescription.xml", "Environment_OspModelDescription.xml")
 
 
 def build(directory: Path = HERE, native: bool = False, fmu=None) -> Path:
-    """Write Ship.fmu, Autopilot.fmu, CurrentLoad.fmu (and the XMLs, if elsewhere) into `directory`.
+    """Write Ship.fmu, Autopilot.fmu, CurrentLoad.fmu, Environment.fmu (and the XMLs, if elsewhere) into `directory`.
 
     Ship.fmu: the pythonfmu FMU, or the native one (`native`, linux64 binary), or a copy of `fmu`.
     """
@@ -35,35 +37,44 @@ def build(directory: Path = HERE, native: bool = False, fmu=None) -> Path:
         build_native(directory / "Ship.fmu", platforms=["linux64"], log=lambda *a: None)
     else:
         build_ship(directory / "Ship.fmu")
-    for script in ("autopilot_fmu.py", "current_fmu.py"):
+    for script in ("autopilot_fmu.py", "current_fmu.py", "environment_fmu.py"):
         FmuBuilder.build_FMU(HERE / script, dest=directory)
-    for name in ("OspSystemStructure.xml", "Ship_OspModelDescription.xml", "CurrentLoad_OspModelDescription.xml"):
+    for name in XML:
         if (directory / name).resolve() != (HERE / name):
             shutil.copy2(HERE / name, directory / name)
     return directory
 
 
-def run(directory: Path = HERE, stop_time: float = 900.0, sample_every: float = 1.0) -> dict:
-    """Run the system to stop_time; return {"time": [...], name: [...]} of the ship's outputs."""
-    from libcosimpy.CosimEnums import CosimVariableType
+def run(directory: Path = HERE, stop_time: float = 900.0, sample_every: float = 1.0,
+        config: str = "OspSystemStructure.xml", tracked=TRACKED) -> dict:
+    """Run the system of `config` (in `directory`) to stop_time; return {"time": [...], name: [...]}
+    of the ship's outputs `tracked`, sampled every `sample_every` s from t = sample_every on."""
     from libcosimpy.CosimExecution import CosimExecution
+
+    ex = CosimExecution.from_osp_config_file(str(Path(directory) / config))
+    return sample(ex, stop_time, sample_every, tracked)
+
+
+def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance: str = "ship") -> dict:
+    """Step a libcosim execution to stop_time, reading `tracked` of `instance` every `sample_every` s."""
     from libcosimpy.CosimObserver import CosimObserver
 
-    ex = CosimExecution.from_osp_config_file(str(Path(directory) / "OspSystemStructure.xml"))
-    ship = ex.slave_index_from_instance_name("ship")
+    ship = ex.slave_index_from_instance_name(instance)
     refs = {v.name.decode(): v.reference for v in ex.slave_variables(ship)}
+    missing = [n for n in tracked if n not in refs]
+    if missing:
+        raise KeyError(f"{instance} has no variable {', '.join(missing)}")
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
-    vrs = [refs[n] for n in TRACKED]
-    out = {"time": []} | {n: [] for n in TRACKED}
-    t = 0.0
-    while t < stop_time - 1e-9:
-        t = min(stop_time, t + sample_every)
-        assert ex.simulate_until(round(t * 1e9)), f"libcosim failed at t = {t}"  # libcosim counts ns
-        for n, val in zip(TRACKED, obs.last_real_values(ship, vrs)):
+    vrs = [refs[n] for n in tracked]
+    out = {"time": []} | {n: [] for n in tracked}
+    n_samples = int(round(stop_time / sample_every))
+    for k in range(1, n_samples + 1):
+        t_ns = round(k * sample_every * 1e9)  # libcosim counts integer ns: no drift of the sample times
+        assert ex.simulate_until(t_ns), f"libcosim failed at t = {t_ns / 1e9} s"
+        for n, val in zip(tracked, obs.last_real_values(ship, vrs)):
             out[n].append(val)
-        out["time"].append(t)
-    del CosimVariableType  # imported to fail early if libcosimpy is incomplete
+        out["time"].append(t_ns / 1e9)
     return out
 
 
