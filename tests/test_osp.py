@@ -1,4 +1,5 @@
-"""The OSP example system in libcosim (libcosimpy): ship + heading autopilot + earth-fixed load FMU."""
+"""The OSP example system in libcosim (libcosimpy): ship + heading autopilot + earth-fixed load FMU +
+environment FMU; the environment FMU on its own; son_nomoto chosen from an OSP file against the reference."""
 from __future__ import annotations
 
 import math
@@ -17,6 +18,24 @@ sys.path.insert(0, str(OSP))
 import run_osp  # noqa: E402
 
 STOP, H = 600.0, 0.01
+ENV = ("current_speed", "current_direction", "wind_speed", "wind_direction")
+
+
+def environment(**params):
+    """The example's environment model as in OspSystemStructure.xml (initialised at t = 0), `params` changed."""
+    from environment_fmu import Environment
+    from xml.etree import ElementTree as ET
+    env = Environment(instance_name="env")
+    ns = {"o": "http://opensimulationplatform.com/MSMI/OSPSystemStructure"}
+    sim = ET.parse(OSP / "OspSystemStructure.xml").getroot().find("o:Simulators/o:Simulator[@name='environment']", ns)
+    for iv in sim.iter(f"{{{ns['o']}}}InitialValue"):
+        (value,) = iv
+        setattr(env, iv.get("variable"), (float if value.tag.endswith("Real") else int)(value.get("value")))
+    for k, v in params.items():
+        setattr(env, k, v)
+    env.setup_experiment(0.0)
+    env.exit_initialization_mode()
+    return env
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +49,7 @@ def replica(fmu, stop=STOP, h=H):
     outputs at t_k are copied to the connected inputs, then every model steps t_k -> t_k + h."""
     from autopilot_fmu import Autopilot
     from current_fmu import CurrentLoad
-    ap, load = Autopilot(instance_name="ap"), CurrentLoad(instance_name="load")
+    ap, load, env = Autopilot(instance_name="ap"), CurrentLoad(instance_name="load"), environment()
     ap.psi_order1, ap.t_change, load.F_east = math.radians(30.0), 60.0, 1.5e5
     ship = Host(fmu)
     samples = {}
@@ -39,11 +58,14 @@ def replica(fmu, stop=STOP, h=H):
         ship.set("rudder", ap.rudder)
         ship.set("X_ext", load.X_ext)
         ship.set("Y_ext", load.Y_ext)
+        for n in ENV:
+            ship.set(n, getattr(env, n))
         ap.psi, ap.r, load.psi = o["psi"], o["r"], o["psi"]
         t = k * h
         ship.s.doStep(t, h)
         ap.do_step(t, h)
         load.do_step(t, h)
+        env.do_step(t, h)
         if (k + 1) % 1000 == 0:
             samples[round((k + 1) * h)] = ship.out()
     ship.close()
@@ -105,3 +127,89 @@ def test_the_native_ship_in_libcosim_sails_the_same_track(system, tmp_path):
     for n in run_osp.TRACKED:
         assert res[n] == pytest.approx(ref[n], rel=1e-12, abs=1e-12), n
     assert abs(math.degrees(res["psi"][-1]) - 30.0) < 0.5
+
+
+def _series(env, stop=900.0, h=1.0):
+    out = []
+    for k in range(int(round(stop / h))):
+        env.do_step(k * h, h)
+        out.append(tuple(getattr(env, n) for n in ENV))
+    return out
+
+
+def test_environment_is_scripted_and_deterministic_from_its_seed():
+    env = environment()
+    # everything ramps from 0 at t = 0: hosts that start with zero inputs (fmpy's SSP) agree from step 0
+    assert env.current_speed == 0.0 and env.wind_speed == 0.0
+    a = _series(environment())
+    assert a == _series(environment()), "the same seed gives the same wind"
+    assert a != _series(environment(gust_seed=2))
+    t200 = a[199]
+    assert t200[0] == 0.5 and t200[1] == pytest.approx(math.radians(90.0))  # the current after its 120 s ramp
+    assert t200[3] == pytest.approx(math.radians(300.0), abs=1e-12)  # the westerly veered by 30 deg
+    assert all(0.0 <= w[2] <= 70.0 for w in a)
+    # the value at t depends on t only: one 250 s step lands where 250 one-second steps do
+    one = environment()
+    one.do_step(0.0, 250.0)
+    assert tuple(getattr(one, n) for n in ENV) == a[249]
+    assert environment(gust_seed=0).gust(123.0) == 0.0
+
+
+def test_environment_gusts_have_the_npd_spectrum_variance():
+    """The gust cosines carry the NPD spectrum's variance over [gust_f_min, gust_f_max] (midpoint rule),
+    and a long record has the mean wind and that standard deviation."""
+    from environment_fmu import npd_spectrum
+    env = environment(t_wind_ramp=0.0, wind_direction_change=0.0)
+    var = sum(a * a / 2 for a, _, _ in env._gusts)
+    n = 20000
+    lo, hi = env.gust_f_min, env.gust_f_max
+    fine = sum(npd_spectrum(lo + (i + 0.5) * (hi - lo) / n, 12.0) for i in range(n)) * (hi - lo) / n
+    assert var == pytest.approx(fine, rel=5e-3)  # 64 bins: the midpoint rule is 0.3 % low on this convex spectrum
+    w = [s[2] for s in _series(env, stop=20000.0, h=1.0)]
+    mean = sum(w) / len(w)
+    std = math.sqrt(sum((x - mean) ** 2 for x in w) / len(w))
+    assert mean == pytest.approx(12.0, abs=0.02)
+    assert std == pytest.approx(math.sqrt(var), rel=0.02)
+    assert 0.5 < std < 2.0  # about 8 % of the mean over this band
+
+
+def test_environment_refuses_bad_gust_parameters():
+    env = environment(gust_components=0)
+    assert "gust_components = 0" in env.failed
+    assert env.do_step(0.0, 1.0) is False
+
+
+@pytest.fixture(scope="module", params=["pythonfmu", "native"])
+def ship_fmu(request, fmu, tmp_path_factory):
+    """Each built ship FMU in turn."""
+    if request.param == "pythonfmu":
+        return fmu
+    from native_helpers import REASON, build_once
+    if REASON is not None:
+        pytest.skip(f"native FMU not buildable here: {REASON}")
+    return build_once(tmp_path_factory)
+
+
+def test_son_nomoto_chosen_in_an_osp_file_sails_the_reference_turn(ship_fmu, tmp_path):
+    """OspSystemStructure_turn.xml sets roll_model as <Integer value="2"/>: libcosim applies it (the FMU reads
+    back 2) and the 35 deg turn at GM 0.3 matches the MSS reference to test_reference's tolerances
+    (the default sohn_kim would be 40 m off)."""
+    import numpy as np
+    from conftest import load_reference
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimObserver import CosimObserver
+    from test_reference import check_track
+    import shutil
+    shutil.copyfile(ship_fmu, tmp_path / "Ship.fmu")
+    shutil.copy2(OSP / "OspSystemStructure_turn.xml", tmp_path)
+    ex = CosimExecution.from_osp_config_file(str(tmp_path / "OspSystemStructure_turn.xml"))
+    ship = ex.slave_index_from_instance_name("ship")
+    var = {v.name.decode(): v for v in ex.slave_variables(ship)}
+    assert var["roll_model"].type == CosimVariableType.INTEGER.value  # an Integer: libcosim does not ignore it
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    res = run_osp.sample(ex, 1200.0, 0.1, ("x", "y", "psi", "phi", "u"))
+    assert obs.last_integer_values(ship, [var["roll_model"].reference]) == [2]
+    ref = load_reference("turn_d35_gm0.3")
+    check_track({k: np.asarray(v) for k, v in res.items()}, {k: v[1:] for k, v in ref.items()})  # from t = 0.1 s

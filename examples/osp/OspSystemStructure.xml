@@ -1,5 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- SR-108 with a heading autopilot (30 deg course change at t = 60 s) and an earth-fixed side load.
+<!-- SR-108 with a heading autopilot (30 deg course change at t = 60 s), an earth-fixed side load and an
+     environment: a 0.5 m/s current towards East and a 12 m/s westerly with gusts (seed 1) ramped in over
+     120 s, the wind veering 30 deg from t = 120 s to 180 s. examples/ssp/SystemStructure.ssd is the same system.
      Build the FMUs next to this file first: python examples/osp/run_osp.py -->
 <OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
   <StartTime>0.0</StartTime>
@@ -21,6 +23,18 @@
     <Simulator name="current" source="CurrentLoad.fmu">
       <InitialValues>
         <InitialValue variable="F_east"><Real value="150000"/></InitialValue>
+      </InitialValues>
+    </Simulator>
+    <Simulator name="environment" source="Environment.fmu">
+      <InitialValues>
+        <InitialValue variable="current_speed_mean"><Real value="0.5"/></InitialValue>
+        <InitialValue variable="current_direction_mean"><Real value="1.5707963267948966"/></InitialValue>
+        <InitialValue variable="wind_speed_mean"><Real value="12"/></InitialValue>
+        <InitialValue variable="wind_direction_mean"><Real value="4.71238898038469"/></InitialValue>
+        <InitialValue variable="wind_direction_change"><Real value="0.5235987755982988"/></InitialValue>
+        <InitialValue variable="t_wind_change"><Real value="120"/></InitialValue>
+        <InitialValue variable="t_wind_change_ramp"><Real value="60"/></InitialValue>
+        <InitialValue variable="gust_seed"><Integer value="1"/></InitialValue>
       </InitialValues>
     </Simulator>
   </Simulators>
@@ -45,6 +59,23 @@
     <VariableGroupConnection>
       <VariableGroup simulator="current" name="force"/>
       <VariableGroup simulator="ship" name="external_force"/>
+    </VariableGroupConnection>
+    <!-- the environment to the ship's environment inputs, group by group (OSP-IS groups of one variable) -->
+    <VariableGroupConnection>
+      <VariableGroup simulator="environment" name="current_speed"/>
+      <VariableGroup simulator="ship" name="current_speed"/>
+    </VariableGroupConnection>
+    <VariableGroupConnection>
+      <VariableGroup simulator="environment" name="current_direction"/>
+      <VariableGroup simulator="ship" name="current_direction"/>
+    </VariableGroupConnection>
+    <VariableGroupConnection>
+      <VariableGroup simulator="environment" name="wind_speed"/>
+      <VariableGroup simulator="ship" name="wind_speed"/>
+    </VariableGroupConnection>
+    <VariableGroupConnection>
+      <VariableGroup simulator="environment" name="wind_direction"/>
+      <VariableGroup simulator="ship" name="wind_direction"/>
     </VariableGroupConnection>
   </Connections>
 </OspSystemStructure>

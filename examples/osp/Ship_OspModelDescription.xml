@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="utf-8" ?>
 <!-- OSP-IS variable groups of the SR-108 ship FMU (Ship.fmu). Earth axes: x North, y East;
-     body axes: x forward, y starboard; angles in rad, positive clockwise / starboard down. -->
+     body axes: x forward, y starboard; angles in rad, positive clockwise / starboard down.
+     current_direction: where the current flows TOWARDS; wind_direction: where the wind comes FROM. -->
 <OspModelDescription xmlns="https://open-simulation-platform.com/OspModelDescription/1.0.0" version="1.0">
   <VariableGroups>
     <LinearDisplacement name="position">
@@ -38,6 +39,32 @@
     <Torque name="external_moment">
       <Variable ref="K_ext"/>
       <Variable ref="N_ext"/>
+    </Torque>
+    <LinearVelocity name="current_speed">
+      <Variable ref="current_speed"/>
+    </LinearVelocity>
+    <AngularDisplacement name="current_direction">
+      <Variable ref="current_direction"/>
+    </AngularDisplacement>
+    <LinearVelocity name="wind_speed">
+      <Variable ref="wind_speed"/>
+    </LinearVelocity>
+    <AngularDisplacement name="wind_direction">
+      <Variable ref="wind_direction"/>
+    </AngularDisplacement>
+    <LinearVelocity name="velocity_over_ground">
+      <Variable ref="sog"/>
+    </LinearVelocity>
+    <AngularDisplacement name="course_over_ground">
+      <Variable ref="cog"/>
+    </AngularDisplacement>
+    <Force name="wind_force">
+      <Variable ref="X_wind"/>
+      <Variable ref="Y_wind"/>
+    </Force>
+    <Torque name="wind_moment">
+      <Variable ref="K_wind"/>
+      <Variable ref="N_wind"/>
     </Torque>
   </VariableGroups>
 </OspModelDescription>
