@@ -2,8 +2,10 @@
 
     python examples/osp/run_osp.py [--stop 900] [--dir examples/osp] [--native | --fmu FMU]
 
-Ship.fmu (this project), Autopilot.fmu and CurrentLoad.fmu (small pythonfmu examples) are built
-next to OspSystemStructure.xml; libcosim reads Ship_OspModelDescription.xml beside Ship.fmu.
+Ship.fmu (this project), Autopilot.fmu, CurrentLoad.fmu and Environment.fmu (small pythonfmu examples)
+are built next to OspSystemStructure.xml; libcosim reads the *_OspModelDescription.xml files beside
+the FMUs. OspSystemStructure_turn.xml (the ship alone: the son_nomoto 35 deg reference turn) is
+copied there too: run(directory, 1200, 0.1, config="OspSystemStructure_turn.xml").
 Ship.fmu is the pythonfmu FMU by default; --native makes it the native FMU (shipfmu build --native,
 modelIdentifier ShipNative: no Python needed by the ship), --fmu copies any ship FMU file there.
 """
