@@ -72,16 +72,21 @@ def replica(fmu, stop=STOP, h=H):
     return samples
 
 
-def test_autopilot_course_change_under_side_load(system):
+def test_autopilot_course_change_under_side_load_current_and_wind(system):
     _, res = system
     psi = [math.degrees(p) for p in res["psi"]]
-    assert abs(psi[-1] - 30.0) < 0.5, "settled on the new course"
+    # the westerly's yaw moment is taken up only by the slow integral (Ki = 0.002/s): 0.9 deg short at 600 s
+    assert abs(psi[-1] - 30.0) < 1.5, "on the new course"
+    assert abs(psi[-1] - 30.0) < abs(psi[29] - 30.0), "closing in on it (300 s -> 600 s)"
     assert max(psi) < 40.0, "overshoot bounded"
     assert abs(psi[4]) < 0.5, "held the old course before t_change = 60 s"
-    # 150 kN from the West: the ship is set to the East of its heading line and holds starboard rudder
+    # 150 kN, the current and the wind from the West: the ship is set to the East of its heading line,
+    # makes good more than it makes through the water, and heels to leeward (starboard) holding starboard rudder
     assert res["rudder_angle"][-1] > math.radians(0.3)
     heading_line_y = res["x"][-1] * math.tan(math.radians(30.0))
     assert res["y"][-1] > 0.5 * heading_line_y
+    assert res["sog"][-1] > res["U"][-1] and math.degrees(res["cog"][-1]) > psi[-1] + 1.0
+    assert 1.0 < math.degrees(res["phi"][-1]) < 10.0
 
 
 def test_libcosim_run_matches_a_plain_python_master(system, fmu):
@@ -126,7 +131,7 @@ def test_the_native_ship_in_libcosim_sails_the_same_track(system, tmp_path):
     assert res["time"] == ref["time"]
     for n in run_osp.TRACKED:
         assert res[n] == pytest.approx(ref[n], rel=1e-12, abs=1e-12), n
-    assert abs(math.degrees(res["psi"][-1]) - 30.0) < 0.5
+    assert abs(math.degrees(res["psi"][-1]) - 30.0) < 1.5
 
 
 def _series(env, stop=900.0, h=1.0):

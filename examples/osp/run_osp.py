@@ -16,7 +16,7 @@ import shutil
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-TRACKED = ("x", "y", "psi", "phi", "rudder_angle", "U")
+TRACKED = ("x", "y", "psi", "phi", "rudder_angle", "U", "sog", "cog")
 XML = ("OspSystemStructure.xml", "OspSystemStructure_turn.xml", "Ship_OspModelDescription.xml",
        "CurrentLoad_OspModelDescription.xml", "Environment_OspModelDescription.xml")
 
