@@ -22,8 +22,8 @@ H = 0.01      # the OSP file's BaseStepSize and the SSD's FixedStepAlgorithm bas
 SAMPLE = 1.0
 # fmpy's simulate_ssp adds its step up (t += h), so its communication points drift from k h (3.7e-11 s
 # at 200 s) and it takes a 20001st step; the FMUs that read the time (load ramp, environment) then give
-# inputs different in the 11th digit: positions agree to 2e-11 m as measured, asserted to 1e-8 m.
-TOL_M, TOL_RAD = 1e-8, 1e-11
+# inputs different in the 11th digit: positions agree to 1.1e-11 m as measured, asserted to 1e-8 m.
+TOL_M, TOL_RAD = 1e-8, 1e-11  # positions; the other outputs (angles, speeds), measured <= 5e-14
 
 
 @pytest.fixture(scope="module")
