@@ -13,6 +13,7 @@ from ..fmi import FMURefused, check_span
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY, format_metrics
 from ..native import NativeBuildError
 from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, interruptible, to_jsonable
+from .environment import MissingInputs, parse_speed_dir
 from . import imo
 from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS
 from .runs import SPIRAL_RUDDERS, TRIALS
@@ -64,6 +65,23 @@ def numbers(text: str) -> list:
     if not vals:
         raise argparse.ArgumentTypeError(f"{text!r} holds no number")
     return vals
+
+
+def speed_dir(kind: str):
+    """argparse type of --current / --wind: SPEED,DIR -> (m/s, deg true) (`shipfmu.trials.environment`)."""
+    def convert(text: str) -> tuple:
+        try:
+            return parse_speed_dir(text, kind)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    return convert
+
+
+#: --help of --current and --wind (the bench says the same)
+CURRENT_HELP = ("uniform current SPEED,DIR held over the run: SPEED in knots (or m/s with the suffix m/s, "
+                "e.g. 1.5m/s,90), DIR in degrees true the current flows TOWARDS (default: none)")
+WIND_HELP = ("true wind at 10 m SPEED,DIR held over the run: SPEED in knots (or m/s with the suffix m/s), "
+             "DIR in degrees true the wind comes FROM (default: none)")
 
 
 def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -153,6 +171,12 @@ def _validate(a) -> None:
                  why=f"below --rpm {a.rpm:g} (else the ship does not stop); the FMU saturates at ±{RPM_MAX:g} rpm")
         _span("--max-time", a.max_time, "--step", step)
     else:  # report
+        env = [f"{o} {v.text}" for o, v in (("--current", a.current), ("--wind", a.wind))
+               if v is not None and v.speed > 0.0]
+        if env and not a.allow_environment:
+            raise UsageError(f"{' '.join(env)}: the IMO MSC.137(76) criteria are for calm water (deep, unrestricted "
+                             "water, no wind or current); give --allow-environment to run the trials in it anyway "
+                             f"(the report is then marked '{imo.NOT_IMO}')")
         if a.rudder_max < IMO_RUDDER_MIN_DEG:
             raise UsageError(f"--rudder-max = {a.rudder_max:g} deg: the IMO trials need at least "
                              f"{IMO_RUDDER_MIN_DEG:g} deg (the 20°/20° zigzag)")
@@ -195,11 +219,17 @@ def _common(p: argparse.ArgumentParser, step_help: str) -> None:
     g.add_argument("--step", type=number, default=None, help=step_help)
     g.add_argument("--json", action="store_true", help="print the metrics as JSON (key names as metrics.json)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    e = p.add_argument_group("environment (constant; positions are then over the ground, speeds through the water)")
+    e.add_argument("--current", type=speed_dir("current"), default=None, metavar="SPEED,DIR", help=CURRENT_HELP)
+    e.add_argument("--wind", type=speed_dir("wind"), default=None, metavar="SPEED,DIR", help=WIND_HELP)
 
 
 def _setup(a) -> TrialSetup:
+    cs, cd, _ = a.current or (0.0, 0.0, "")
+    ws, wd, _ = a.wind or (0.0, 0.0, "")
     return TrialSetup(roll_model=a.roll_model, GM=a.gm, rpm=a.rpm, rudder_max_deg=a.rudder_max,
-                      rudder_rate_deg_s=a.rudder_rate, h_max=a.h_max)
+                      rudder_rate_deg_s=a.rudder_rate, h_max=a.h_max, current_speed=cs, current_dir_deg=cd,
+                      wind_speed=ws, wind_dir_deg=wd)
 
 
 def _fmu(a) -> Path:
@@ -229,6 +259,9 @@ def _guarded(a, run) -> int:
         return run(a)
     except FMURefused as e:
         return _fail(a, str(e))
+    except MissingInputs as e:  # --current / --wind with an FMU that cannot take them
+        print(f"{a.prog_name}: error: --fmu {e}", file=sys.stderr)
+        return EXIT_USAGE
     except NativeBuildError as e:  # --fmu names a native FMU that is missing and cannot be built here
         return _fail(a, f"--fmu {a.fmu}: {e}")
     except zipfile.BadZipFile:
@@ -279,6 +312,12 @@ def _trial(a) -> int:
     else:
         print(f"{name} trial, {setup.label()}")
         print(format_metrics(m, SUMMARY[name]))
+        water = [k for k in m if k.startswith("water_")]
+        if water:
+            print("  relative to the water (track - current x t):")
+            print(format_metrics(m, water))
+        if "metrics_frame" in m:
+            print(f"  frame: {m['metrics_frame']}")
         if name == "zigzag":
             print("  rudder reversals [s]: " + ", ".join(f"{t:.2f}" for t in m["rudder_reversal_times_s"]))
         if name == "spiral":
@@ -316,7 +355,8 @@ def _report_run(a) -> int:
         out = out / f"report.{fmt}"
     try:
         results = run_imo_trials(fmu, setup, out_dir=out.parent, **_kw(a, zigzag_step="step"),
-                                 astern_rpm=a.astern_rpm, progress=not a.no_progress)
+                                 astern_rpm=a.astern_rpm, progress=not a.no_progress,
+                                 allow_environment=a.allow_environment)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -328,7 +368,9 @@ def _report_run(a) -> int:
     if a.json:
         print(json.dumps({**data, "report": str(path)}, indent=1))
     else:
-        print(f"IMO MSC.137(76) report, {setup.label()}, V = {data['V_m_s']:.3f} m/s, L/V = {data['L_over_V_s']:.2f} s")
+        mark = "" if data["calm_water"] else f"{imo.NOT_IMO.upper()}: "
+        print(f"{mark}IMO MSC.137(76) report, {setup.label()}, V = {data['V_m_s']:.3f} m/s, L/V = {data['L_over_V_s']:.2f} s")
+        print(f"  conditions: {data['conditions']}")
         for c in data["criteria"]:
             val = f"{c['value']:.2f}" if c["value"] is not None else "not reached"
             print(f"  {c['clause']:8s} {c['name'][:58]:58s} {c['side']:16s} {val:>7s} <= {c['limit']:6.2f} {c['unit']:3s}"
@@ -401,4 +443,7 @@ def register(subparsers) -> None:
     r.add_argument("--astern-rpm", type=number, default=None, help="full-astern order of the stopping test [rpm], "
                                                                    f"[-{RPM_MAX:g}, 0) (default -rpm)")
     r.add_argument("--check", action="store_true", help="exit 1 when a criterion fails")
+    r.add_argument("--allow-environment", action="store_true",
+                   help="run the trials with --current / --wind anyway (refused otherwise: the criteria are for calm "
+                        f"water); the report is then marked '{imo.NOT_IMO}'")
     r.set_defaults(func=_report, prog_name=r.prog)

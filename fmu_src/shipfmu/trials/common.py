@@ -21,6 +21,7 @@ import numpy as np
 from ..data import DEFAULT_LIMITS, MainParticulars
 from ..fmi import ROLL_MODEL, Stepper, check_span, start_values
 from ..variables import OUTPUTS
+from .environment import Environment, check_inputs
 
 #: ship length between perpendiculars [m] (IMO criteria are in ship lengths)
 L = MainParticulars().L
@@ -68,6 +69,12 @@ class TrialSetup:
     rudder_rate_deg_s: float = 5.0  #: rudder rate limit [deg/s]
     h_max: float = 0.05  #: largest internal RK4 step of the FMU [s]
     U_min: float = U_MIN  #: speed floor of the non-dimensionalisation [m/s]
+    #: the environment, held constant over the run (`shipfmu.trials.environment`): a uniform current
+    #: [m/s] flowing towards [deg true] and a true wind at 10 m [m/s] coming from [deg true]
+    current_speed: float = 0.0
+    current_dir_deg: float = 0.0
+    wind_speed: float = 0.0
+    wind_dir_deg: float = 0.0
 
     def __post_init__(self):
         if self.roll_model not in ROLL_MODEL:
@@ -81,6 +88,11 @@ class TrialSetup:
         check("rudder_rate_deg_s", self.rudder_rate_deg_s, 0.0, low_open=True, unit="deg/s")
         check("h_max", self.h_max, 0.0, low_open=True, unit="s")
         check("U_min", self.U_min, 0.0, low_open=True, unit="m/s")
+        self.environment  # its ranges (ValueError naming the field)
+
+    @property
+    def environment(self) -> Environment:
+        return Environment(self.current_speed, self.current_dir_deg, self.wind_speed, self.wind_dir_deg)
 
     def check_rudder(self, name: str, rudder_deg: float, allow_zero: bool = True) -> float:
         """A rudder order [deg] the steering gear can reach: |rudder| <= rudder_max_deg (a larger
@@ -98,14 +110,15 @@ class TrialSetup:
         """Keyword arguments of the `shipfmu.fmi` drivers (start_values, simulate_turn)."""
         return dict(roll_model=self.roll_model, GM=self.GM, rudder_max_deg=self.rudder_max_deg,
                     rpm=float(self.rpm), rudder_rate_max=math.radians(self.rudder_rate_deg_s),
-                    h_max=self.h_max, U_min=self.U_min)
+                    h_max=self.h_max, U_min=self.U_min, **self.environment.start_values())
 
     def start(self, **extra) -> dict:
         """FMU start values (SI) for fmpy."""
         return start_values(**self.fmi_params(), **extra)
 
     def label(self) -> str:
-        return f"GM {self.GM:g} m, {self.roll_model}, {self.rpm:g} rpm"
+        env = self.environment
+        return f"GM {self.GM:g} m, {self.roll_model}, {self.rpm:g} rpm" + ("" if env.calm else f", {env.describe()}")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -224,6 +237,7 @@ def closed_loop(fmu, setup: TrialSetup, controller: Controller, stop_time: float
     the FMU's reason, when the FMU refuses a call.
     """
     check_span(stop_time, step)
+    check_inputs(fmu, setup.environment)
     s = Stepper(fmu, setup.start(**(start or {})))
     cmd = {"rudder": 0.0, "rpm": float(setup.rpm)}
     rows = []

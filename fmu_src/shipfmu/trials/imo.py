@@ -12,6 +12,11 @@ annex §5.3; terms §4.2; reporting form: MSC/Circ.1053 appendix 6), lengths in 
 - 5.3.4 stopping ability: track reach in the full-astern stopping test ≤ 15 L (the
   Administration may allow more for ships of large displacement, never more than 20 L).
 L in m, V the test speed in m/s.
+
+The criteria hold at the standard conditions of §5.2: deep, unrestricted water, calm environment
+(no wind, waves or current). `run_imo_trials` refuses a setup with current or wind unless asked
+(`allow_environment`), and a report of such a run says on every page that it is not an IMO
+calm-water assessment (NOT_IMO).
 """
 from __future__ import annotations
 
@@ -36,6 +41,19 @@ SOURCES = (
      "https://imorules.com/GUID-473D586F-3097-437C-9F6D-6388BAE7C2AA.html"),
 )
 STOPPING_LIMIT_L, STOPPING_LIMIT_MAX_L = 15.0, 20.0
+#: the mark of a report run with current or wind
+NOT_IMO = "not an IMO calm-water assessment"
+#: the conditions the criteria are for (MSC.137(76) §5.2)
+CALM = "calm water: deep, unrestricted water, no wind, waves or current (MSC.137(76) §5.2)"
+
+
+def conditions(setup: TrialSetup) -> str:
+    """The conditions of a report's trials, in one line."""
+    env = setup.environment
+    if env.calm:
+        return CALM
+    return (f"{env.describe()}: NOT the calm water the criteria are for (MSC.137(76) §5.2) - {NOT_IMO}; "
+            "positions over the ground")
 #: the largest rudder angle the trials order (20°/20° zigzag) [deg]
 IMO_RUDDER_MIN_DEG = 20.0
 #: the zigzags (A [deg], run length [s]): long enough for the overshoots MSC.137 asks for
@@ -84,14 +102,20 @@ class Criterion:
 
 def run_imo_trials(fmu, setup: Optional[TrialSetup] = None, out_dir="out/report", zigzag_step: float = 0.01,
                    astern_rpm: Optional[float] = None, progress: bool = True,
-                   stop: Optional[StopToken] = None) -> dict:
+                   stop: Optional[StopToken] = None, allow_environment: bool = False) -> dict:
     """Run the MSC.137(76) trials to both sides: 35° turning, 10° initial turning, 10°/10° and
     20°/20° zigzags, full-astern stop (`astern_rpm`, default −setup.rpm). PNGs go to `out_dir`.
 
-    Returns {trial key: TrialResult}; on Ctrl-C the trials done so far (key "interrupted": True).
+    A setup with current or wind is refused (ValueError: the criteria are for calm water) unless
+    `allow_environment`. Returns {trial key: TrialResult}; on Ctrl-C the trials done so far
+    (key "interrupted": True).
     """
     setup = setup or TrialSetup()
     # refused before anything runs, not after an hour of trials
+    if not setup.environment.calm and not allow_environment:
+        raise ValueError(f"{setup.environment.describe()}: the IMO MSC.137(76) criteria are for calm water (deep, "
+                         "unrestricted water, no wind or current); pass allow_environment=True to run the trials in "
+                         f"it anyway (the report is then marked '{NOT_IMO}')")
     if setup.rudder_max_deg < IMO_RUDDER_MIN_DEG:
         raise ValueError(f"rudder_max_deg = {setup.rudder_max_deg:g} deg: the IMO trials need at least "
                          f"{IMO_RUDDER_MIN_DEG:g} deg (the 20°/20° zigzag)")
@@ -208,11 +232,16 @@ def _summary_lines(crit: list) -> list:
 
 
 def _limitations(setup: TrialSetup, info: dict, results: dict) -> list:
+    env = setup.environment
+    calm = ("The simulation has exactly these idealised conditions (no wind, waves, current, shallow water), and one "
+            "loading condition, the one the SR-108 data describe." if env.calm else
+            f"These trials were NOT run in them: {env.describe()}, held constant. The figures are the ship's "
+            "behaviour in that environment (advance, transfer, tactical diameter and reach over the ground, speeds "
+            "through the water), compared with limits that are not meant for it: this is "
+            f"{NOT_IMO}. One loading condition, the one the SR-108 data describe.")
     out = [
         "The standards apply at the standard conditions of MSC.137(76) §5.2: deep unrestricted water, calm "
-        "environment, full load, even keel, steady approach at the test speed. The simulation has exactly "
-        "these idealised conditions (no wind, waves, current, shallow water), and one loading condition, "
-        "the one the SR-108 data describe.",
+        "environment, full load, even keel, steady approach at the test speed. " + calm,
         f"Test speed: V = {info['V_m_s']:.3f} m/s is the steady approach speed at {setup.rpm:g} rpm. "
         "MSC.137(76) §4.2.1 asks for at least 90 % of the speed at 85 % of the maximum engine output; the "
         "model has no engine rating, so whether this rpm meets that definition is not known here.",
@@ -274,6 +303,7 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
             ("rudder limit / rate", f"{setup.rudder_max_deg:g}° / {setup.rudder_rate_deg_s:g}°/s"),
             ("FMU", str(fmu) if fmu else "–"), ("software", f"shipfmu {__version__}, fmpy {fmpy_v}"),
             ("generated", now)]
+    head.insert(0, ("conditions", conditions(setup)))
     if results.get("interrupted"):
         head.append(("status", "INTERRUPTED: partial report, some trials missing"))
     cols = ("clause", "criterion", "side", "value", "limit", "margin", "margin %", "result", "note")
@@ -286,6 +316,10 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
     summary = _summary_lines(crit)
     limits = _limitations(setup, info, trials)
     title = f"SR-108 manoeuvrability against IMO MSC.137(76): {setup.label()}"
+    if not setup.environment.calm:
+        title = f"{NOT_IMO.upper()}: {title}"
+        summary = [f"This is {NOT_IMO}: the trials ran in {setup.environment.describe()}, the criteria are for "
+                   "calm water. PASS and FAIL below compare with limits not meant for this environment."] + summary
     path.parent.mkdir(parents=True, exist_ok=True)
     if fmt == "md":
         L_ = [f"# {title}", "", *(f"- **{k}**: {v}" for k, v in head), "", "## Verdict", "", *summary, "",
@@ -333,5 +367,7 @@ def report_json(results: dict, setup: TrialSetup) -> dict:
     """The report's numbers: setup, V, L/V, every criterion with value, limit, margin, pass."""
     crit, info = evaluate(results)
     return to_jsonable({"setup": setup.as_dict(), **info, "interrupted": bool(results.get("interrupted")),
+                        "calm_water": setup.environment.calm, "imo_assessment": setup.environment.calm,
+                        "conditions": conditions(setup),
                         "all_passed": bool(crit) and all(c.passed for c in crit),
                         "criteria": [c.as_dict() for c in crit]})

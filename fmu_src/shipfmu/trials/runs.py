@@ -22,6 +22,7 @@ from .common import (L, RPM_MAX, STOP, Progress, StopToken, TrialResult, TrialSe
                      interruptible)
 from ..metrics import (initial_turning_metrics, pullout_metrics, spiral_metrics, stopping_metrics,
                        validity_notes)
+from .environment import Environment, check_inputs, water_track
 
 OUT = Path("out") / "trials"
 #: Dieudonné spiral rudder angles [deg]: fine steps near midships, where a loop would be
@@ -40,9 +41,34 @@ def side_sign(rudder_deg: float, side: Optional[str]) -> float:
 def _meta(setup: TrialSetup, **kw) -> dict:
     out = {"roll_model": setup.roll_model, "GM_m": setup.GM, "rpm": setup.rpm,
            "delta_max_deg": setup.rudder_max_deg, "rudder_rate_deg_s": setup.rudder_rate_deg_s,
-           "h_max_s": setup.h_max, "L_m": L}
+           "h_max_s": setup.h_max, "L_m": L, "environment": setup.environment.describe(),
+           **setup.environment.as_dict()}
     out.update(kw)
     return out
+
+
+#: what the metrics of the heading-only trials are measured in
+FRAME_FREE = "heading, yaw rate and roll: the same over the ground and through the water"
+
+
+def frame_note(env: Environment) -> str:
+    """Which frame a trial's positional metrics are in (the `metrics_frame` entry)."""
+    if not env.current_on:
+        return "over the ground, which is through the water here (no current)"
+    return (f"positions (advance, transfer, diameters, distances, reach) over the ground: the GPS track, which "
+            f"drifts with the current ({env.current_speed:.2f} m/s towards {env.current_dir_deg % 360.0:g}°T); speeds (U, u, v, speed loss, drift angle, "
+            "2U/r) through the water; the water_* entries are the track relative to the water (track - V_c t), "
+            "the frame of the still-water definitions")
+
+
+def _water(m: dict, run: dict, env: Environment, metrics_of, keys) -> None:
+    """Add water_<key> for `keys` of metrics_of(track relative to the water) when a current is on."""
+    if not env.current_on:
+        return
+    w = metrics_of(water_track(run, env))
+    for k in keys:
+        if k in w:
+            m[f"water_{k}"] = w[k]
 
 
 def _side_name(x: float) -> str:
@@ -63,11 +89,17 @@ def turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 3
     d = setup.check_rudder("rudder_deg", side_sign(rudder_deg, side))
     check_span(duration, step)
     check("window", window, 0.0, duration, low_open=True, unit="s")
+    check_inputs(fmu, setup.environment)
     run = simulate_turn(fmu, rudder_deg=d, stop_time=duration, step=step, **setup.fmi_params())
     m = turning_metrics(run, window=window)
     m.update(_meta(setup, rudder_cmd_deg=d, duration_s=duration, step_s=step))
     m["fmu_warnings"] = run["fmu_warnings"]
-    for k in ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_m"):
+    env = setup.environment
+    m["metrics_frame"] = frame_note(env)
+    _water(m, run, env, lambda r: turning_metrics(r, window=window),
+           ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_pathfit_m"))
+    for k in ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_m",
+              "water_advance_90_m", "water_tactical_diameter_180_m"):
         if k in m:
             m[k[:-2] + "_L"] = m[k] / L
     m["status"] = "ok" if "tactical_diameter_180_m" in m else "180 deg not reached"
@@ -128,6 +160,7 @@ def zigzag_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 20
     m = zigzag_metrics(run, rev, B)
     m.update(_meta(setup, rudder_cmd_deg=abs(rudder_deg), heading_switch_deg=B, first_side=first,
                    duration_s=float(run["time"][-1]), step_s=step))
+    m["metrics_frame"] = FRAME_FREE
     m["fmu_warnings"] = run["fmu_warnings"]
     m["interrupted"] = bool(run["interrupted"])
     m["validity"] = validity_notes(run, setup.U_min)
@@ -214,6 +247,7 @@ def spiral_trial(fmu, setup: Optional[TrialSetup] = None, rudders_deg: Sequence[
     m = spiral_metrics(points, r_zero_tol_deg_s=r_zero_tol_deg_s)
     m.update(_meta(setup, rudders_deg=down, hold_min_s=hold_min, hold_max_s=hold_max, window_s=window,
                    settle_tol_deg_s=tol_deg_s, settle_tol_U_m_s=tol_U_m_s, step_s=step, duration_s=float(run["time"][-1])))
+    m["metrics_frame"] = FRAME_FREE + "; U through the water"
     m["fmu_warnings"] = run["fmu_warnings"]
     m["interrupted"] = bool(run["interrupted"])
     m["complete"] = len(points) == len(seq)
@@ -249,6 +283,7 @@ def pullout_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 2
     run = closed_loop(fmu, setup, controller, hold + after, step=step, inputs={"rudder": math.radians(d)})
     m = pullout_metrics(run, t_release=hold, window=window)
     m.update(_meta(setup, rudder_cmd_deg=d, hold_s=hold, after_s=after, step_s=step))
+    m["metrics_frame"] = FRAME_FREE
     m["fmu_warnings"] = run["fmu_warnings"]
     m["course_stable"] = bool(abs(m["r_residual_deg_s"]) < 0.01 * abs(m["r_before_deg_s"]))
     m["validity"] = validity_notes(run, setup.U_min)
@@ -268,9 +303,15 @@ def initial_turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: f
     d = setup.check_rudder("rudder_deg", side_sign(rudder_deg, side), allow_zero=False)
     check("heading_deg", heading_deg, 0.0, 90.0, low_open=True, unit="deg")
     check_span(duration, step)
+    check_inputs(fmu, setup.environment)
     run = simulate_turn(fmu, rudder_deg=d, stop_time=duration, step=step, **setup.fmi_params())
     m = initial_turning_metrics(run, heading_deg=heading_deg, L=L)
     m.update(_meta(setup, rudder_cmd_deg=d, duration_s=duration, step_s=step))
+    env = setup.environment
+    m["metrics_frame"] = frame_note(env)
+    key = f"{heading_deg:g}deg"
+    _water(m, run, env, lambda r: initial_turning_metrics(r, heading_deg=heading_deg, L=L),
+           (f"distance_run_{key}_m", f"distance_run_{key}_L", f"advance_{key}_m", f"transfer_{key}_m"))
     m["fmu_warnings"] = run["fmu_warnings"]
     m["validity"] = validity_notes(run, setup.U_min)
     png = None if not plot else plots.plot_initial_turning(run, m, out or OUT / "initial_turning.png",
@@ -313,6 +354,10 @@ def stopping_trial(fmu, setup: Optional[TrialSetup] = None, stop_rpm: Optional[f
     run = closed_loop(fmu, setup, controller, max_time, step=step, inputs={"rpm": n_stop})
     m = stopping_metrics(run, setup.U_min, L=L)
     m.update(_meta(setup, stop_rpm=n_stop, max_time_s=max_time, step_s=step))
+    env = setup.environment
+    m["metrics_frame"] = frame_note(env)
+    _water(m, run, env, lambda r: stopping_metrics(r, setup.U_min, L=L),
+           ("track_reach_m", "track_reach_L", "head_reach_m", "lateral_deviation_m"))
     m["fmu_warnings"] = run["fmu_warnings"]
     m["reverse_rpm"] = n_stop < 0
     m["end_reason"] = ("ahead speed changed sign (stopped)" if m["stopped"] else

@@ -1,0 +1,178 @@
+"""Current and wind of a run, as the command lines give them (`--current SPEED,DIR`, `--wind SPEED,DIR`).
+
+One convention for `shipfmu trial`, `shipfmu report` and `shipfmu bench`:
+
+- SPEED in knots, or in m/s with the suffix ``m/s`` (``--wind 12m/s,270``; ``kn`` may be written too);
+- DIR in degrees true (clockwise from North), in [-360, 360], wrapped to [0, 360);
+- the current's DIR is where it flows **towards** (oceanographic, like a chart's set), the wind's
+  DIR where it comes **from** (meteorological, like a forecast), as the FMU's inputs
+  `current_direction` and `wind_direction` define them;
+- the wind is the true wind at 10 m over the ground; the current is uniform.
+
+The speeds are held constant over the run, set as the FMU's start values `current_speed`,
+`current_direction`, `wind_speed`, `wind_direction` (SI: m/s and rad). A zero speed sets nothing,
+so a calm run is exactly the run of an FMU without those inputs.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+KNOT = 1852.0 / 3600.0  # m/s per knot
+#: the FMU's input ranges [m/s] (variables.py: current_speed [0, 10], wind_speed [0, 70])
+CURRENT_MAX, WIND_MAX = 10.0, 70.0
+#: directions accepted on the command line [deg]
+DIR_LIMIT = 360.0
+
+_SUFFIXES = (("m/s", True), ("knots", False), ("knot", False), ("kn", False), ("kt", False))
+
+
+def _finite(text: str, what: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"{what} {text.strip()!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what} {text.strip()!r} is not a finite number")
+    return v
+
+
+class SpeedDir(NamedTuple):
+    """A parsed ``SPEED,DIR``: speed [m/s], direction [deg true, in [0, 360)], and the text as given."""
+
+    speed: float
+    direction: float
+    text: str
+
+
+def parse_speed_dir(text: str, kind: str) -> SpeedDir:
+    """SpeedDir of ``SPEED,DIR`` for `kind` "current" or "wind".
+
+    Raises ValueError naming what is wrong with the value (the caller adds the option's name).
+    """
+    limit = CURRENT_MAX if kind == "current" else WIND_MAX
+    parts = text.split(",")
+    if len(parts) != 2:
+        towards = "towards" if kind == "current" else "from"
+        raise ValueError(f"{text!r} is not SPEED,DIR (knots, or m/s with the suffix m/s; degrees true the "
+                         f"{kind} {'flows' if kind == 'current' else 'comes'} {towards})")
+    number, si = parts[0].strip(), False
+    for suffix, is_si in _SUFFIXES:
+        if number.lower().endswith(suffix):
+            number, si = number[:-len(suffix)], is_si
+            break
+    speed = _finite(number, f"{text!r}: speed")
+    unit = "m/s" if si else "kn"
+    hi = limit if si else limit / KNOT
+    if not 0.0 <= speed <= hi:
+        raise ValueError(f"{text!r}: speed {speed:g} {unit} must be in [0, {hi:.5g}] {unit} (the FMU's {kind}_speed "
+                         f"range is 0 to {limit:g} m/s{'' if speed >= 0 else '; give the direction instead of a sign'})")
+    d = _finite(parts[1], f"{text!r}: direction")
+    if not -DIR_LIMIT <= d <= DIR_LIMIT:
+        raise ValueError(f"{text!r}: direction {d:g} deg must be in [-360, 360] deg true")
+    return SpeedDir(speed * (1.0 if si else KNOT), d % 360.0, text)
+
+
+@dataclass(frozen=True)
+class Environment:
+    """A uniform current and a true wind, held constant (speeds m/s, directions degrees true)."""
+
+    current_speed: float = 0.0  #: [m/s], in [0, 10]
+    current_dir_deg: float = 0.0  #: direction the current flows towards [deg true]
+    wind_speed: float = 0.0  #: true wind at 10 m [m/s], in [0, 70]
+    wind_dir_deg: float = 0.0  #: direction the wind comes from [deg true]
+
+    def __post_init__(self):
+        for name, v, hi in (("current_speed", self.current_speed, CURRENT_MAX),
+                            ("wind_speed", self.wind_speed, WIND_MAX),
+                            ("current_dir_deg", self.current_dir_deg, DIR_LIMIT),
+                            ("wind_dir_deg", self.wind_dir_deg, DIR_LIMIT)):
+            lo = 0.0 if name.endswith("speed") else -DIR_LIMIT
+            unit = "m/s" if name.endswith("speed") else "deg"
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ValueError(f"{name} = {v!r} is not a number")
+            if not math.isfinite(v):
+                raise ValueError(f"{name} = {v!r} {unit} is not finite")
+            if not lo <= v <= hi:
+                raise ValueError(f"{name} = {v:g} {unit} must be in [{lo:g}, {hi:g}] {unit}")
+
+    @property
+    def current_on(self) -> bool:
+        return self.current_speed > 0.0
+
+    @property
+    def wind_on(self) -> bool:
+        return self.wind_speed > 0.0
+
+    @property
+    def calm(self) -> bool:
+        """No current and no wind: the conditions of the IMO criteria (and of the reference runs)."""
+        return not (self.current_on or self.wind_on)
+
+    def current_velocity(self) -> tuple[float, float]:
+        """The current's velocity (North, East) [m/s]."""
+        a = math.radians(self.current_dir_deg)
+        return self.current_speed * math.cos(a), self.current_speed * math.sin(a)
+
+    def start_values(self) -> dict:
+        """FMU start values (SI) of what is on; {} in calm water."""
+        sv = {}
+        if self.current_on:
+            sv.update(current_speed=float(self.current_speed),
+                      current_direction=math.radians(self.current_dir_deg % 360.0))
+        if self.wind_on:
+            sv.update(wind_speed=float(self.wind_speed), wind_direction=math.radians(self.wind_dir_deg % 360.0))
+        return sv
+
+    def describe(self) -> str:
+        """``current 1.00 m/s (1.94 kn) towards 90°T, wind 10.0 m/s (19.4 kn) from 0°T`` or ``calm water``."""
+        parts = []
+        if self.current_on:
+            parts.append(f"current {self.current_speed:.2f} m/s ({self.current_speed / KNOT:.2f} kn) towards "
+                         f"{self.current_dir_deg % 360.0:g}°T")
+        if self.wind_on:
+            parts.append(f"wind {self.wind_speed:.1f} m/s ({self.wind_speed / KNOT:.1f} kn) from "
+                         f"{self.wind_dir_deg % 360.0:g}°T")
+        return ", ".join(parts) or "calm water"
+
+    def as_dict(self) -> dict:
+        return {"current_speed_m_s": self.current_speed, "current_towards_deg": self.current_dir_deg % 360.0,
+                "wind_speed_m_s": self.wind_speed, "wind_from_deg": self.wind_dir_deg % 360.0}
+
+
+class MissingInputs(ValueError):
+    """The FMU has no input for an environment that is on (built before the inputs existed)."""
+
+
+def check_inputs(fmu, env: "Environment") -> None:
+    """Raise MissingInputs unless the FMU declares the inputs `env` sets.
+
+    A host that sets a start value the FMU does not declare may drop it without a word (fmpy's
+    simulate_fmu does), and the run would be a calm one labelled as a run in current or wind.
+    """
+    names = set(env.start_values())
+    if not names:
+        return
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu), validate=False)
+    have = {v.name for v in md.modelVariables if v.causality == "input"}
+    missing = sorted(names - have)
+    if missing:
+        raise MissingInputs(f"{fmu} has no input {', '.join(missing)} (an FMU built before the environment "
+                            "inputs: rebuild it with shipfmu build, or shipfmu build --native)")
+
+
+def water_track(run: dict, env: Environment) -> dict:
+    """`run` with x, y relative to the water (the track minus V_c t; the current constant from t = 0).
+
+    In a uniform steady current the motion through the water is the still-water motion, so this
+    is the still-water track: the frame of the IMO definitions of advance and tactical diameter.
+    """
+    import numpy as np
+    vn, ve = env.current_velocity()
+    t = np.asarray(run["time"], float) - float(run["time"][0])
+    out = dict(run)
+    out["x"] = np.asarray(run["x"], float) - vn * t
+    out["y"] = np.asarray(run["y"], float) - ve * t
+    return out
