@@ -122,6 +122,10 @@ def turn_states(fmu):
     return states
 
 
+def angle_diff_deg(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
 def half_unit(decimals: int) -> float:
     return 0.5 * 10.0 ** -decimals + 1e-12
 
@@ -136,13 +140,16 @@ def test_every_field_decodes_to_the_fmu_value(turn_states, origin):
         xd = o["u"] * math.cos(o["psi"]) - o["v"] * math.cos(o["phi"]) * math.sin(o["psi"])
         yd = o["u"] * math.sin(o["psi"]) + o["v"] * math.cos(o["phi"]) * math.cos(o["psi"])
         sog_kn, cog = math.hypot(xd, yd) / KNOT, math.degrees(math.atan2(yd, xd)) % 360.0
+        # still water: the FMU's over-ground outputs are the kinematics' (RMC/VTG carry sog, cog)
+        assert o["sog"] == pytest.approx(math.hypot(xd, yd), rel=1e-9, abs=1e-12)
+        assert angle_diff_deg(math.degrees(o["cog"]), cog) < 1e-7 and 0.0 <= o["cog"] < 2 * math.pi
         hdg = math.degrees(o["psi"]) % 360.0
         lines = {k: nmea.ship_sentence(k, o, utc, lat0, lon0) for k in nmea.KINDS}
         msgs = {}
         for k, line in lines.items():
             assert len(line) <= 82 and line.endswith("\r\n")
             msgs[k] = pynmea2.parse(line, check=True)  # raises on a bad checksum
-            assert msgs[k].sentence_type == k
+            assert msgs[k].sentence_type == k[:3]
 
         def angle_ok(decoded, true, decimals):
             assert abs((float(decoded) - true + 180.0) % 360.0 - 180.0) <= half_unit(decimals), (decoded, true)
@@ -172,6 +179,21 @@ def test_every_field_decodes_to_the_fmu_value(turn_states, origin):
         assert vtg.true_track_sym == "T" and vtg.spd_over_grnd_kts_sym == "N" and vtg.faa_mode == "A"
         assert abs(float(vtg.spd_over_grnd_kts) - sog_kn) <= half_unit(2)
         assert abs(vtg.spd_over_grnd_kmph - sog_kn * 1.852) <= half_unit(2)
+        vhw = msgs["VHW"]  # heading true, speed through the water U
+        angle_ok(vhw.heading_true, hdg, 1)
+        assert abs(float(vhw.water_speed_knots) - o["U"] / KNOT) <= half_unit(2)
+        vbw = msgs["VBW"]
+        assert abs(float(vbw.lon_water_spd) - o["u"] / KNOT) <= half_unit(2)
+        assert abs(float(vbw.trans_water_spd) - o["v"] / KNOT) <= half_unit(2)
+        rel = o["cog"] - o["psi"]
+        assert abs(float(vbw.lon_grnd_spd) - o["sog"] * math.cos(rel) / KNOT) <= half_unit(2)
+        assert abs(float(vbw.trans_grnd_spd) - o["sog"] * math.sin(rel) / KNOT) <= half_unit(2)
+        mwv = msgs["MWV"]  # still air: the apparent wind is the ship's own motion over the ground
+        assert mwv.reference == "R" and mwv.wind_speed_units == "N" and mwv.status == "A"
+        angle_ok(mwv.wind_angle, math.degrees(o["wind_angle_rel"]) % 360.0, 1)
+        assert abs(float(mwv.wind_speed) - o["wind_speed_rel"] / KNOT) <= half_unit(1)
+        assert o["wind_speed_rel"] == pytest.approx(o["sog"], rel=1e-6)
+        assert msgs["MWVT"].reference == "T" and float(msgs["MWVT"].wind_speed) <= 0.1  # no true wind
         angle_ok(msgs["HDT"].heading, hdg, 1)
         assert msgs["HDT"].hdg_true == "T"
         angle_ok(msgs["THS"].heading, hdg, 2)
@@ -241,7 +263,9 @@ def test_non_finite_fmu_outputs_make_no_sentence(name):
     o = {"x": 0.0, "y": 0.0, "u": 7.0, "v": 0.0, "psi": 0.0, "phi": 0.0, "r": 0.0, "rudder_angle": 0.0}
     for bad in (math.nan, math.inf):
         for kind in nmea.KINDS:
-            if name in nmea._USES[kind]:
+            if kind in ("MWV", "MWVT"):  # need the wind outputs (tests/test_bench_environment.py)
+                continue
+            if name in nmea.uses(kind, o):
                 with pytest.raises(nmea.NMEAError, match=f"FMU output {name} = {bad!r} is not finite"):
                     nmea.ship_sentence(kind, dict(o, **{name: bad}), START_UTC, 57.5, 11.5)
     with pytest.raises(nmea.NMEAError, match="82"):  # a finite but absurd speed makes too long a sentence

@@ -96,6 +96,17 @@ def _course_step(text: str) -> tuple:
     return (_in(COURSE_STEP_TIME, "time ")(parts[0]), _in(RANGES["course_deg"][1], "course ")(parts[1]))
 
 
+def _speed_dir(kind: str):
+    """argparse type of --current / --wind: SPEED,DIR -> (m/s, deg true); the error names the value."""
+    def convert(text: str):
+        from ..trials.environment import parse_speed_dir
+        try:
+            return parse_speed_dir(text, kind)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    return convert
+
+
 def _utc(text: str) -> float:
     from . import nmea
     try:
@@ -133,7 +144,8 @@ def _one_line_error(parser: argparse.ArgumentParser):
 
 def register(subparsers) -> None:
     """Add the `bench` sub-command to `shipfmu`'s sub-parsers."""
-    from .runner import DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, DEFAULT_SENTENCES, RANGES, Range
+    from .nmea import KINDS
+    from .runner import DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, DEFAULT_SENTENCES, RANGES, WIND_SENTENCES, Range
 
     def r(field):  # the CLI checks each number against the range BenchConfig.validate uses
         return _in(RANGES[field][1])
@@ -167,13 +179,23 @@ def register(subparsers) -> None:
     s.add_argument("--rudder-max", type=r("rudder_max_deg"), default=35.0,
                    help="rudder limit [deg], (0, 90]; orders beyond are refused (default 35)")
     s.add_argument("--psi0", type=r("psi0_deg"), default=0.0, help="initial heading [deg] (default 0, North)")
+    e = p.add_argument_group("environment (FMU inputs, held over the run)")
+    e.add_argument("--current", type=_speed_dir("current"), metavar="SPEED,DIR",
+                   help="uniform current: SPEED in knots (or m/s with the suffix m/s, e.g. 0.5m/s,45), DIR in "
+                        "degrees true it flows TOWARDS (default: none). RMC/VTG then carry the speed and course "
+                        "over the ground, VHW the speed through the water")
+    e.add_argument("--wind", type=_speed_dir("wind"), metavar="SPEED,DIR",
+                   help="true wind at 10 m: SPEED in knots (or m/s with the suffix m/s), DIR in degrees true it "
+                        "comes FROM (default: none). Adds MWV (relative, R) and MWVT (true, T) to the default "
+                        "sentences")
     n = p.add_argument_group("NMEA output")
     n.add_argument("--nmea-out", action="append", metavar="HOST:PORT", type=_address(DEFAULT_NMEA_PORT),
                    help=f"send NMEA to this UDP address (repeatable; default 127.0.0.1:{DEFAULT_NMEA_PORT})")
-    n.add_argument("--sentences", type=_sentences,
-                   default=",".join(f"{k}:{v:g}" for k, v in DEFAULT_SENTENCES.items()),
-                   help="sentences and rates [Hz of simulated time], e.g. GGA:1,RMC:1,THS:10 "
-                        "(kinds GGA RMC VTG HDT THS ROT RSA XDR; default %(default)s)")
+    n.add_argument("--sentences", type=_sentences, default=None,
+                   help="sentences and rates [Hz of simulated time], e.g. GGA:1,RMC:1,THS:10 (kinds "
+                        f"{' '.join(KINDS)}; MWVT is MWV with reference T; default "
+                        + ",".join(f"{k}:{v:g}" for k, v in DEFAULT_SENTENCES.items())
+                        + ", and " + ",".join(f"{k}:{v:g}" for k, v in WIND_SENTENCES.items()) + " with --wind)")
     n.add_argument("--origin", type=_origin, default=(57.5, 11.5), metavar="LAT,LON",
                    help="latitude,longitude [deg] of x = y = 0, |LAT| < 90 (default 57.5,11.5; south or west: "
                         "--origin=-33.9,-70.5); a run that reaches a pole stops")
@@ -211,7 +233,7 @@ def register(subparsers) -> None:
 def config_from_args(args):
     """BenchConfig of parsed arguments (raises runner.ConfigError)."""
     from .autopilot import Autopilot
-    from .runner import DEFAULT_NMEA_PORT, BenchConfig, ConfigError
+    from .runner import DEFAULT_NMEA_PORT, DEFAULT_SENTENCES, WIND_SENTENCES, BenchConfig, ConfigError
     ap = None
     if args.autopilot:
         if not 0 < args.ap_rudder_limit <= args.rudder_max:
@@ -221,13 +243,19 @@ def config_from_args(args):
         except ValueError as e:
             raise ConfigError(str(e)) from None
     outs = args.nmea_out or [("127.0.0.1", DEFAULT_NMEA_PORT)]
+    cs, cd, _ = args.current or (0.0, 0.0, "")
+    ws, wd, _ = args.wind or (0.0, 0.0, "")
+    sentences = args.sentences
+    if sentences is None:
+        sentences = dict(DEFAULT_SENTENCES, **(WIND_SENTENCES if ws > 0.0 else {}))
     return BenchConfig(
         fmu=Path(args.fmu) if args.fmu else Path("dist/ship.fmu"), step=args.step,
         rtf=None if args.afap else args.rtf, duration=args.duration, origin=args.origin,
-        start_utc=args.start_utc, nmea_out=outs, sentences=args.sentences, simulator_flags=args.simulator_flags,
+        start_utc=args.start_utc, nmea_out=outs, sentences=sentences, simulator_flags=args.simulator_flags,
         cmd_in=args.cmd_in, allow_remote=args.allow_remote, cmd_timeout=args.cmd_timeout, max_age=args.max_age,
         rpm=args.rpm, rudder_deg=args.rudder, safe_rudder_deg=args.safe_rudder, safe_rpm=args.safe_rpm,
         GM=args.gm, roll_model=args.roll_model, rudder_max_deg=args.rudder_max, psi0_deg=args.psi0,
+        current_speed=cs, current_dir_deg=cd, wind_speed=ws, wind_dir_deg=wd,
         autopilot=ap, course_deg=args.course, course_steps=args.course_step, record=args.record,
         record_every=args.record_every, report_every=args.report_every,
         miss_tolerance=args.miss_tolerance_ms * 1e-3, stats_json=args.stats_json, rt_priority=args.rt_priority)

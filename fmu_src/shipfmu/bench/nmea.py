@@ -10,6 +10,10 @@ Outputs, with their resolution (the least significant digit written):
 GGA     ``$GPGGA,hhmmss.ss,ddmm.mmmmm,N,dddmm.mmmmm,E,q,08,1.0,0.0,M,0.0,M,,``  position 1e-5 min
 RMC     ``$GPRMC,hhmmss.ss,A,lat,N,lon,E,sog_kn,cog,ddmmyy,,,mode``              SOG 0.01 kn, 0.1°
 VTG     ``$GPVTG,cog,T,,M,sog_kn,N,sog_kmh,K,mode``                              0.1°, 0.01 kn/km/h
+VHW     ``$VWVHW,hdg,T,,M,stw_kn,N,stw_kmh,K`` (heading true, speed through water) 0.1°, 0.01 kn/km/h
+VBW     ``$VDVBW,u_kn,v_kn,A,ug_kn,vg_kn,A`` (water / ground, body axes)           0.01 kn
+MWV     ``$WIMWV,angle,R,speed_kn,N,A`` (relative = apparent wind)               0.1°, 0.1 kn
+MWVT    ``$WIMWV,angle,T,speed_kn,N,A`` (true wind, relative to the water)       0.1°, 0.1 kn
 HDT     ``$HEHDT,hdg,T``                                                         0.1°
 THS     ``$HETHS,hdg,mode``                                                      0.01°
 ROT     ``$HEROT,rot,A`` (deg/min, "-" = bow to port)                             0.1 °/min
@@ -24,6 +28,17 @@ true at the origin; East distances away from the origin's parallel carry a scale
 tan(lat0) x / M (1e-3 at 5 km North of 57.5 deg N), which grows without bound towards the poles.
 A position past a pole (|latitude| > 90 deg), a non-finite value or a sentence longer than 82
 characters raises NMEAError: no invalid sentence is ever formatted.
+
+Over the ground and through the water, as NMEA 0183 means them: RMC and VTG carry speed and
+course over the ground (the FMU outputs `sog`, `cog`: with a current they differ from the
+water-referenced u, v, U, psi); VHW the heading (true) and the speed of the vessel relative to
+the water, the magnitude U = sqrt(u^2 + v^2) (a log's longitudinal speed u and the transverse v
+are VBW's water fields, the body-axis components of SOG its ground fields). MWV carries the wind
+angle clockwise from the bow, 0 to 359.9 deg, and speed: reference R the relative (apparent)
+wind the ship feels (FMU outputs `wind_speed_rel`, `wind_angle_rel`), reference T the true wind
+as NMEA computes it, "as though the vessel were stationary" in the water: the apparent wind
+plus the ship's velocity through the water (in a current this is not the wind over the ground
+that the FMU's `wind_speed`, `wind_direction` inputs give).
 """
 from __future__ import annotations
 
@@ -195,6 +210,29 @@ def ground_velocity(o: dict) -> tuple[float, float]:
     return math.hypot(xd, yd), math.atan2(yd, xd)
 
 
+def over_ground(o: dict) -> tuple[float, float]:
+    """Speed [m/s] and course [rad] over ground: the FMU's `sog`, `cog` outputs, or from u, v, psi, phi
+    for outputs without them (an FMU without the environment inputs, where both are the same)."""
+    if "sog" in o and "cog" in o:
+        return o["sog"], o["cog"]
+    return ground_velocity(o)
+
+
+def water_speed(o: dict) -> float:
+    """Speed through the water U [m/s] (the FMU's `U`, or sqrt(u^2 + v^2))."""
+    return o["U"] if "U" in o else math.hypot(o["u"], o["v"])
+
+
+def true_wind_water(o: dict) -> tuple[float, float]:
+    """True wind as NMEA MWV 'T' means it: speed [m/s] and the angle it comes from [rad, clockwise
+    from the bow] of the apparent wind plus the ship's velocity through the water (body axes)."""
+    vr, g = o["wind_speed_rel"], o["wind_angle_rel"]
+    # the air's velocity relative to the ship (it comes from g), plus the ship's through the water
+    wx, wy = -vr * math.cos(g) + o["u"], -vr * math.sin(g) + o["v"]
+    speed = math.hypot(wx, wy)
+    return speed, (math.atan2(-wy, -wx) if speed > 0.0 else 0.0)
+
+
 def heading_rate(o: dict) -> float:
     """Rate of change of heading psi' = r cos phi [rad/s] (what a ROT sentence reports)."""
     return o["r"] * math.cos(o["phi"])
@@ -229,6 +267,26 @@ def vtg(cog_deg: float, sog_kn: float, mode: str = "A", talker: str = "GP") -> s
                                     fixed(sog_kn * KNOT * 3.6, 2), "K", mode])
 
 
+def vhw(heading_deg: float, stw_kn: float, talker: str = "VW") -> str:
+    """VHW water speed and heading: heading true (magnetic left empty), speed through the water in knots and km/h."""
+    return sentence(talker, "VHW", [angle360(heading_deg, 1), "T", "", "M", fixed(stw_kn, 2), "N",
+                                    fixed(stw_kn * KNOT * 3.6, 2), "K"])
+
+
+def vbw(u_kn: float, v_kn: float, ug_kn: float, vg_kn: float, talker: str = "VD") -> str:
+    """VBW dual ground/water speed [kn]: longitudinal (- = astern) and transverse (- = port) speed
+    through the water, then over the ground, each pair with status A."""
+    return sentence(talker, "VBW", [fixed(u_kn, 2), fixed(v_kn, 2), "A", fixed(ug_kn, 2), fixed(vg_kn, 2), "A"])
+
+
+def mwv(angle_deg: float, speed_kn: float, reference: str = "R", talker: str = "WI") -> str:
+    """MWV wind speed and angle: angle clockwise from the bow [0, 360), reference R (relative,
+    apparent) or T (true, theoretical), speed in knots, status A."""
+    if reference not in ("R", "T"):
+        raise ValueError(f"MWV reference must be 'R' or 'T', not {reference!r}")
+    return sentence(talker, "MWV", [angle360(angle_deg, 1), reference, fixed(speed_kn, 1), "N", "A"])
+
+
 def hdt(heading_deg: float, talker: str = "HE") -> str:
     """HDT true heading (deprecated by IEC 61162-1 in favour of THS, still the one most listeners read)."""
     return sentence(talker, "HDT", [angle360(heading_deg, 1), "T"])
@@ -254,12 +312,24 @@ def xdr_roll(roll_deg: float, talker: str = "YX") -> str:
     return sentence(talker, "XDR", ["A", fixed(roll_deg, 1), "D", "ROLL"])
 
 
-#: sentences the bench can send
-KINDS = ("GGA", "RMC", "VTG", "HDT", "THS", "ROT", "RSA", "XDR")
+#: sentences the bench can send (MWVT: MWV with reference T)
+KINDS = ("GGA", "RMC", "VTG", "VHW", "VBW", "MWV", "MWVT", "HDT", "THS", "ROT", "RSA", "XDR")
 #: the FMU outputs each sentence is made of
-_USES = {"GGA": ("x", "y", "u", "v", "psi", "phi"), "RMC": ("x", "y", "u", "v", "psi", "phi"),
-         "VTG": ("u", "v", "psi", "phi"), "HDT": ("psi",), "THS": ("psi",), "ROT": ("r", "phi"),
-         "RSA": ("rudder_angle",), "XDR": ("phi",)}
+_USES = {"GGA": ("x", "y"), "RMC": ("x", "y", "sog", "cog"), "VTG": ("sog", "cog"), "VHW": ("psi", "U"),
+         "VBW": ("u", "v", "psi", "sog", "cog"), "MWV": ("wind_speed_rel", "wind_angle_rel"),
+         "MWVT": ("wind_speed_rel", "wind_angle_rel", "u", "v"), "HDT": ("psi",), "THS": ("psi",),
+         "ROT": ("r", "phi"), "RSA": ("rudder_angle",), "XDR": ("phi",)}
+#: where outputs have no sog, cog (U): what over_ground (water_speed) computes them from
+_INSTEAD = {"sog": ("u", "v", "psi", "phi"), "cog": ("u", "v", "psi", "phi"), "U": ("u", "v")}
+
+
+def uses(kind: str, o=None) -> tuple:
+    """The FMU outputs sentence `kind` is made of (for outputs `o`: with the fallbacks it needs)."""
+    names: list = []
+    for n in _USES[kind]:
+        alt = _INSTEAD.get(n) if o is not None and n not in o else None
+        names.extend(x for x in (alt or (n,)) if x not in names)
+    return tuple(names)
 
 
 def ship_sentence(kind: str, o: dict, utc: float, lat0: float, lon0: float, simulator: bool = False) -> str:
@@ -271,18 +341,28 @@ def ship_sentence(kind: str, o: dict, utc: float, lat0: float, lon0: float, simu
     """
     if kind not in _USES:
         raise ValueError(f"unknown sentence {kind!r}; known: {', '.join(KINDS)}")
-    for name in _USES[kind]:
+    for name in uses(kind, o):
         _finite(o[name], f"FMU output {name} =")
     mode = "S" if simulator else "A"
-    if kind in ("GGA", "RMC", "VTG"):
-        sog, cog = ground_velocity(o)
+    if kind == "GGA":
+        return gga(utc, *xy_to_latlon(o["x"], o["y"], lat0, lon0), 8 if simulator else 1)
+    if kind in ("RMC", "VTG", "VBW"):
+        sog, cog = over_ground(o)
+        if kind == "VBW":
+            rel = cog - o["psi"]  # the ground velocity in body axes
+            return vbw(o["u"] / KNOT, o["v"] / KNOT, sog * math.cos(rel) / KNOT, sog * math.sin(rel) / KNOT)
         sog_kn, cog_deg = sog / KNOT, math.degrees(cog)
         if kind == "VTG":
             return vtg(cog_deg, sog_kn, mode)
         lat, lon = xy_to_latlon(o["x"], o["y"], lat0, lon0)
-        if kind == "GGA":
-            return gga(utc, lat, lon, 8 if simulator else 1)
         return rmc(utc, lat, lon, sog_kn, cog_deg, mode)
+    if kind == "VHW":
+        return vhw(math.degrees(o["psi"]), water_speed(o) / KNOT)
+    if kind == "MWV":
+        return mwv(math.degrees(o["wind_angle_rel"]), o["wind_speed_rel"] / KNOT, "R")
+    if kind == "MWVT":
+        speed, angle = true_wind_water(o)
+        return mwv(math.degrees(angle), speed / KNOT, "T")
     if kind == "HDT":
         return hdt(math.degrees(o["psi"]))
     if kind == "THS":

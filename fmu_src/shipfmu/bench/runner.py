@@ -44,7 +44,10 @@ log = logging.getLogger("shipfmu.bench")
 
 DEFAULT_NMEA_PORT = 10110  # the registered NMEA-0183-over-IP port (OpenCPN's default)
 DEFAULT_CMD_PORT = 10111
-DEFAULT_SENTENCES = {"GGA": 1.0, "RMC": 1.0, "VTG": 1.0, "HDT": 10.0, "ROT": 10.0, "RSA": 5.0, "XDR": 5.0}
+DEFAULT_SENTENCES = {"GGA": 1.0, "RMC": 1.0, "VTG": 1.0, "VHW": 1.0, "HDT": 10.0, "ROT": 10.0, "RSA": 5.0,
+                     "XDR": 5.0}
+#: added to the default sentences when the wind is on: the wind instrument's relative and true wind
+WIND_SENTENCES = {"MWV": 1.0, "MWVT": 1.0}
 #: datagrams read at a release that had no time to wait (late, or --afap): the rest waits for the
 #: next step in the kernel buffer instead of eating the step's time
 MAX_DATAGRAMS_PER_STEP = 64
@@ -113,6 +116,9 @@ RANGES = {
 LATITUDE = Range(-90.0, 90.0, lo_open=True, hi_open=True, unit="deg (at a pole East is undefined)")
 LONGITUDE = Range(-180.0, 180.0, unit="deg")
 SENTENCE_RATE = Range(0.0, 1e6, lo_open=True, unit="Hz")
+CURRENT_SPEED = Range(0.0, 10.0, unit="m/s")  # the FMU's input ranges
+WIND_SPEED = Range(0.0, 70.0, unit="m/s")
+DIRECTION = Range(-360.0, 360.0, unit="deg")
 COURSE_STEP_TIME = Range(0.0, 1e9, unit="s")
 
 
@@ -167,6 +173,12 @@ class BenchConfig:
     roll_model: str = "sohn_kim"
     rudder_max_deg: float = 35.0
     psi0_deg: float = 0.0
+    # the environment, held over the run (shipfmu.trials.environment): a uniform current [m/s]
+    # flowing towards [deg true], a true wind at 10 m [m/s] coming from [deg true]
+    current_speed: float = 0.0
+    current_dir_deg: float = 0.0
+    wind_speed: float = 0.0
+    wind_dir_deg: float = 0.0
     autopilot: Optional[Autopilot] = None
     course_deg: Optional[float] = None  # autopilot set course; None = psi0
     course_steps: list = field(default_factory=list)  # [(sim time s, course deg)]
@@ -189,6 +201,13 @@ class BenchConfig:
             why = rng.why_not(v)
             if why:
                 raise ConfigError(f"{option} {v!r} {why}")
+        for option, speed, direction in (("--current", self.current_speed, self.current_dir_deg),
+                                         ("--wind", self.wind_speed, self.wind_dir_deg)):
+            for what, v, rng in (("speed", speed, CURRENT_SPEED if option == "--current" else WIND_SPEED),
+                                 ("direction", direction, DIRECTION)):
+                why = rng.why_not(v)
+                if why:
+                    raise ConfigError(f"{option} {speed!r},{direction!r}: {what} {why}")
         lat, lon = self.origin
         for what, v, rng in (("latitude", lat, LATITUDE), ("longitude", lon, LONGITUDE)):
             why = rng.why_not(v)
@@ -242,6 +261,11 @@ class BenchConfig:
             lo, hi = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(os.SCHED_FIFO)
             if not lo <= self.rt_priority <= hi:
                 raise ConfigError(f"--rt-priority {self.rt_priority} outside [{lo}, {hi}]")
+
+    def environment(self):
+        """The run's `shipfmu.trials.environment.Environment`."""
+        from ..trials.environment import Environment
+        return Environment(self.current_speed, self.current_dir_deg, self.wind_speed, self.wind_dir_deg)
 
     def every(self, kind: str) -> int:
         """Steps between two sentences of `kind`: its period rounded to whole steps (>= 1)."""
@@ -314,7 +338,29 @@ class Bench:
         c = self.cfg
         # float(): Stepper.set picks the FMI type from the Python type, and these are all Reals
         return start_values(roll_model=c.roll_model, GM=float(c.GM), rudder_max_deg=float(c.rudder_max_deg),
-                            rpm=float(c.rpm), rudder=math.radians(c.rudder_deg), psi0=math.radians(c.psi0_deg))
+                            rpm=float(c.rpm), rudder=math.radians(c.rudder_deg), psi0=math.radians(c.psi0_deg),
+                            **c.environment().start_values())
+
+    def _check_fmu(self) -> None:
+        """ConfigError unless the FMU has the inputs the environment sets and the outputs the sentences need
+        (an FMU built before the environment inputs would otherwise run calm, or fail at the first MWV)."""
+        from fmpy import read_model_description
+        from ..trials.environment import MissingInputs, check_inputs
+        c = self.cfg
+        try:
+            check_inputs(c.fmu, c.environment())
+            md = read_model_description(str(c.fmu), validate=False)
+        except MissingInputs as e:
+            raise ConfigError(f"--fmu {e}") from None
+        except Exception:  # a file that is no FMU: Stepper says so below
+            return
+        have = {v.name for v in md.modelVariables if v.causality == "output"}
+        for kind in c.sentences:
+            need = [n for n in nmea._USES[kind]
+                    if n not in have and not (n in nmea._INSTEAD and set(nmea._INSTEAD[n]) <= have)]
+            if need:
+                raise ConfigError(f"--sentences {kind}: the FMU {c.fmu} has no output {', '.join(need)} (an FMU "
+                                  "built before the environment inputs: rebuild it with shipfmu build)")
 
     def _take(self, data: bytes, sender, overtaken: bool) -> bool:
         """Apply one datagram's orders (Inbox handler); True if it carried an accepted order."""
@@ -412,6 +458,7 @@ class Bench:
                 except OSError as e:
                     raise BenchError(f"--cmd-in {c.cmd_in[0]}:{c.cmd_in[1]}: {e.strerror or e}") from None
                 self.cmd_address = inbox.address
+            self._check_fmu()
             try:
                 stepper = Stepper(c.fmu, self._start_values(), instance_name="bench")
             except Exception as e:  # a file that is no FMU (zip, XML, binary) or that refuses its start values
@@ -538,8 +585,9 @@ class Bench:
         cmd = f"udp {self.cmd_address[0]}:{self.cmd_address[1]}" if self.cmd_address else "off"
         out = ", ".join(f"{h}:{p}" for h, p in c.nmea_out)
         sent = ", ".join(f"{k} {v:g} Hz" for k, v in c.sentences.items())
+        env = c.environment()
         print(f"bench: ready; step {c.step:g} s, {rate}; NMEA to udp {out} ({sent}); commands {cmd}"
-              + ("; autopilot on" if c.autopilot else ""), flush=True)
+              + ("; autopilot on" if c.autopilot else "") + ("" if env.calm else f"; {env.describe()}"), flush=True)
 
     def _raise_priority(self):
         """Run the loop thread under SCHED_FIFO if asked; returns the policy to restore (or None).
