@@ -29,7 +29,9 @@ def plot_turning(run: Mapping, m: Mapping, path, title: str = "", limits_L: Sequ
     side = 1.0 if m.get("turn_direction", "starboard") == "starboard" else -1.0
     fig = plt.figure(figsize=(13, 7))
     ax = fig.add_axes([0.05, 0.08, 0.45, 0.82])
-    ax.plot(run["y"], run["x"], lw=1.2, color="C0", label="track of G")
+    ax.plot(run["y"], run["x"], lw=1.2, color="C0", label="track of G" + (" over the ground" if "x_water" in run else ""))
+    if "x_water" in run:  # in a current: the track relative to the water, the still-water circle
+        ax.plot(run["y_water"], run["x_water"], lw=1.0, ls=":", color="0.4", label="track relative to the water")
     t360 = _time_to_turn(run, 360.0) or t[-1]
     ship_outlines(ax, run, every_s=30.0, t_max=t360)
     L = _P.L

@@ -104,6 +104,9 @@ def turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 3
             m[k[:-2] + "_L"] = m[k] / L
     m["status"] = "ok" if "tactical_diameter_180_m" in m else "180 deg not reached"
     m["validity"] = validity_notes(run, setup.U_min)
+    if env.current_on:
+        w = water_track(run, env)
+        run["x_water"], run["y_water"] = w["x"], w["y"]
     png = None if not plot else plots.plot_turning(run, m, out or OUT / "turning.png",
                              title=f"SR-108 turning circle, rudder {d:+g}°, {setup.label()}")
     return TrialResult("turning", m, {"run": run}, png)
