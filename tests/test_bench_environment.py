@@ -193,26 +193,33 @@ def _run(fmu, tmp_path, name, **env):
     return got, {k: a[k] for k in a.dtype.names}
 
 
-def test_bench_in_a_current_and_a_head_wind(fmu, tmp_path):
-    """Heading North, 2 kn current towards East, 20 kn wind from North: the GPS track drifts East at
-    V_c, RMC/VBW carry the over-ground speed, VHW the water speed, MWV the apparent wind from a
-    little to starboard (the ship is carried East under the wind), MWVT the wind relative to the
-    water (the true wind minus the current)."""
-    vc, vw = 2 * KNOT, 20 * KNOT
-    got, rec = _run(fmu, tmp_path, "env", current_speed=vc, current_dir_deg=90.0, wind_speed=vw, wind_dir_deg=0.0)
-    calm, calm_rec = _run(fmu, tmp_path, "calm")
+def _o(rec, i) -> dict:
+    return {name: rec[name][i] for name in rec}
+
+
+def _rows(got, rec, kinds):
+    """(outputs at t = 10 k, the sentences of step k) for every 10 s of the run."""
     t = rec["time"]
-    assert set(got) == {"GGA", "RMC", "VHW", "VBW", "MWV", "MWVT"} and len(got["RMC"]) == 13
-    # symmetric: no sway, no yaw; the track is the water track plus V_c t
-    assert np.abs(rec["y"] - vc * t).max() < 1e-6
-    assert np.abs(rec["psi"]).max() < 1e-9
-    # the head wind slows the ship through the water
-    assert rec["U"][-1] < calm_rec["U"][-1] - 0.01
-    m, n = nmea.radii(57.5)
-    for k, (gga, rmc, vhw, vbw, r, tw) in enumerate(zip(*(got[x] for x in ("GGA", "RMC", "VHW", "VBW", "MWV", "MWVT")))):
+    for k, msgs in enumerate(zip(*(got[x] for x in kinds))):
+        if 10.0 * k > t[-1]:  # the last release publishes, the record ends a step before it
+            break
         i = int(np.argmin(np.abs(t - 10.0 * k)))
         assert t[i] == pytest.approx(10.0 * k)
-        o = {name: rec[name][i] for name in rec}
+        yield _o(rec, i), msgs
+
+
+def test_bench_in_a_current_carries_over_ground_and_through_water_speeds(fmu, tmp_path):
+    """Heading North in 2 kn towards East: the GPS track drifts East at V_c exactly, RMC and VBW
+    carry the over-ground speed and course, VHW the (unchanged) speed through the water."""
+    vc = 2 * KNOT
+    got, rec = _run(fmu, tmp_path, "current", current_speed=vc, current_dir_deg=90.0)
+    _, calm = _run(fmu, tmp_path, "calm")
+    t = rec["time"]
+    assert set(got) == {"GGA", "RMC", "VHW", "VBW", "MWV", "MWVT"} and len(got["RMC"]) == 13
+    assert np.abs(rec["y"] - vc * t).max() < 1e-6 and np.abs(rec["x"] - calm["x"]).max() < 1e-6
+    assert np.abs(rec["psi"]).max() < 1e-12 and np.abs(rec["U"] - calm["U"]).max() < 1e-12
+    m, n = nmea.radii(57.5)
+    for k, (o, (gga, rmc, vhw, vbw)) in enumerate(_rows(got, rec, ("GGA", "RMC", "VHW", "VBW"))):
         y = math.radians(gga.longitude - 11.5) * n * math.cos(math.radians(57.5))
         assert abs(y - vc * 10.0 * k) < 0.02  # 1e-5' of longitude is ~1 cm here
         sog = math.hypot(o["u"], vc)
@@ -220,16 +227,48 @@ def test_bench_in_a_current_and_a_head_wind(fmu, tmp_path):
         assert abs(rmc.spd_over_grnd - sog / KNOT) <= half_unit(2)
         assert angle_diff(rmc.true_course, math.degrees(math.atan2(vc, o["u"]))) <= half_unit(1)
         assert abs(float(vhw.water_speed_knots) - o["U"] / KNOT) <= half_unit(2)
+        assert float(vhw.water_speed_knots) < rmc.spd_over_grnd - 0.05
+        assert abs(float(vbw.lon_grnd_spd) - o["u"] / KNOT) <= half_unit(2) + 1e-6
         assert abs(float(vbw.trans_grnd_spd) - vc / KNOT) <= half_unit(2) + 1e-6
         assert abs(float(vbw.trans_water_spd)) <= half_unit(2)
-        # apparent wind: the air relative to the ship, which moves (u, vc) over the ground
-        app = math.hypot(vw + o["u"], vc)
-        assert abs(float(r.wind_speed) - app / KNOT) <= half_unit(1) + 1e-6
-        assert angle_diff(float(r.wind_angle), math.degrees(math.atan2(vc, vw + o["u"]))) <= half_unit(1) + 1e-6
-        # NMEA's true wind is referenced to the water: the wind over the ground minus the current
-        assert abs(float(tw.wind_speed) - math.hypot(vw, vc) / KNOT) <= half_unit(1) + 1e-6
-        assert angle_diff(float(tw.wind_angle), math.degrees(math.atan2(vc, vw))) <= half_unit(1) + 1e-6
-    assert "MWV" in calm and float(calm["MWVT"][-1].wind_speed) == 0.0  # still air
+
+
+def test_bench_in_a_head_wind_sends_the_apparent_and_the_true_wind(fmu, tmp_path):
+    """20 kn from North, heading North: the ship slows through the water; MWV R reads the wind plus
+    the ship's speed from dead ahead, MWV T the 20 kn from dead ahead."""
+    vw = 20 * KNOT
+    got, rec = _run(fmu, tmp_path, "wind", wind_speed=vw, wind_dir_deg=0.0)
+    _, calm = _run(fmu, tmp_path, "calm")
+    assert rec["U"][-1] < calm["U"][-1] - 0.01  # a head wind lowers the speed
+    for o, (r, tw) in _rows(got, rec, ("MWV", "MWVT")):
+        assert r.reference == "R" and tw.reference == "T"
+        assert angle_diff(float(r.wind_angle), 0.0) <= half_unit(1)
+        assert abs(float(r.wind_speed) - (vw + o["u"]) / KNOT) <= half_unit(1) + 1e-6
+        assert angle_diff(float(tw.wind_angle), 0.0) <= half_unit(1)
+        assert abs(float(tw.wind_speed) - vw / KNOT) <= half_unit(1) + 1e-6
+
+
+def test_mwv_true_is_the_wind_over_the_ground_minus_the_current(fmu, tmp_path):
+    """Current 2 kn towards East, wind 20 kn from 30 deg: MWV R is the FMU's apparent wind, MWV T
+    the true wind relative to the water (wind over the ground minus the current) off the bow,
+    however the ship moves; that is not the wind over the ground that --wind gives."""
+    vc, vw, wdir = 2 * KNOT, 20 * KNOT, math.radians(30.0)
+    got, rec = _run(fmu, tmp_path, "both", current_speed=vc, current_dir_deg=90.0, wind_speed=vw, wind_dir_deg=30.0)
+    wn, we = -vw * math.cos(wdir) - 0.0, -vw * math.sin(wdir) - vc  # the air's velocity relative to the water
+    w_from = math.degrees(math.atan2(-we, -wn))
+    assert abs(math.hypot(wn, we) - vw) > 0.3  # differs from the wind given
+    for o, (r, tw) in _rows(got, rec, ("MWV", "MWVT")):
+        assert angle_diff(float(r.wind_angle), math.degrees(o["wind_angle_rel"])) <= half_unit(1)
+        assert abs(float(r.wind_speed) - o["wind_speed_rel"] / KNOT) <= half_unit(1)
+        assert abs(float(tw.wind_speed) - math.hypot(wn, we) / KNOT) <= half_unit(1) + 1e-6
+        assert angle_diff(float(tw.wind_angle), w_from - math.degrees(o["psi"])) <= half_unit(1) + 1e-6
+
+
+def test_a_calm_bench_sends_mwv_only_when_asked_and_then_the_ships_own_wind(fmu, tmp_path):
+    got, rec = _run(fmu, tmp_path, "calm")
+    o = _o(rec, -1)
+    assert float(got["MWVT"][-1].wind_speed) == 0.0  # still air
+    assert abs(float(got["MWV"][-1].wind_speed) - o["sog"] / KNOT) <= half_unit(1)
 
 
 def test_an_fmu_without_the_environment_inputs_is_refused(tmp_path):

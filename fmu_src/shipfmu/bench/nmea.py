@@ -225,10 +225,11 @@ def water_speed(o: dict) -> float:
 
 def true_wind_water(o: dict) -> tuple[float, float]:
     """True wind as NMEA MWV 'T' means it: speed [m/s] and the angle it comes from [rad, clockwise
-    from the bow] of the apparent wind plus the ship's velocity through the water (body axes)."""
+    from the bow] of the apparent wind plus the ship's velocity through the water (heading axes,
+    horizontal: the sway v lies along the heeled y axis)."""
     vr, g = o["wind_speed_rel"], o["wind_angle_rel"]
     # the air's velocity relative to the ship (it comes from g), plus the ship's through the water
-    wx, wy = -vr * math.cos(g) + o["u"], -vr * math.sin(g) + o["v"]
+    wx, wy = -vr * math.cos(g) + o["u"], -vr * math.sin(g) + o["v"] * math.cos(o.get("phi", 0.0))
     speed = math.hypot(wx, wy)
     return speed, (math.atan2(-wy, -wx) if speed > 0.0 else 0.0)
 
@@ -317,7 +318,7 @@ KINDS = ("GGA", "RMC", "VTG", "VHW", "VBW", "MWV", "MWVT", "HDT", "THS", "ROT", 
 #: the FMU outputs each sentence is made of
 _USES = {"GGA": ("x", "y"), "RMC": ("x", "y", "sog", "cog"), "VTG": ("sog", "cog"), "VHW": ("psi", "U"),
          "VBW": ("u", "v", "psi", "sog", "cog"), "MWV": ("wind_speed_rel", "wind_angle_rel"),
-         "MWVT": ("wind_speed_rel", "wind_angle_rel", "u", "v"), "HDT": ("psi",), "THS": ("psi",),
+         "MWVT": ("wind_speed_rel", "wind_angle_rel", "u", "v", "phi"), "HDT": ("psi",), "THS": ("psi",),
          "ROT": ("r", "phi"), "RSA": ("rudder_angle",), "XDR": ("phi",)}
 #: where outputs have no sog, cog (U): what over_ground (water_speed) computes them from
 _INSTEAD = {"sog": ("u", "v", "psi", "phi"), "cog": ("u", "v", "psi", "phi"), "U": ("u", "v")}
