@@ -235,7 +235,10 @@ def _limitations(setup: TrialSetup, info: dict, results: dict) -> list:
     env = setup.environment
     calm = ("The simulation has exactly these idealised conditions (no wind, waves, current, shallow water), and one "
             "loading condition, the one the SR-108 data describe." if env.calm else
-            f"These trials were NOT run in them: {env.describe()}, held constant. The figures are the ship's "
+            f"These trials were NOT run in them: {env.describe()}, held constant. "
+            + ("The FMU starts at the still-water steady speed, so in the wind the approach is not steady (the "
+               "ship slows in a head wind). " if env.wind_on else "")
+            + "The figures are the ship's "
             "behaviour in that environment (advance, transfer, tactical diameter and reach over the ground, speeds "
             "through the water), compared with limits that are not meant for it: this is "
             f"{NOT_IMO}. One loading condition, the one the SR-108 data describe.")
