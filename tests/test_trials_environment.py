@@ -18,6 +18,7 @@ from shipfmu.cli import main
 from shipfmu.trials import TrialResult, TrialSetup, run_imo_trials, turning_trial, write_report, zigzag_trial
 from shipfmu.trials.environment import KNOT, Environment, MissingInputs, check_inputs, water_track
 from shipfmu.trials.imo import NOT_IMO, report_json
+from shipfmu.trials.runs import frame_of
 
 CURRENT = dict(current_speed=1.0, current_dir_deg=90.0)  # 1 m/s towards East, across the initial course
 
@@ -167,7 +168,9 @@ def test_a_turn_in_a_current_drifts_by_the_current_times_t(turns):
     for k in ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m"):
         assert mc[f"water_{k}"] == pytest.approx(m0[k], abs=1e-5), k
     assert "over the ground" in mc["metrics_frame"] and "towards 90°T" in mc["metrics_frame"]
-    assert "no current" in m0["metrics_frame"] and not any(k.startswith("water_") for k in m0)
+    # a calm run's metrics keep the names sweeps declare; the command line states the frame anyway
+    assert not any(k.startswith("water_") or k in ("metrics_frame", "environment") for k in m0)
+    assert "no current" in frame_of("turning", Environment())
     assert mc["current_speed_m_s"] == 1.0 and mc["environment"].startswith("current 1.00 m/s")
 
 
@@ -178,7 +181,7 @@ def test_a_zigzag_in_a_current_has_the_still_water_overshoots(fmu):
     assert b["rudder_reversal_times_s"] == a["rudder_reversal_times_s"]
     assert b["first_overshoot_deg"] == pytest.approx(a["first_overshoot_deg"], abs=1e-9)
     assert b["max_abs_heel_deg"] == pytest.approx(a["max_abs_heel_deg"], abs=1e-9)
-    assert "same over the ground and through the water" in b["metrics_frame"]
+    assert "same over the ground and through the water" in b["metrics_frame"] and "metrics_frame" not in a
 
 
 def test_a_head_wind_lowers_the_speed_and_a_following_wind_raises_it(fmu):
@@ -196,9 +199,13 @@ def test_cli_trial_in_a_current_states_the_frame(fmu, tmp_path, capsys):
     assert rc == 0 and "current 1.03 m/s (2.00 kn) towards 90°T" in out.splitlines()[0]
     assert "frame: positions (advance, transfer, diameters, distances, reach) over the ground" in out
     assert "relative to the water" in out and "water_advance_90_m" in out
+    rc = main(["trial", "turning", "--duration", "300", "--json", "--fmu", str(fmu), "--out", str(tmp_path / "t.png")])
+    calm = json.loads(capsys.readouterr().out)
+    assert rc == 0 and "no current" in calm["metrics_frame"] and "water_advance_90_m" not in calm
     rc = main(["trial", "turning", "--duration", "300", "--current", "2,90", "--json", "--fmu", str(fmu),
                "--out", str(tmp_path / "t.png")])
     m = json.loads(capsys.readouterr().out)
     assert rc == 0 and m["current_speed_m_s"] == pytest.approx(2 * KNOT) and m["current_towards_deg"] == 90.0
+    assert "over the ground" in m["metrics_frame"]
     assert m["water_advance_90_m"] == pytest.approx(m["advance_90_m"], abs=1e-3)  # across the course: same
     assert m["transfer_90_m"] > m["water_transfer_90_m"] + 50.0

@@ -16,7 +16,7 @@ from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, int
 from .environment import MissingInputs, parse_speed_dir
 from . import imo
 from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS
-from .runs import SPIRAL_RUDDERS, TRIALS
+from .runs import SPIRAL_RUDDERS, TRIALS, frame_of
 
 ROLL_MODELS = ["sohn_kim", "son_nomoto", "frozen_roll"]
 EXIT_INTERRUPTED = 130  # the shell's code for "ended by SIGINT"
@@ -308,7 +308,8 @@ def _trial(a) -> int:
     m = res.metrics
     _warn(a, m.get("fmu_warnings", ()))
     if a.json:
-        print(json.dumps(to_jsonable({**m, "trial": name, "plot": res.plot}), indent=1))
+        print(json.dumps(to_jsonable({**m, "trial": name, "plot": res.plot,
+                                      "metrics_frame": frame_of(name, setup.environment)}), indent=1))
     else:
         print(f"{name} trial, {setup.label()}")
         print(format_metrics(m, SUMMARY[name]))
@@ -316,8 +317,7 @@ def _trial(a) -> int:
         if water:
             print("  relative to the water (track - current x t):")
             print(format_metrics(m, water))
-        if "metrics_frame" in m:
-            print(f"  frame: {m['metrics_frame']}")
+        print(f"  frame: {frame_of(name, setup.environment)}")
         if name == "zigzag":
             print("  rudder reversals [s]: " + ", ".join(f"{t:.2f}" for t in m["rudder_reversal_times_s"]))
         if name == "spiral":

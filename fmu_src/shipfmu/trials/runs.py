@@ -38,11 +38,13 @@ def side_sign(rudder_deg: float, side: Optional[str]) -> float:
     return abs(float(rudder_deg)) * (1.0 if side == "starboard" else -1.0)
 
 
-def _meta(setup: TrialSetup, **kw) -> dict:
+def _meta(setup: TrialSetup, trial: str, **kw) -> dict:
     out = {"roll_model": setup.roll_model, "GM_m": setup.GM, "rpm": setup.rpm,
            "delta_max_deg": setup.rudder_max_deg, "rudder_rate_deg_s": setup.rudder_rate_deg_s,
-           "h_max_s": setup.h_max, "L_m": L, "environment": setup.environment.describe(),
-           **setup.environment.as_dict()}
+           "h_max_s": setup.h_max, "L_m": L}
+    env = setup.environment
+    if not env.calm:  # (a calm run's metrics keep the names sweeps declare)
+        out.update(environment=env.describe(), metrics_frame=frame_of(trial, env), **env.as_dict())
     out.update(kw)
     return out
 
@@ -59,6 +61,17 @@ def frame_note(env: Environment) -> str:
             f"drifts with the current ({env.current_speed:.2f} m/s towards {env.current_dir_deg % 360.0:g}°T); speeds (U, u, v, speed loss, drift angle, "
             "2U/r) through the water; the water_* entries are the track relative to the water (track - V_c t), "
             "the frame of the still-water definitions")
+
+
+#: trials whose metrics include positions (over the ground in a current)
+POSITIONAL = ("turning", "initial-turning", "stopping")
+
+
+def frame_of(trial: str, env: Environment) -> str:
+    """The frame a trial's metrics are in (`trial` as the CLI names it)."""
+    if trial in POSITIONAL:
+        return frame_note(env)
+    return FRAME_FREE + ("; U through the water" if trial == "spiral" else "")
 
 
 def _water(m: dict, run: dict, env: Environment, metrics_of, keys) -> None:
@@ -92,10 +105,9 @@ def turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 3
     check_inputs(fmu, setup.environment)
     run = simulate_turn(fmu, rudder_deg=d, stop_time=duration, step=step, **setup.fmi_params())
     m = turning_metrics(run, window=window)
-    m.update(_meta(setup, rudder_cmd_deg=d, duration_s=duration, step_s=step))
+    m.update(_meta(setup, "turning", rudder_cmd_deg=d, duration_s=duration, step_s=step))
     m["fmu_warnings"] = run["fmu_warnings"]
     env = setup.environment
-    m["metrics_frame"] = frame_note(env)
     _water(m, run, env, lambda r: turning_metrics(r, window=window),
            ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_pathfit_m"))
     for k in ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_m",
@@ -161,9 +173,8 @@ def zigzag_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 20
     with interruptible(stop) as tok:
         run, rev = zigzag_run(fmu, setup, rudder_deg, B, s, duration, step, stop=tok)
     m = zigzag_metrics(run, rev, B)
-    m.update(_meta(setup, rudder_cmd_deg=abs(rudder_deg), heading_switch_deg=B, first_side=first,
+    m.update(_meta(setup, "zigzag", rudder_cmd_deg=abs(rudder_deg), heading_switch_deg=B, first_side=first,
                    duration_s=float(run["time"][-1]), step_s=step))
-    m["metrics_frame"] = FRAME_FREE
     m["fmu_warnings"] = run["fmu_warnings"]
     m["interrupted"] = bool(run["interrupted"])
     m["validity"] = validity_notes(run, setup.U_min)
@@ -248,9 +259,8 @@ def spiral_trial(fmu, setup: Optional[TrialSetup] = None, rudders_deg: Sequence[
     finally:
         bar.close()
     m = spiral_metrics(points, r_zero_tol_deg_s=r_zero_tol_deg_s)
-    m.update(_meta(setup, rudders_deg=down, hold_min_s=hold_min, hold_max_s=hold_max, window_s=window,
+    m.update(_meta(setup, "spiral", rudders_deg=down, hold_min_s=hold_min, hold_max_s=hold_max, window_s=window,
                    settle_tol_deg_s=tol_deg_s, settle_tol_U_m_s=tol_U_m_s, step_s=step, duration_s=float(run["time"][-1])))
-    m["metrics_frame"] = FRAME_FREE + "; U through the water"
     m["fmu_warnings"] = run["fmu_warnings"]
     m["interrupted"] = bool(run["interrupted"])
     m["complete"] = len(points) == len(seq)
@@ -285,8 +295,7 @@ def pullout_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 2
 
     run = closed_loop(fmu, setup, controller, hold + after, step=step, inputs={"rudder": math.radians(d)})
     m = pullout_metrics(run, t_release=hold, window=window)
-    m.update(_meta(setup, rudder_cmd_deg=d, hold_s=hold, after_s=after, step_s=step))
-    m["metrics_frame"] = FRAME_FREE
+    m.update(_meta(setup, "pullout", rudder_cmd_deg=d, hold_s=hold, after_s=after, step_s=step))
     m["fmu_warnings"] = run["fmu_warnings"]
     m["course_stable"] = bool(abs(m["r_residual_deg_s"]) < 0.01 * abs(m["r_before_deg_s"]))
     m["validity"] = validity_notes(run, setup.U_min)
@@ -309,9 +318,8 @@ def initial_turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: f
     check_inputs(fmu, setup.environment)
     run = simulate_turn(fmu, rudder_deg=d, stop_time=duration, step=step, **setup.fmi_params())
     m = initial_turning_metrics(run, heading_deg=heading_deg, L=L)
-    m.update(_meta(setup, rudder_cmd_deg=d, duration_s=duration, step_s=step))
+    m.update(_meta(setup, "initial-turning", rudder_cmd_deg=d, duration_s=duration, step_s=step))
     env = setup.environment
-    m["metrics_frame"] = frame_note(env)
     key = f"{heading_deg:g}deg"
     _water(m, run, env, lambda r: initial_turning_metrics(r, heading_deg=heading_deg, L=L),
            (f"distance_run_{key}_m", f"distance_run_{key}_L", f"advance_{key}_m", f"transfer_{key}_m"))
@@ -356,9 +364,8 @@ def stopping_trial(fmu, setup: Optional[TrialSetup] = None, stop_rpm: Optional[f
 
     run = closed_loop(fmu, setup, controller, max_time, step=step, inputs={"rpm": n_stop})
     m = stopping_metrics(run, setup.U_min, L=L)
-    m.update(_meta(setup, stop_rpm=n_stop, max_time_s=max_time, step_s=step))
+    m.update(_meta(setup, "stopping", stop_rpm=n_stop, max_time_s=max_time, step_s=step))
     env = setup.environment
-    m["metrics_frame"] = frame_note(env)
     _water(m, run, env, lambda r: stopping_metrics(r, setup.U_min, L=L),
            ("track_reach_m", "track_reach_L", "head_reach_m", "lateral_deviation_m"))
     m["fmu_warnings"] = run["fmu_warnings"]
