@@ -322,3 +322,20 @@ def test_ctrl_c_stops_a_serial_sweep_keeps_its_rows_and_writes_none_for_the_inte
                           "--no-progress", "--no-parquet")
     assert rc == 0 and "3 runs, 3 ok, 0 failed; 1 reused" in text, err
     assert rows_of(out)[0] == rows[0]
+
+
+def test_a_sweep_over_the_current_can_ask_for_the_metrics_relative_to_the_water(tmp_path, capsys, fmu):
+    """The library's turning trial in a current: over the ground and relative to the water (track - V_c t)."""
+    f = write(tmp_path / "s.toml", '[sweep]\ntrial = "trials.turning"\n'
+                                   'metrics = ["advance_90_m", "water_advance_90_m", "metrics_frame"]\n'
+                                   '[fixed]\nduration = 300.0\ncurrent_dir_deg = 0.0\n'
+                                   '[grid]\ncurrent_speed = [0.5, 1.0]\n')
+    out = tmp_path / "t.csv"
+    rc, _, err = sweep(capsys, f, "--serial", "--fmu", fmu, "-o", out)
+    assert rc == 0, err
+    rows = read_table(out)
+    assert len(rows) == 2
+    for row in rows:  # a current towards North lengthens the advance by V_c t_90 over the ground
+        assert float(row["advance_90_m"]) > float(row["water_advance_90_m"]) + 50 * float(row["current_speed"])
+        assert "over the ground" in row["metrics_frame"]
+    assert abs(float(rows[0]["water_advance_90_m"]) - float(rows[1]["water_advance_90_m"])) < 1e-3

@@ -260,7 +260,10 @@ def _fmu_kinds() -> dict:
 
 # --- the trials library, adapted ---------------------------------------------------------------------
 
-_META = ("roll_model", "GM_m", "rpm", "delta_max_deg", "rudder_rate_deg_s", "h_max_s", "L_m")
+_META = ("roll_model", "GM_m", "rpm", "delta_max_deg", "rudder_rate_deg_s", "h_max_s", "L_m",
+         # with current or wind on (trials.runs._meta): the environment, and the frame of the metrics
+         "environment", "metrics_frame", "current_speed_m_s", "current_towards_deg", "wind_speed_m_s",
+         "wind_from_deg")
 #: keywords of library trials that are about the session, not the run: the adapter sets or leaves them
 _SESSION_KEYWORDS = {"fmu", "setup", "plot", "out", "progress", "stop", "feedback"}
 
@@ -278,6 +281,8 @@ def _initial_turning_metrics(spec) -> frozenset:
         k = f"{h:g}deg"
         base |= {f"time_to_{k}_s", f"distance_run_{k}_m", f"advance_{k}_m", f"transfer_{k}_m",
                  f"speed_at_{k}_m_s", f"distance_run_{k}_L"}
+        base |= {f"water_distance_run_{k}_m", f"water_distance_run_{k}_L", f"water_advance_{k}_m",
+                 f"water_transfer_{k}_m"}  # in a current: relative to the water
     return frozenset(base)
 
 
@@ -286,7 +291,9 @@ def _initial_turning_metrics(spec) -> frozenset:
 LIBRARY_METRICS: dict = {
     "turning": lambda spec: frozenset(TURNING_METRICS + _META + (
         "rudder_cmd_deg", "duration_s", "step_s", "advance_90_L", "transfer_90_L", "tactical_diameter_180_L",
-        "steady_turning_diameter_L", "status", "validity")),
+        "steady_turning_diameter_L", "status", "validity", "water_advance_90_m", "water_transfer_90_m",
+        "water_tactical_diameter_180_m", "water_steady_turning_diameter_pathfit_m", "water_advance_90_L",
+        "water_tactical_diameter_180_L")),
     "zigzag": lambda spec: frozenset(ZIGZAG_METRICS + _META + (
         "rudder_cmd_deg", "heading_switch_deg", "first_side", "duration_s", "step_s", "interrupted", "validity")),
     "spiral": lambda spec: frozenset(_META + (
@@ -306,7 +313,7 @@ LIBRARY_METRICS: dict = {
         "time_to_validity_limit_s", "track_reach_valid_m", "head_reach_valid_m", "distance_outside_model_m",
         "time_shaft_reverses_s", "duration_s", "final_speed_m_s", "track_reach_L", "head_reach_L",
         "track_reach_valid_L", "max_time_s", "step_s", "reverse_rpm", "end_reason", "validity_statement",
-        "validity")),
+        "validity", "water_track_reach_m", "water_track_reach_L", "water_head_reach_m", "water_lateral_deviation_m")),
 }
 
 
