@@ -187,3 +187,15 @@ def test_drivers_read_the_model_identifier_and_release_either_fmu(native_fmu, fm
     assert errors["native"][0] == errors["python"][0]  # the same reason, in the same words
     assert errors["native"][0].startswith("the FMU refused its start values: initialisation refused")
     assert errors["native"][1] == errors["python"][1] == "fmi2ExitInitializationMode"
+
+
+def test_a_mistyped_fmu_path_is_an_error_not_a_fresh_build(tmp_path, capsys):
+    """`--fmu dist/ship-nativ.fmu` must not quietly build and run the pythonfmu FMU there."""
+    from shipfmu.build import ensure_fmu
+    from shipfmu.cli import main
+    bad = tmp_path / "ship-nativ.fmu"
+    with pytest.raises(FileNotFoundError, match="no FMU at"):
+        ensure_fmu(bad)
+    rc = main(["trial", "turning", "--fmu", str(bad), "--duration", "200"])
+    err = capsys.readouterr().err
+    assert rc != 0 and "no FMU at" in err and len(err.strip().splitlines()) == 1 and not bad.exists()

@@ -193,9 +193,13 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
 
 def ensure_fmu(path: str | Path = "dist/ship.fmu") -> Path:
     """`path`, (re)built when missing or older than the package's FMU modules. A native FMU (its
-    modelIdentifier, or a missing file named *-native.fmu) is left to shipfmu.native.ensure_native,
-    which may raise NativeBuildError (no compiler)."""
+    modelIdentifier, or a missing file named ship-native.fmu) is left to shipfmu.native.ensure_native,
+    which may raise NativeBuildError (no compiler). Only the two names the project builds are built
+    when missing: a mistyped --fmu is an error (FileNotFoundError), never a fresh pythonfmu FMU there."""
     from .native import ensure_native, is_native
+    if not Path(path).is_file() and Path(path).name not in ("ship.fmu", "ship-native.fmu"):
+        raise FileNotFoundError(f"no FMU at {path} (only ship.fmu and ship-native.fmu are built when missing; "
+                                f"`shipfmu build -o {path}` [--native] builds one there)")
     if is_native(path):
         return ensure_native(path)
     path = Path(path)

@@ -209,7 +209,7 @@ def _warn(a, warnings, where: str = "") -> None:
 
 def _common(p: argparse.ArgumentParser, step_help: str) -> None:
     g = p.add_argument_group("FMU parameters and steps")
-    g.add_argument("--fmu", default="dist/ship.fmu", help="the FMU (built when missing or stale)")
+    g.add_argument("--fmu", default="dist/ship.fmu", help="the FMU: dist/ship.fmu or dist/ship-native.fmu are built when missing or stale; another path must exist")
     g.add_argument("--gm", type=number, default=0.3, help="metacentric height [m]")
     g.add_argument("--roll-model", default="sohn_kim", choices=ROLL_MODELS)
     g.add_argument("--rpm", type=number, default=70.0, help=f"approach propeller speed [rpm], (0, {RPM_MAX:g}]")
