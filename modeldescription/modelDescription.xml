@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{bab78406-f0d3-519f-85d6-ea6d07d67922}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{294a8022-7ac3-579c-bff0-715e0495eb06}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Ship" needsExecutionTool="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -86,11 +86,11 @@
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="u" valueReference="11" description="Surge velocity (body x, forward)" causality="output" variability="continuous">
+    <ScalarVariable name="u" valueReference="11" description="Surge velocity through the water (body x, forward)" causality="output" variability="continuous">
       <Real unit="m/s" displayUnit="kn"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="v" valueReference="12" description="Sway velocity (body y, starboard)" causality="output" variability="continuous">
+    <ScalarVariable name="v" valueReference="12" description="Sway velocity through the water (body y, starboard)" causality="output" variability="continuous">
       <Real unit="m/s" displayUnit="kn"/>
     </ScalarVariable>
     <!-- index 14 -->
@@ -114,7 +114,7 @@
       <Real unit="m/s" displayUnit="kn"/>
     </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="beta" valueReference="18" description="Drift angle atan2(-v, u), positive in a steady starboard turn" causality="output" variability="continuous">
+    <ScalarVariable name="beta" valueReference="18" description="Drift angle atan2(-v, u) through the water, positive in a steady starboard turn" causality="output" variability="continuous">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <!-- index 20 -->
