@@ -1,4 +1,4 @@
-"""Current and wind (MODEL.md §13) through both built FMUs: the exact current check, the sudden
+"""Current and wind (docs/MODEL.md §13) through both built FMUs: the exact current check, the sudden
 current change through the added mass, the wind loads against Blendermann's formula, the signs of
 the wind's effects, the mirror symmetry and the force balance of a steady state with wind."""
 from __future__ import annotations

@@ -123,3 +123,19 @@ def test_pip_install_without_a_c_compiler(source, tmp_path):
         "shipfmu build --native: cannot build binaries for linux64, win64, darwin64: no system C compiler (cc) and "
         "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"]
     assert not (tmp_path / "n.fmu").exists()
+
+
+def test_every_model_citation_resolves_to_a_section_of_docs_model_md():
+    """Code and docs cite the model specification as docs/MODEL.md §N: the file is in the repository and
+    has every section cited (a user's clone has no ../shared)."""
+    import re
+    root = Path(__file__).resolve().parent.parent
+    spec = (root / "docs" / "MODEL.md").read_text(encoding="utf-8")
+    sections = set(re.findall(r"^## (\d+)\.", spec, flags=re.M))
+    cited = {}
+    for f in [root / "README.md", *root.glob("docs/*.md"), *root.glob("fmu_src/**/*.py"),
+              *root.glob("fmu_src/native/*.[ch]"), *root.glob("examples/**/*.py"), *root.glob("tests/*.py")]:
+        for m in re.finditer(r"(\S*)MODEL\.md §(\d+)", f.read_text(encoding="utf-8")):
+            cited.setdefault(m.group(2), []).append(f.name)
+            assert m.group(1).endswith("docs/") or f.parent.name == "docs", (f, m.group(0))
+    assert cited and set(cited) <= sections, {k: v for k, v in cited.items() if k not in sections}

@@ -1,4 +1,4 @@
-/* Steering gear and shaft dynamics (MODEL.md §8, as in MSS container.m): shipfmu/actuators.py. */
+/* Steering gear and shaft dynamics (docs/MODEL.md §8, as in MSS container.m): shipfmu/actuators.py. */
 #include "ship.h"
 
 /* saturate x to [−limit, limit] */

@@ -1,6 +1,6 @@
 /* SR-108 high-speed container ship data (Son & Nomoto 1981/82): the C twin of shipfmu/data.py.
  *
- * Non-dimensional values use Son & Nomoto's "prime" system (MODEL.md §2). Field names and
+ * Non-dimensional values use Son & Nomoto's "prime" system (docs/MODEL.md §2). Field names and
  * values are those of data.py, in the same order; the tests compare the two tables.
  */
 #ifndef SHIP_DATA_H
@@ -71,7 +71,7 @@ static const Coefficients SR108_COEFFICIENTS = {
 
 #define DEFAULT_GM 0.3 /* metacentric height [m] */
 
-/* Windage (data.Windage): the ship above the waterline, for Blendermann's wind loads (MODEL.md §13) */
+/* Windage (data.Windage): the ship above the waterline, for Blendermann's wind loads (docs/MODEL.md §13) */
 typedef struct {
     double A_F, A_L, s_L, s_H, L_oa;
 } Windage;

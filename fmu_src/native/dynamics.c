@@ -1,4 +1,4 @@
-/* Equations of motion of the 4-DOF (surge, sway, roll, yaw) model (MODEL.md §3): shipfmu/dynamics.py.
+/* Equations of motion of the 4-DOF (surge, sway, roll, yaw) model (docs/MODEL.md §3): shipfmu/dynamics.py.
  *
  * State x = [u, v, r, x_N, y_E, psi, p, phi, delta, n], dimensional (MSS container.m order).
  * Inputs held over a step: delta_c [rad], n_c [rpm], GM [m], loads X_ext, Y_ext [N], K_ext, N_ext [N·m].
@@ -68,7 +68,7 @@ double froude(const ShipModel *m, const double x[N_STATES]) {
 /* U = √(u² + v²), floored at U_min [m/s] */
 double speed(double u, double v, double U_min) { return py_max(sqrt(u * u + v * v), U_min); }
 
-/* ẋ for state x, the right-hand side of MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
+/* ẋ for state x, the right-hand side of docs/MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
 void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
                  const double loads[N_LOADS], const double *lin, const double env[N_ENV], double dx[N_STATES]) {
     const MainParticulars *P = &m->P;

@@ -1,4 +1,4 @@
-/* Nonaka's free-surface correction in the time step (MODEL.md §10): shipfmu/free_surface.py.
+/* Nonaka's free-surface correction in the time step (docs/MODEL.md §10): shipfmu/free_surface.py.
  *
  * The table of R_SL, R_SM, R_TL, R_TM on κ = 1/(2Fn²) is compiled in: nonaka_table.h is written
  * at build time from shipfmu/nonaka_table.json (shipfmu.native), the same file the Python FMU

@@ -1,4 +1,4 @@
-/* Hull forces X_H, Y_H, N_H, K_H and the roll-coupling terms (MODEL.md §4, §5): shipfmu/hull.py.
+/* Hull forces X_H, Y_H, N_H, K_H and the roll-coupling terms (docs/MODEL.md §4, §5): shipfmu/hull.py.
  *
  * All arguments and results are non-dimensional (prime system); phi is the roll angle [rad].
  */

@@ -1,4 +1,4 @@
-/* Propeller inflow and thrust (MODEL.md §6): shipfmu/propeller.py.
+/* Propeller inflow and thrust (docs/MODEL.md §6): shipfmu/propeller.py.
  *
  * T = ρD⁴ K_T(J) n|n| written without dividing by n, so n → 0 (coasting) gives T → 0, never 0/0.
  */

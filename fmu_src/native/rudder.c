@@ -1,4 +1,4 @@
-/* Rudder normal force and its contributions (Sohn & Kim eq. 8, MODEL.md §7): shipfmu/rudder.py. */
+/* Rudder normal force and its contributions (Sohn & Kim eq. 8, docs/MODEL.md §7): shipfmu/rudder.py. */
 #include <math.h>
 
 #include "ship.h"

@@ -1,7 +1,7 @@
 /* A stateful, FMI-free simulation core: shipfmu/simulator.py.
  *
  * The state, the held inputs, fixed-step RK4 between communication points, the output
- * quantities and the validity warnings of MODEL.md §9 (each issued once per run).
+ * quantities and the validity warnings of docs/MODEL.md §9 (each issued once per run).
  */
 #include <math.h>
 #include <stdio.h>

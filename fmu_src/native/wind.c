@@ -1,4 +1,4 @@
-/* Wind loads: Blendermann (1994) on the ship's windage, from the relative wind (MODEL.md §13):
+/* Wind loads: Blendermann (1994) on the ship's windage, from the relative wind (docs/MODEL.md §13):
  * shipfmu/wind.py, the same functions and order of operations (see its docstring for the formulas
  * and the two readings of MSS blendermann94.m).
  */

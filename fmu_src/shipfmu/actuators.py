@@ -1,4 +1,4 @@
-"""Steering gear and shaft dynamics (MODEL.md §8, as in MSS `container.m`)."""
+"""Steering gear and shaft dynamics (docs/MODEL.md §8, as in MSS `container.m`)."""
 from __future__ import annotations
 
 from .data import Limits

@@ -1,9 +1,9 @@
 """SR-108 high-speed container ship data (Son & Nomoto 1981/82).
 
-Non-dimensional values use Son & Nomoto's "prime" system (MODEL.md §2): mass by ½ρL³,
+Non-dimensional values use Son & Nomoto's "prime" system (docs/MODEL.md §2): mass by ½ρL³,
 inertia by ½ρL⁵, force by ½ρL²U², moment by ½ρL³U², velocities by U, rates by U/L.
 The published values are carried by Fossen's MSS toolbox `container.m`; the Sohn & Kim
-roll-coupling coefficients and their sign reading are MODEL.md §5.
+roll-coupling coefficients and their sign reading are docs/MODEL.md §5.
 """
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ class Coefficients:
     K_vphiphi: float = -0.0000793
     K_rrphi: float = -0.000243
     K_rphiphi: float = 0.00003569
-    # Sohn & Kim eq. 14 roll coupling (MODEL.md §5: signs of Son & Nomoto's quadratic terms)
+    # Sohn & Kim eq. 14 roll coupling (docs/MODEL.md §5: signs of Son & Nomoto's quadratic terms)
     Y_vphi: float = 0.0033095  #: = -0.2853 Y_v
     Y_rphi: float = 0.0014893  #: = l_p Y_vphi, l_p = 0.45 (assumed pivot point)
     N_vphi: float = -0.0046639  #: = 1.21 N_v
@@ -124,13 +124,13 @@ class Coefficients:
 
     @property
     def z_H(self) -> float:
-        """Height of the sway-force centre, z_H = -K_v/Y_v (MODEL.md §4, sohn_kim) [-]."""
+        """Height of the sway-force centre, z_H = -K_v/Y_v (docs/MODEL.md §4, sohn_kim) [-]."""
         return -self.K_v / self.Y_v
 
 
 @dataclass(frozen=True)
 class Limits:
-    """Actuator limits and validity guards (MODEL.md §8, §9)."""
+    """Actuator limits and validity guards (docs/MODEL.md §8, §9)."""
 
     rudder_max: float = math.radians(35.0)  #: δ_max [rad]
     rudder_rate_max: float = math.radians(5.0)  #: δ̇_max [rad/s]
@@ -146,7 +146,7 @@ class Limits:
 
 @dataclass(frozen=True)
 class Windage:
-    """The ship above the waterline, for Blendermann's (1994) wind loads (MODEL.md §13).
+    """The ship above the waterline, for Blendermann's (1994) wind loads (docs/MODEL.md §13).
 
     SR-108's windage is not published; the defaults are derived from its main dimensions
     (the S-175 hull: depth 15.4 m, so 6.9 m freeboard at d = 8.5 m; two tiers of containers

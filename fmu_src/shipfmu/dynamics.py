@@ -1,9 +1,9 @@
-"""Equations of motion of the 4-DOF (surge, sway, roll, yaw) model (MODEL.md §3).
+"""Equations of motion of the 4-DOF (surge, sway, roll, yaw) model (docs/MODEL.md §3).
 
 State vector, dimensional (the order of MSS `container.m`):
     x = [u, v, r, x_N, y_E, psi, p, phi, delta, n]
     u, v [m/s]; r, p [rad/s]; x_N, y_E [m]; psi, phi, delta [rad]; n [rpm].
-u, v are the velocity through the water (MODEL.md §13): the current only adds to the track.
+u, v are the velocity through the water (docs/MODEL.md §13): the current only adds to the track.
 Inputs held over a step: delta_c [rad], n_c [rpm], GM [m], external loads (X_ext, Y_ext [N],
 K_ext, N_ext [N·m]) in body axes about G, and the environment env = wind.environment(...).
 """
@@ -30,7 +30,7 @@ class ShipModel:
     """Everything the right-hand side needs that does not change during a run.
 
     `scale_linear(Fn)`, when given, returns factors (k_Yv, k_Yr, k_Nv, k_Nr) for the linear
-    derivatives at Froude number Fn (the free-surface correction of MODEL.md §10).
+    derivatives at Froude number Fn (the free-surface correction of docs/MODEL.md §10).
     """
 
     roll_model: int = 1
@@ -59,7 +59,7 @@ class ShipModel:
 
 
 def _mass_matrix_inverse(c: Coefficients, frozen: bool) -> tuple:
-    """Inverse of the (v', p', r') mass matrix of MODEL.md §3; (v', r') only when roll is frozen."""
+    """Inverse of the (v', p', r') mass matrix of docs/MODEL.md §3; (v', r') only when roll is frozen."""
     m22 = c.m + c.m_y
     m32 = -c.m_y * c.l_y
     m42 = c.m_y * c.alpha_y
@@ -88,7 +88,7 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
                 loads: Sequence[float] = NO_LOADS, delta_max: Optional[float] = None,
                 delta_rate_max: Optional[float] = None, lin: Optional[Sequence[float]] = None,
                 env: Sequence[float] = NO_ENV) -> list[float]:
-    """ẋ for state x (see module docstring), the right-hand side of MODEL.md §3 and §13.
+    """ẋ for state x (see module docstring), the right-hand side of docs/MODEL.md §3 and §13.
 
     delta_max, delta_rate_max [rad, rad/s] default to model.lim. `lin` = (Y_v, Y_r, N_v, N_r)
     when the caller has them already (model.linear(Fn)); otherwise they are model.linear at
@@ -214,7 +214,7 @@ def steady_state(model: ShipModel, delta: float, n_rpm: float, GM: float, loads:
 
 def current_offset(model: ShipModel, x: Sequence[float], c_N: float, c_E: float) -> tuple:
     """(Δu, Δv, Δr, Δp) [m/s, m/s, rad/s, rad/s]: the jump of the velocity through the water when the
-    current changes suddenly by (c_N, c_E) [m/s] at state x (MODEL.md §13).
+    current changes suddenly by (c_N, c_E) [m/s] at state x (docs/MODEL.md §13).
 
     The rigid body's inertia acts on the velocity over the ground, the hydrodynamic forces (added
     mass among them) on the velocity through the water (Fossen 2021, §10.3). A sudden change Δc of

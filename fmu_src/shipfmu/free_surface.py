@@ -1,4 +1,4 @@
-"""Nonaka's free-surface correction in the time step (MODEL.md §10): a table, interpolated.
+"""Nonaka's free-surface correction in the time step (docs/MODEL.md §10): a table, interpolated.
 
 Y_v, N_v, Y_r, N_r are scaled by R_SL, R_SM, R_TL, R_TM at the current Froude number
 Fn = U/√(gL), divided by the same ratios at Fn_ref, the Froude number of the captive tests
@@ -69,7 +69,7 @@ def load_table(path: Path = TABLE_FILE) -> RatioTable:
 
 @dataclass(frozen=True)
 class FreeSurface:
-    """Callable Fn -> (k_Yv, k_Yr, k_Nv, k_Nr), the factors on Y_v, Y_r, N_v, N_r (MODEL.md §10).
+    """Callable Fn -> (k_Yv, k_Yr, k_Nv, k_Nr), the factors on Y_v, Y_r, N_v, N_r (docs/MODEL.md §10).
 
     The table's columns are divided by their values at Fn_ref once, here, so a call is one
     interpolation (it runs once per internal step).

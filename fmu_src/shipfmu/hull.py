@@ -1,4 +1,4 @@
-"""Hull forces X_H, Y_H, N_H, K_H and the roll-coupling terms (MODEL.md §4, §5).
+"""Hull forces X_H, Y_H, N_H, K_H and the roll-coupling terms (docs/MODEL.md §4, §5).
 
 All arguments and results are non-dimensional (prime system): v, r, p are v', r', p';
 phi is the roll angle [rad]; forces by ½ρL²U², moments by ½ρL³U².
@@ -11,7 +11,7 @@ from .data import FROZEN_ROLL, SOHN_KIM, SON_NOMOTO, Coefficients
 def X_H(c: Coefficients, u: float, v: float, r: float, phi: float) -> float:
     """Hull surge force X'_H = X_uu u'|u'| + X_vv v'² + X_vr v'r' + X_rr r'² + X_φφ φ².
 
-    u'|u'|, not u'² as printed (MODEL.md §4 note): ahead they are the same; astern the
+    u'|u'|, not u'² as printed (docs/MODEL.md §4 note): ahead they are the same; astern the
     resistance must still oppose the motion, or any sternway accelerates without bound."""
     return c.X_uu * u * abs(u) + c.X_vv * v * v + c.X_vr * v * r + c.X_rr * r * r + c.X_phiphi * phi * phi
 
@@ -39,7 +39,7 @@ def roll_coupling(c: Coefficients, v: float, r: float, phi: float, roll_model: i
 def Y_H_sway(c: Coefficients, v: float, r: float, Y_v: float, Y_r: float) -> float:
     """The part of Y'_H that depends on v', r' only: Y_v v' + Y_r r' + cubic terms.
 
-    Y_v and Y_r are passed in so the free-surface correction (MODEL.md §10) can scale them.
+    Y_v and Y_r are passed in so the free-surface correction (docs/MODEL.md §10) can scale them.
     """
     return Y_v * v + Y_r * r + c.Y_vvv * v * v * v + c.Y_rrr * r * r * r + c.Y_vvr * v * v * r + c.Y_vrr * v * r * r
 
@@ -50,7 +50,7 @@ def N_H_sway(c: Coefficients, v: float, r: float, N_v: float, N_r: float) -> flo
 
 
 def K_H_son_nomoto(c: Coefficients, v: float, r: float, p: float, phi: float) -> float:
-    """Son & Nomoto's hull roll moment K'_H with their own K-derivatives (MODEL.md §4)."""
+    """Son & Nomoto's hull roll moment K'_H with their own K-derivatives (docs/MODEL.md §4)."""
     return (c.K_v * v + c.K_r * r + c.K_p * p + c.K_phi * phi
             + c.K_vvv * v * v * v + c.K_rrr * r * r * r + c.K_vvr * v * v * r + c.K_vrr * v * r * r
             + c.K_vvphi * v * v * phi + c.K_vphiphi * v * phi * phi
@@ -63,7 +63,7 @@ def hull_forces(c: Coefficients, u: float, v: float, r: float, p: float, phi: fl
 
     sohn_kim's roll moment is Sohn & Kim's eq. 4, K_H = K_φ φ − z_H Y_H, with the roll damping
     K_p p' kept and the p, φ terms of Y_H excluded from the lever-arm product
-    (K_H = K_p p' + K_φ φ − z_H (Y_H − Y_p p' − Y_φ φ), MODEL.md §4).
+    (K_H = K_p p' + K_φ φ − z_H (Y_H − Y_p p' − Y_φ φ), docs/MODEL.md §4).
     """
     Y_roll, N_roll = roll_coupling(c, v, r, phi, roll_model)
     Y_vr = Y_H_sway(c, v, r, Y_v, Y_r) + Y_roll

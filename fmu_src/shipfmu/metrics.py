@@ -351,7 +351,7 @@ def stopping_metrics(run: Mapping[str, Sequence[float]], U_min: float, L: Option
 
 
 def validity_notes(run: Mapping[str, Sequence[float]], U_min: float, phi_valid_deg: float = 30.0) -> list:
-    """The model's validity limits (MODEL.md §9) that a run crossed, as sentences (empty: none).
+    """The model's validity limits (docs/MODEL.md §9) that a run crossed, as sentences (empty: none).
 
     The same three checks as the FMU's once-only warnings, taken from the recorded outputs
     (fmpy does not show FMU log messages unless logging is on).

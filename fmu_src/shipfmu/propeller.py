@@ -1,4 +1,4 @@
-"""Propeller inflow and thrust (Son & Nomoto form of Sohn & Kim eqs. 6–7, MODEL.md §6).
+"""Propeller inflow and thrust (Son & Nomoto form of Sohn & Kim eqs. 6–7, docs/MODEL.md §6).
 
 The thrust is written without dividing by the propeller speed n, so n → 0 (coasting) gives
 T → 0 and never 0/0: T = ρD⁴ K_T(J) n|n| = ρD⁴ (a1 n|n| + a2 |n| u_P/D + a3 sign(n) u_P²/D²).

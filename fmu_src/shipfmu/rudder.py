@@ -1,4 +1,4 @@
-"""Rudder normal force and its contributions (Sohn & Kim eq. 8, Son & Nomoto's inflow; MODEL.md §7).
+"""Rudder normal force and its contributions (Sohn & Kim eq. 8, Son & Nomoto's inflow; docs/MODEL.md §7).
 
 Positive δ turns the ship to starboard; the normal force F'_N is then negative.
 """

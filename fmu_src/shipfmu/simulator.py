@@ -1,5 +1,5 @@
 """A stateful, FMI-free simulation core: the state, the held inputs, fixed-step RK4 between
-communication points, output quantities and the validity warnings of MODEL.md §9.
+communication points, output quantities and the validity warnings of docs/MODEL.md §9.
 
 The pythonfmu slave is a thin adapter over `Simulator`; so are the tests of the physics.
 """
@@ -45,9 +45,9 @@ class Setup:
     Y_rphi: float = SR108_COEFFICIENTS.Y_rphi
     N_vphi: float = SR108_COEFFICIENTS.N_vphi
     N_rphi: float = SR108_COEFFICIENTS.N_rphi
-    free_surface: bool = False  #: Nonaka's correction of Y_v, N_v, Y_r, N_r (MODEL.md §10)
+    free_surface: bool = False  #: Nonaka's correction of Y_v, N_v, Y_r, N_r (docs/MODEL.md §10)
     Fn_ref: float = 0.177  #: Froude number of the captive tests [-]
-    A_F_wind: float = SR108_WINDAGE.A_F  #: [m^2] (MODEL.md §13)
+    A_F_wind: float = SR108_WINDAGE.A_F  #: [m^2] (docs/MODEL.md §13)
     A_L_wind: float = SR108_WINDAGE.A_L  #: [m^2]
     s_L_wind: float = SR108_WINDAGE.s_L  #: [m]
     s_H_wind: float = SR108_WINDAGE.s_H  #: [m]

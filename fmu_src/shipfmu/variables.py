@@ -131,7 +131,7 @@ VARIABLES: tuple[Var, ...] = (
     Var("Fn_ref", "Real", "parameter", "Froude number of the captive tests the derivatives come from "
         "(default: the standard start, 7.33 m/s)", None, 0.177, min=0.05, max=0.6),
     Var("Fn", "Real", "output", "Froude number U/sqrt(g L), U through the water"),
-    # environment (MODEL.md §13): appended, so that the references above keep their values
+    # environment (docs/MODEL.md §13): appended, so that the references above keep their values
     Var("current_speed", "Real", "input", "Speed of a uniform current (the water over the ground)", "m/s", 0.0,
         display_unit="kn", min=0.0, max=10.0, why="the strongest tidal current, Saltstraumen, reaches about 10 m/s"),
     Var("current_direction", "Real", "input", "Direction the current flows towards, clockwise from North "

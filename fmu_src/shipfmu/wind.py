@@ -1,4 +1,4 @@
-"""Wind loads: Blendermann (1994) on the ship's windage, from the relative wind (MODEL.md §13).
+"""Wind loads: Blendermann (1994) on the ship's windage, from the relative wind (docs/MODEL.md §13).
 
 W. Blendermann (1994), "Parameter identification of wind loads on ships", J. Wind Eng. Ind.
 Aerodyn. 51, 339-351, in the form of Fossen (2021), Handbook of Marine Craft Hydrodynamics and

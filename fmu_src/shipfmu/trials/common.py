@@ -27,7 +27,7 @@ from .environment import Environment, check_inputs
 L = MainParticulars().L
 #: below this speed [m/s] the manoeuvring model is outside its data (FMU parameter U_min default)
 U_MIN = DEFAULT_LIMITS.U_min
-#: shaft time constant at low shaft speed [s] (MODEL.md §8): the shaft spins down / reverses slowly
+#: shaft time constant at low shaft speed [s] (docs/MODEL.md §8): the shaft spins down / reverses slowly
 TM_LOW = DEFAULT_LIMITS.Tm_low
 #: the FMU saturates the propeller order at this speed [rpm]: a larger order would not run as asked
 RPM_MAX = DEFAULT_LIMITS.n_max_rpm
