@@ -3,8 +3,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
 from pathlib import Path
+
+from . import __version__
 
 #: modules that add their own sub-commands: each has register(subparsers), and every parser it adds
 #: sets a default `func(args) -> int` (trials: `shipfmu trial ...`, `shipfmu report`; bench; sweep)
@@ -20,32 +24,90 @@ def _plugins():
                 raise  # a real missing dependency inside the plugin
 
 
+class DefaultsFormatter(argparse.HelpFormatter):
+    """Every option's default in its help, unless the help already says it (or there is none to say)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        says = "%(default)" in text or re.search(r"(^|[(;,.] ?)default[: ]", text)
+        if says or d in (None, False, argparse.SUPPRESS) or not action.option_strings \
+                or isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+            return text
+        return f"{text} (default: %(default)s)" if text else "(default: %(default)s)"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the defaults in --help (sub-commands are made of this class too)."""
+
+    def __init__(self, *a, **kw):
+        kw.setdefault("formatter_class", DefaultsFormatter)
+        super().__init__(*a, **kw)
+
+
+def _leaf(parser: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
+    """The sub-command's parser that `args` came from (`shipfmu trial turning` -> its own parser)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            chosen = action.choices.get(getattr(args, action.dest, None) or "")
+            if chosen is not None:
+                return _leaf(chosen, args)
+    return parser
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="shipfmu", description="SR-108 4-DOF manoeuvring FMU")
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    b = sub.add_parser("build", help="build the FMU (default dist/ship.fmu)")
-    b.add_argument("-o", "--output", default=None, help="default dist/ship.fmu, with --native dist/ship-native.fmu")
+    """`shipfmu ...`; output cut short by a closed pipe (`| head`) ends quietly."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # Python's advice: point stdout at devnull so the interpreter's final flush does not fail again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a shell reports it
+
+
+def _main(argv=None) -> int:
+    ap = Parser(prog="shipfmu", description="SR-108 4-DOF manoeuvring FMU: build it, run the demo, trials, "
+                                             "the IMO report, the NMEA bench and sweeps")
+    ap.add_argument("--version", action="version", version=f"shipfmu {__version__}")
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+    b = sub.add_parser("build", help="build the FMU (default dist/ship.fmu)",
+                       description="Build the pythonfmu FMU (dist/ship.fmu) or, with --native, the native C FMU "
+                                   "(dist/ship-native.fmu: CS + ME, linux64/win64/darwin64)")
+    b.add_argument("-o", "--output", default=None, help="FMU file to write (default dist/ship.fmu, with --native "
+                                                         "dist/ship-native.fmu)")
     b.add_argument("--native", action="store_true",
                    help="build the native C FMU (CS + ME, no Python at run time): needs a system cc or ziglang")
     b.add_argument("--platform", action="append", choices=["linux64", "win64", "darwin64"],
                    help="with --native: only these platforms (repeatable; default every one a compiler is there for)")
-    m = sub.add_parser("modeldescription", help="write modeldescription/modelDescription.xml from the variables")
-    m.add_argument("-o", "--output", default="modeldescription/modelDescription.xml")
-    t = sub.add_parser("nonaka-table", help="recompute the free-surface ratio table shipped in the FMU (needs scipy)")
-    t.add_argument("-o", "--output", default=None)
+    m = sub.add_parser("modeldescription", help="write modeldescription/modelDescription.xml from the variables",
+                       description="Render the curated modelDescription.xml from the variable table "
+                                   "(fmu_src/shipfmu/variables.py); the build refuses a stale copy")
+    m.add_argument("-o", "--output", default="modeldescription/modelDescription.xml", help="XML file to write")
+    t = sub.add_parser("nonaka-table", help="recompute the free-surface ratio table shipped in the FMU",
+                       description="Recompute Nonaka's full-form ratio table (quadrature, about a minute) that the "
+                                   "FMU interpolates (docs/NONAKA.md)")
+    t.add_argument("-o", "--output", default=None,
+                   help="JSON file to write (default: the package's own fmu_src/shipfmu/nonaka_table.json)")
     from .trials.cli import number, one_line_errors
     d = one_line_errors(sub.add_parser("demo", help="build the FMU, simulate a 35 deg turning circle with fmpy, "
                                                     "print metrics, plot"))
-    d.add_argument("--fmu", default="dist/ship.fmu", help="the FMU to build and run (dist/ship-native.fmu: the native one)")
-    d.add_argument("--plot", default="out/turning_circle.png")
+    d.add_argument("--fmu", default="dist/ship.fmu",
+                   help="the FMU file to build there and run (dist/ship-native.fmu: the native one)")
+    d.add_argument("--plot", default="out/turning_circle.png", help="PNG of the track, heading, rudder and roll")
     d.add_argument("--rudder", type=number, default=35.0,
                    help=f"rudder command [deg], |.| <= {DEMO_RUDDER_MAX_DEG:g} (the FMU's default rudder limit)")
     d.add_argument("--gm", type=number, default=0.3, help="metacentric height [m]")
     from .data import ROLL_MODELS
-    d.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODELS.values()))
+    d.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODELS.values()), help="roll-coupling model")
     for plugin in _plugins():
         plugin.register(sub)
-    args = ap.parse_args(argv)
+    args, extra = ap.parse_known_args(argv)
+    if extra:  # the sub-command's own usage, not the top level's
+        leaf = _leaf(ap, args)
+        if "error" in vars(leaf) or type(leaf).error is not argparse.ArgumentParser.error:
+            leaf.print_usage(sys.stderr)  # a one-line-error parser: the usage, then its line
+        leaf.error(f"unrecognized arguments: {' '.join(extra)}")
     if hasattr(args, "func"):
         return int(args.func(args) or 0)
 
