@@ -385,5 +385,10 @@ ZIGZAG_SUMMARY = ("first_overshoot_deg", "second_overshoot_deg", "time_to_first_
 
 
 def format_metrics(metrics: Mapping[str, float], keys: Sequence[str]) -> str:
-    """Aligned `name value` lines for the keys present in `metrics`."""
-    return "\n".join(f"  {k:28s} {metrics[k]:10.3f}" for k in keys if k in metrics)
+    """Aligned `name value` lines for the keys present in `metrics`; a metric a cut-short run could not
+    give (None, NaN) reads "n/a", a flag or a text is printed as it is."""
+    def cell(x) -> str:
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            return f"{'n/a' if x is None else x!s:>10s}"
+        return f"{x:10.3f}" if math.isfinite(x) else f"{'n/a':>10s}"
+    return "\n".join(f"  {k:28s} {cell(metrics[k])}" for k in keys if k in metrics)
