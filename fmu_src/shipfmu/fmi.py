@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import shutil
 import threading
+from pathlib import Path
 from typing import Mapping, Optional
 
 import numpy as np
@@ -108,6 +109,15 @@ def check_span(stop_time: float, step: float, max_steps: int = 10_000_000) -> No
         raise ValueError(f"stop_time / step = {stop_time / step:.3g} communication steps: more than {max_steps:g}")
 
 
+def _log_categories(md, unzipdir) -> set:
+    """The LogCategories the FMU declares (fmpy < 0.3.22, the newest on Python 3.9, does not read them)."""
+    if hasattr(md, "logCategories"):
+        return {c.name for c in md.logCategories}
+    import xml.etree.ElementTree as ET
+    root = ET.parse(Path(unzipdir) / "modelDescription.xml").getroot()
+    return {c.get("name") for c in root.iter("Category")}
+
+
 def open_instance(fmu, log: FMULog, instance_name: str = "ship"):
     """Extract `fmu` and instantiate it as an fmpy FMU2Slave with logging on and `log` as the
     logger (categories HOST_CATEGORIES). Returns (slave, unzipdir, model description)."""
@@ -131,7 +141,7 @@ def open_instance(fmu, log: FMULog, instance_name: str = "ship"):
     except BaseException:
         shutil.rmtree(unzipdir, ignore_errors=True)
         raise
-    declared = {c.name for c in md.logCategories}
+    declared = _log_categories(md, unzipdir)
     cats = [c for c in HOST_CATEGORIES if c in declared]
     if cats:
         slave.setDebugLogging(True, cats)
