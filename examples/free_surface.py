@@ -1,6 +1,6 @@
 """Nonaka's free-surface (wave-making) factors of side force and yaw moment for SR-108.
 
-    python examples/free_surface.py [--a 0.0971] [--out free_surface.png]
+    python examples/free_surface.py [--a 0.0971] [--out out/free_surface.png]
 
 Plots C_SL/C_SL0, C_SM/C_SM0 (oblique towing) and C_TL/C_TL0, C_TM/C_TM0 (turning) versus the
 Froude number 0.1-0.6, in the paper's full (eqs. 25, 26, 33, 34) and simplified (eqs. 29,
@@ -28,7 +28,7 @@ TITLES = {"SL": "side force, oblique towing  $C_{SL}/C_{SL0}$",
           "TM": "yaw moment, turning  $C_{TM}/C_{TM0}$"}
 
 
-def run(show_plot: bool = False, out="free_surface.png", a: float = A_SR108,
+def run(show_plot: bool = False, out="out/free_surface.png", a: float = A_SR108,
         fn_min: float = 0.1, fn_max: float = 0.6, n: int = 1001) -> dict:
     """Tabulate both forms, plot them, save a PNG; return the tables and the comparison.
 
@@ -81,7 +81,7 @@ def run(show_plot: bool = False, out="free_surface.png", a: float = A_SR108,
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--a", type=float, default=A_SR108, help="a = 2T/L (default SR-108: 0.0971)")
-    ap.add_argument("--out", default="free_surface.png", help="PNG file to write")
+    ap.add_argument("--out", default="out/free_surface.png", help="PNG file to write (default out/free_surface.png)")
     ap.add_argument("--show", action="store_true", help="also open the PNG in a browser")
     args = ap.parse_args()
     run(show_plot=args.show, out=args.out, a=args.a)
