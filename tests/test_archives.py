@@ -27,7 +27,7 @@ def test_pythonfmu_fmu_declares_its_python_dependency(fmu):
     binaries = sorted(n for n in names(fmu) if n.startswith("binaries/"))
     assert binaries == ["binaries/linux64/Ship.so", "binaries/win64/Ship.dll"]
     text = read(fmu, "documentation/externalDependencies.txt")
-    assert f"CPython {py} (the minor version this FMU was built with)" in text
+    assert f"Built under CPython {py}" in text and "must hold CPython 3 with its standard library" in text
     assert f"binaries/linux64/Ship.so: x86_64 Linux, glibc >= 2." in text and f"libpython{py}" in text
     assert "LD_PRELOAD" in text
     assert f"binaries/win64/Ship.dll: 64-bit Windows; python3.dll and python{py.replace('.', '')}.dll" in text

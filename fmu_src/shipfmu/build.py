@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import hashlib
 import html
+import sys
 import zipfile
 from pathlib import Path
 
@@ -71,9 +72,10 @@ Set the input <code>rudder</code> (e.g. start value 0.6109 rad = 35&deg;) for a 
 {chr(10).join(rows)}
 </table>
 <h2>Runtime</h2>
-<p>The FMU is built with pythonfmu: the host process needs a Python 3 runtime (libpython) with the same
-minor version the FMU was built with. fmpy and other Python hosts provide it; a C host must load libpython
-(e.g. LD_PRELOAD) before the FMU. <code>documentation/externalDependencies.txt</code> lists what each binary
+<p>The FMU is built with pythonfmu: the host process needs a CPython 3 runtime (libpython) in the process.
+It was built under CPython {sys.version_info.major}.{sys.version_info.minor}; hosts on other minor versions
+run it too (measured on Linux: fmpy on CPython 3.9.18 and 3.11.7 gave the same results to the bit). fmpy and other
+Python hosts provide the runtime; a C host must load libpython (e.g. LD_PRELOAD) before the FMU. <code>documentation/externalDependencies.txt</code> lists what each binary
 needs.</p>
 <h2>References</h2>
 <ol>
@@ -101,8 +103,9 @@ def external_dependencies(binaries) -> str:
         return ".".join(map(str, max(vers))) if vers else "?"
     lines = [f"External dependencies of this FMU ({MODEL_IDENTIFIER}, shipfmu {__version__}, built with pythonfmu "
              f"{pythonfmu.__version__} under CPython {py})", "",
-             f"The binaries run the model in a CPython {py} interpreter of the host process (pythonfmu): the process",
-             f"must hold CPython {py} (the minor version this FMU was built with) with its standard library. No other",
+             "The binaries run the model in the CPython interpreter of the host process (pythonfmu): the process",
+             f"must hold CPython 3 with its standard library. Built under CPython {py}; on Linux a host on CPython 3.9.18",
+             "gave the same results to the bit as one on 3.11.7 (the Windows binary names its DLLs). No other",
              "Python package is needed: the model and pythonfmu's base class are in resources/.", ""]
     for b in binaries:
         plat, data = Path(b).parent.name, Path(b).read_bytes()
