@@ -17,7 +17,7 @@ from shipfmu.plotting import plot_run
 
 
 def run(show_plot: bool = False, fmu=None, rudder_deg: float = 35.0, GM: float = 0.3,
-        roll_model: str = "sohn_kim", out="out/turning_circle.png") -> dict:
+        roll_model: str = "sohn_kim", out="out/examples/turning_circle.png") -> dict:
     """Simulate, print and plot; return {"run": time series, "metrics": dict, "plot": path}."""
     fmu = fmu or ensure_fmu()
     result = simulate_turn(fmu, rudder_deg=rudder_deg, roll_model=roll_model, GM=GM)
@@ -37,7 +37,7 @@ if __name__ == "__main__":
     ap.add_argument("--rudder", type=float, default=35.0, help="rudder command [deg]")
     ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
     ap.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODEL))
-    ap.add_argument("--out", default="out/turning_circle.png")
+    ap.add_argument("--out", default="out/examples/turning_circle.png", help="PNG to write (the demo writes out/turning_circle.png)")
     ap.add_argument("--fmu", help="FMU file: dist/ship.fmu (default) or dist/ship-native.fmu; built when "
                                    "missing or stale")
     a = ap.parse_args()

@@ -17,7 +17,7 @@ from shipfmu.plotting import plot_run
 
 
 def run(show_plot: bool = False, fmu=None, A_deg: float = 20.0, GM: float = 0.3, roll_model: str = "sohn_kim",
-        stop_time: float = 600.0, first: int = 1, out="out/zigzag.png") -> dict:
+        stop_time: float = 600.0, first: int = 1, out="out/examples/zigzag.png") -> dict:
     """Simulate, print and plot; return {"run", "reversals", "metrics", "plot"}."""
     fmu = fmu or ensure_fmu()
     result, reversals = simulate_zigzag(fmu, A_deg=A_deg, stop_time=stop_time, first=first,
@@ -41,7 +41,7 @@ if __name__ == "__main__":
     ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
     ap.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODEL))
     ap.add_argument("--port-first", action="store_true")
-    ap.add_argument("--out", default="out/zigzag.png")
+    ap.add_argument("--out", default="out/examples/zigzag.png", help="PNG to write")
     ap.add_argument("--fmu", help="FMU file: dist/ship.fmu (default) or dist/ship-native.fmu; built when "
                                    "missing or stale")
     a = ap.parse_args()

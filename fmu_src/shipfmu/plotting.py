@@ -58,8 +58,9 @@ def ship_outlines(ax, run: Mapping, every_s: float, rotated: bool = False, t_max
 
 
 def track_axes(ax, rotated: bool = False) -> None:
-    """Equal aspect and labelled axes for a track (rotated: North right, East down)."""
-    ax.set_aspect("equal", adjustable="datalim")
+    """Equal aspect and labelled axes for a track (rotated: North right, East down). A long, thin track
+    shrinks its box (equal aspect would otherwise stretch the short axis far beyond the data)."""
+    ax.set_aspect("equal", adjustable="box" if rotated else "datalim")
     if rotated:
         ax.set_xlabel("x, North [m]")
         ax.set_ylabel("y, East [m] (positive down)")
@@ -71,29 +72,81 @@ def track_axes(ax, rotated: bool = False) -> None:
     ax.grid(True, alpha=0.3)
 
 
+def _at_heading(run: Mapping, deg: float):
+    """(x, y) where the heading change first reaches `deg` (interpolated), or None."""
+    psi = np.degrees(np.asarray(run["psi"]) - run["psi"][0])
+    sign = 1.0 if psi[-1] >= 0 else -1.0
+    k = np.flatnonzero(sign * psi >= deg)
+    if not len(k) or k[0] == 0:
+        return None
+    i = k[0]
+    f = (deg - sign * psi[i - 1]) / (sign * psi[i] - sign * psi[i - 1])
+    return (run["x"][i - 1] + f * (run["x"][i] - run["x"][i - 1]), run["y"][i - 1] + f * (run["y"][i] - run["y"][i - 1]))
+
+
+def turning_marks(ax, run: Mapping) -> None:
+    """Advance and transfer at 90° and the tactical diameter at 180° of heading change, as dimension
+    lines on a map-layout track (East right, North up), measured from the start point."""
+    x0, y0 = run["x"][0], run["y"][0]
+    p90, p180 = _at_heading(run, 90.0), _at_heading(run, 180.0)
+    style = dict(arrowstyle="<->", color="C2", lw=1.0, shrinkA=0, shrinkB=0)
+    if p90 is not None:
+        x90, y90 = p90
+        ax.annotate("", xy=(y0, x90), xytext=(y0, x0), arrowprops=style)
+        ax.annotate(f"advance {x90 - x0:.0f} m", xy=(y0, (x0 + x90) / 2), xytext=(-3 if y90 >= y0 else 3, 0),
+                    textcoords="offset points", color="C2", fontsize=8, rotation=90, va="center",
+                    ha="right" if y90 >= y0 else "left")
+        ax.annotate("", xy=(y90, x90), xytext=(y0, x90), arrowprops=style)
+        ax.text((y0 + y90) / 2, x90, f"transfer {abs(y90 - y0):.0f} m", color="C2", fontsize=8, ha="center",
+                va="bottom")
+        ax.plot([y90], [x90], "o", color="C2", ms=4)
+    if p180 is not None:
+        x180, y180 = p180
+        ax.annotate("", xy=(y180, x180), xytext=(y0, x180), arrowprops=dict(style, color="C3"))
+        ax.text((y0 + y180) / 2, x180, f"tactical diameter {abs(y180 - y0):.0f} m", color="C3", fontsize=8,
+                ha="center", va="top")
+        ax.plot([y180], [x180], "o", color="C3", ms=4)
+
+
 def plot_run(run: dict, path, title: str = "", marker_every_s: float = 60.0) -> Path:
-    """Track, heading/rudder and roll of a run; long, thin tracks are drawn turned (North right)."""
+    """Track, heading, rudder and roll of a run; long, thin tracks are drawn turned (North right); a turn
+    of 180° or more gets its advance, transfer and tactical diameter marked."""
     plt = pyplot()
     t = np.asarray(run["time"])
     x, y = np.asarray(run["x"]), np.asarray(run["y"])
     rotated = np.ptp(x) > 3.0 * max(np.ptp(y), 1.0)  # a zigzag or a straight run
-    fig = plt.figure(figsize=(11, 5.5))
-    ax = fig.add_subplot(1, 2, 1)
+    if rotated:  # a long, thin track across the top, the time series below it
+        fig = plt.figure(figsize=(12, 8.5))
+        gs = fig.add_gridspec(4, 1, height_ratios=[1.2, 1, 1, 1])
+        ax, slots = fig.add_subplot(gs[0]), [gs[1], gs[2], gs[3]]
+    else:  # a turn: the map on the left
+        fig = plt.figure(figsize=(12, 6.2))
+        gs = fig.add_gridspec(3, 2)
+        ax, slots = fig.add_subplot(gs[:, 0]), [gs[0, 1], gs[1, 1], gs[2, 1]]
     ax.plot(x, y, lw=1.2) if rotated else ax.plot(y, x, lw=1.2)
-    ship_outlines(ax, run, marker_every_s, rotated=rotated)
+    # outlines over the first full circle of a turn only (later circles would draw over them)
+    psi = np.degrees(np.abs(np.asarray(run["psi"]) - run["psi"][0]))
+    full = np.flatnonzero(psi >= 360.0)
+    ship_outlines(ax, run, marker_every_s, rotated=rotated, t_max=t[full[0]] if len(full) else None)
+    if not rotated:
+        turning_marks(ax, run)
     track_axes(ax, rotated=rotated)
-    ax.set_title("track (ship outlines every %g s)" % marker_every_s)
-    a1 = fig.add_subplot(2, 2, 2)
-    a1.plot(t, np.degrees(run["psi"]), label="heading psi")
-    a1.plot(t, np.degrees(run["delta"]), label="rudder angle")
-    a1.set_ylabel("angle [deg]")
-    a1.legend(loc="best")
+    ax.set_title("track (ship outlines to scale every %g s)" % marker_every_s, fontsize=10)
+    a1 = fig.add_subplot(slots[0])
+    a1.plot(t, np.degrees(run["psi"]), color="C0")
+    a1.set_ylabel("heading ψ [°]")
     a1.grid(True, alpha=0.3)
-    a2 = fig.add_subplot(2, 2, 4, sharex=a1)
+    a3 = fig.add_subplot(slots[1], sharex=a1)
+    a3.plot(t, np.degrees(run["delta"]), color="C1")
+    a3.set_ylabel("rudder δ [°]\n(+ = starboard)")
+    a3.grid(True, alpha=0.3)
+    a2 = fig.add_subplot(slots[2], sharex=a1)
     a2.plot(t, np.degrees(run["phi"]), color="C3")
-    a2.set_ylabel("roll phi [deg]")
+    a2.set_ylabel("roll φ [°]\n(+ = starboard down)")
     a2.set_xlabel("time [s]")
     a2.grid(True, alpha=0.3)
+    for a in (a1, a3):
+        a.tick_params(labelbottom=False)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
