@@ -197,7 +197,7 @@ def test_cli_trial_in_a_current_states_the_frame(fmu, tmp_path, capsys):
                "--out", str(tmp_path / "t.png")])
     out = capsys.readouterr().out
     assert rc == 0 and "current 1.03 m/s (2.00 kn) towards 90°T" in out.splitlines()[0]
-    assert "frame: positions (advance, transfer, diameters, distances, reach) over the ground" in out
+    assert "frame: positions (advance, transfer, tactical diameter) over the ground" in out
     assert "relative to the water" in out and "water_advance_90_m" in out
     rc = main(["trial", "turning", "--duration", "300", "--json", "--fmu", str(fmu), "--out", str(tmp_path / "t.png")])
     calm = json.loads(capsys.readouterr().out)
@@ -209,3 +209,63 @@ def test_cli_trial_in_a_current_states_the_frame(fmu, tmp_path, capsys):
     assert "over the ground" in m["metrics_frame"]
     assert m["water_advance_90_m"] == pytest.approx(m["advance_90_m"], abs=1e-3)  # across the course: same
     assert m["transfer_90_m"] > m["water_transfer_90_m"] + 50.0
+
+
+# --- the frame statement holds: every position has its water_* twin ------------------------------
+
+STOPPING_POSITIONS = ("track_reach_m", "track_reach_L", "head_reach_m", "head_reach_L", "lateral_deviation_m",
+                      "track_reach_valid_m", "track_reach_valid_L", "head_reach_valid_m", "distance_outside_model_m")
+
+
+def _stopping_names():
+    from shipfmu.sweep.trials import LIBRARY_METRICS
+    return LIBRARY_METRICS["stopping"](None)
+
+
+def test_cli_coasting_stop_in_a_current_gives_the_reach_inside_the_model_relative_to_the_water(fmu, tmp_path,
+                                                                                               capsys):
+    """The review's case: a coast (--stop-rpm 0) in a current along the course ends at U = U_min, so
+    only the *_valid_* reach is there, and its water_* twin must be too."""
+    rc = main(["trial", "stopping", "--current", "2,0", "--stop-rpm", "0", "--json", "--fmu", str(fmu),
+               "--out", str(tmp_path / "s.png")])
+    m = json.loads(capsys.readouterr().out)
+    assert rc == 0 and m["reached_validity_limit"] and not m["stopped"]
+    # the current flows along the course (North): over the ground the ship gets V_c t further
+    Vc, tv = 2 * KNOT, m["time_to_validity_limit_s"]
+    assert m["water_track_reach_valid_m"] == pytest.approx(m["track_reach_valid_m"] - Vc * tv, abs=1e-6)
+    assert m["water_head_reach_valid_m"] == pytest.approx(m["head_reach_valid_m"] - Vc * tv, abs=1e-6)
+    assert m["water_track_reach_valid_L"] == pytest.approx(m["water_track_reach_valid_m"] / 175.0)
+    present = [k for k in STOPPING_POSITIONS if k in m]
+    assert "track_reach_valid_m" in present and all(f"water_{k}" in m for k in present), present
+    assert "reach inside the model" in m["metrics_frame"] and "every one of those positions" in m["metrics_frame"]
+    assert set(m) - {"fmu_warnings", "trial", "plot"} <= _stopping_names()
+
+
+def test_a_stop_in_a_cross_current_is_the_calm_stop_relative_to_the_water(fmu):
+    from shipfmu.trials import stopping_trial
+    calm = stopping_trial(fmu, TrialSetup(), plot=False).metrics
+    cur = stopping_trial(fmu, TrialSetup(**CURRENT), plot=False).metrics
+    assert cur["stopped"] and cur["reached_validity_limit"]  # every position metric is there
+    for k in STOPPING_POSITIONS:
+        assert cur[f"water_{k}"] == pytest.approx(calm[k], abs=1e-5), k
+    # over the ground the current across the course pushes the ship sideways by V_c t
+    assert cur["lateral_deviation_m"] == pytest.approx(1.0 * cur["time_to_stop_s"], abs=1e-5)
+    assert cur["track_reach_m"] > cur["head_reach_m"] + 20.0  # the ground track is no straight line
+    assert "water_head_reach_m = water_track_reach_m" in cur["validity_statement"]
+    assert "water_" not in calm["validity_statement"]
+    assert set(cur) - {"fmu_warnings"} <= _stopping_names()
+
+
+def test_a_turn_in_a_current_has_no_path_fit_over_the_ground_and_says_which_diameter_is_which(turns):
+    calm, cur = turns
+    mc, m0 = cur.metrics, calm.metrics
+    assert "steady_turning_diameter_pathfit_m" in m0  # calm: the ground track is the track through the water
+    assert "steady_turning_diameter_pathfit_m" not in mc
+    assert mc["water_steady_turning_diameter_pathfit_m"] == pytest.approx(m0["steady_turning_diameter_pathfit_m"],
+                                                                          rel=1e-6)
+    assert mc["steady_turning_diameter_m"] == pytest.approx(m0["steady_turning_diameter_m"], rel=1e-9)  # 2U/r
+    f = mc["metrics_frame"]
+    assert "positions (advance, transfer, tactical diameter) over the ground" in f
+    assert "the steady diameter 2U/r (steady_turning_diameter_m) through the water" in f
+    assert "path fit over the ground" in f and "is left out" in f
+    assert "diameters" not in f

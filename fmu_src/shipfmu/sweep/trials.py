@@ -313,7 +313,9 @@ LIBRARY_METRICS: dict = {
         "time_to_validity_limit_s", "track_reach_valid_m", "head_reach_valid_m", "distance_outside_model_m",
         "time_shaft_reverses_s", "duration_s", "final_speed_m_s", "track_reach_L", "head_reach_L",
         "track_reach_valid_L", "max_time_s", "step_s", "reverse_rpm", "end_reason", "validity_statement",
-        "validity", "water_track_reach_m", "water_track_reach_L", "water_head_reach_m", "water_lateral_deviation_m")),
+        "validity", "water_track_reach_m", "water_track_reach_L", "water_head_reach_m", "water_head_reach_L",
+        "water_lateral_deviation_m", "water_track_reach_valid_m", "water_track_reach_valid_L",
+        "water_head_reach_valid_m", "water_distance_outside_model_m")),
 }
 
 

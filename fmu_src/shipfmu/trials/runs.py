@@ -53,13 +53,28 @@ def _meta(setup: TrialSetup, trial: str, **kw) -> dict:
 FRAME_FREE = "heading, yaw rate and roll: the same over the ground and through the water"
 
 
-def frame_note(env: Environment) -> str:
-    """Which frame a trial's positional metrics are in (the `metrics_frame` entry)."""
+#: per positional trial: (its positions, over the ground in a current; what is through the water;
+#: what its water_* entries are)
+_FRAMES = {
+    "turning": ("advance, transfer, tactical diameter",
+                "speeds (U, u, v, speed loss), drift angle and the steady diameter 2U/r (steady_turning_diameter_m)",
+                "advance, transfer, tactical diameter and the steady diameter fitted to the path (the path fit "
+                "over the ground, a circle fitted to a drifting track, is left out)"),
+    "initial-turning": ("distance run, advance, transfer", "the speed at the heading change",
+                        "distance run, advance and transfer"),
+    "stopping": ("track reach, head reach, lateral deviation, reach inside the model, distance outside it",
+                 "speeds (approach, final)", "every one of those positions"),
+}
+
+
+def frame_note(env: Environment, trial: str = "turning") -> str:
+    """Which frame a positional trial's metrics are in (the `metrics_frame` entry)."""
     if not env.current_on:
         return "over the ground, which is through the water here (no current)"
-    return (f"positions (advance, transfer, diameters, distances, reach) over the ground: the GPS track, which "
-            f"drifts with the current ({env.current_speed:.2f} m/s towards {env.current_dir_deg % 360.0:g}°T); speeds (U, u, v, speed loss, drift angle, "
-            "2U/r) through the water; the water_* entries are the track relative to the water (track - V_c t), "
+    positions, water, entries = _FRAMES[trial]
+    return (f"positions ({positions}) over the ground: the GPS track, which drifts with the current "
+            f"({env.current_speed:.2f} m/s towards {env.current_dir_deg % 360.0:g}°T); {water} through the "
+            f"water; the water_* entries are {entries} of the track relative to the water (track - V_c t), "
             "the frame of the still-water definitions")
 
 
@@ -70,7 +85,7 @@ POSITIONAL = ("turning", "initial-turning", "stopping")
 def frame_of(trial: str, env: Environment) -> str:
     """The frame a trial's metrics are in (`trial` as the CLI names it)."""
     if trial in POSITIONAL:
-        return frame_note(env)
+        return frame_note(env, trial)
     return FRAME_FREE + ("; U through the water" if trial == "spiral" else "")
 
 
@@ -110,6 +125,8 @@ def turning_trial(fmu, setup: Optional[TrialSetup] = None, rudder_deg: float = 3
     env = setup.environment
     _water(m, run, env, lambda r: turning_metrics(r, window=window),
            ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_pathfit_m"))
+    if env.current_on:  # a circle fitted to a track that drifts with the current is no turning circle
+        m.pop("steady_turning_diameter_pathfit_m", None)
     for k in ("advance_90_m", "transfer_90_m", "tactical_diameter_180_m", "steady_turning_diameter_m",
               "water_advance_90_m", "water_tactical_diameter_180_m"):
         if k in m:
@@ -342,6 +359,11 @@ STOPPING_VALIDITY = (
     "so the stop is straight (head reach = track reach).")
 
 
+#: the stopping metrics that are positions (over the ground in a current; each has a water_* twin there)
+STOPPING_POSITIONS = ("track_reach_m", "track_reach_L", "head_reach_m", "head_reach_L", "lateral_deviation_m",
+                      "track_reach_valid_m", "track_reach_valid_L", "head_reach_valid_m", "distance_outside_model_m")
+
+
 def stopping_trial(fmu, setup: Optional[TrialSetup] = None, stop_rpm: Optional[float] = None,
                    max_time: float = 7200.0, step: float = 0.5, out=None, plot: bool = True) -> TrialResult:
     """Stopping: from steady running at setup.rpm, rpm ordered to `stop_rpm` at t = 0
@@ -366,14 +388,15 @@ def stopping_trial(fmu, setup: Optional[TrialSetup] = None, stop_rpm: Optional[f
     m = stopping_metrics(run, setup.U_min, L=L)
     m.update(_meta(setup, "stopping", stop_rpm=n_stop, max_time_s=max_time, step_s=step))
     env = setup.environment
-    _water(m, run, env, lambda r: stopping_metrics(r, setup.U_min, L=L),
-           ("track_reach_m", "track_reach_L", "head_reach_m", "lateral_deviation_m"))
+    _water(m, run, env, lambda r: stopping_metrics(r, setup.U_min, L=L), STOPPING_POSITIONS)
     m["fmu_warnings"] = run["fmu_warnings"]
     m["reverse_rpm"] = n_stop < 0
     m["end_reason"] = ("ahead speed changed sign (stopped)" if m["stopped"] else
                        "U fell below U_min (end of the model)" if m["reached_validity_limit"] else
                        f"max_time {max_time:g} s reached")
-    m["validity_statement"] = STOPPING_VALIDITY.format(U_min=setup.U_min, Tm=TM_LOW)
+    m["validity_statement"] = STOPPING_VALIDITY.format(U_min=setup.U_min, Tm=TM_LOW) + (
+        " In a current that holds through the water (water_head_reach_m = water_track_reach_m); over the ground "
+        "a current across the course bends the track." if env.current_on else "")
     m["validity"] = validity_notes(run, setup.U_min)
     png = None if not plot else plots.plot_stopping(run, m, out or OUT / "stopping.png",
                               title=f"SR-108 stopping, {setup.rpm:g} → {n_stop:g} rpm, {setup.label()}")
