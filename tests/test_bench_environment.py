@@ -139,6 +139,12 @@ BAD = [
     (["--wind", "10,north"], "argument --wind: '10,north': direction 'north' is not a number"),
     (["--wind", "10,20,30"], "argument --wind: '10,20,30' is not SPEED,DIR"),
     (["--sentences", "MWV:nan"], "argument --sentences: MWV rate 'nan' is not a finite number"),
+    # a value starting with '-' reaches the option's own message (not argparse's "expected one argument")
+    (["--current", "-1,90"], "argument --current: '-1,90': speed -1 kn must be in [0, 19.438] kn"),
+    (["--cur", "-1,90"], "argument --current: '-1,90': speed -1 kn must be in [0, 19.438] kn"),
+    (["--wind", "-5m/s,0"], "argument --wind: '-5m/s,0': speed -5 m/s must be in [0, 70] m/s"),
+    (["--origin", "-95,10"], "argument --origin: '-95,10': latitude must be in (-90, 90)"),
+    (["--current", "--afap"], "argument --current: expected one argument"),  # an option is no value
 ]
 
 
@@ -166,6 +172,17 @@ def test_config_refuses_out_of_range_environment_and_the_wind_adds_mwv(tmp_path)
     assert cfg.wind_speed == pytest.approx(20 * KNOT) and cfg.wind_dir_deg == 45.0
     assert config_from_args(parser.parse_args(["--current", "1,90"])).sentences == DEFAULT_SENTENCES
     assert config_from_args(parser.parse_args(["--wind", "20,45", "--sentences", "GGA"])).sentences == {"GGA": 1.0}
+    assert config_from_args(parser.parse_args(["--origin", "-33.9,-70.5"])).origin == (-33.9, -70.5)
+
+
+def test_shipfmu_bench_gives_a_negative_speed_its_own_message(capsys, tmp_path):
+    from shipfmu.cli import main
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "--fmu", str(tmp_path / "absent.fmu"), "--current", "-1,90"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1, err
+    assert err.startswith("shipfmu bench: error: argument --current: '-1,90': speed -1 kn must be in") and \
+        "give the direction instead of a sign" in err
 
 
 # --- through the FMU -------------------------------------------------------------------------------

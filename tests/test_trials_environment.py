@@ -64,6 +64,14 @@ BAD = [
     (["trial", "stopping", "--wind=-5,0"], "argument --wind: '-5,0': speed -5 kn must be in [0, 136.07] kn"),
     (["trial", "pullout", "--wind", "10"], "argument --wind: '10' is not SPEED,DIR"),
     (["trial", "initial-turning", "--current", "1,361"], "direction 361 deg must be in [-360, 360] deg true"),
+    # a value starting with '-' reaches the option's own message (not argparse's "expected one argument")
+    (["trial", "turning", "--current", "-1,90"], "argument --current: '-1,90': speed -1 kn must be in [0, 19.438] kn "
+                                                 "(the FMU's current_speed range is 0 to 10 m/s; give the direction"),
+    (["trial", "stopping", "--cur", "-1,90"], "argument --current: '-1,90': speed -1 kn must be in"),
+    (["trial", "zigzag", "--wind", "-5m/s,0"], "argument --wind: '-5m/s,0': speed -5 m/s must be in [0, 70] m/s"),
+    (["trial", "spiral", "--current", "-x,0"], "argument --current: '-x,0': speed '-x' is not a number"),
+    (["trial", "pullout", "--current", "--json"], "argument --current: expected one argument"),  # no value
+    (["report", "--current", "-1,90", "--allow-environment"], "argument --current: '-1,90': speed -1 kn must be"),
     (["report", "--current", "1,90"], "--current 1,90: the IMO MSC.137(76) criteria are for calm water"),
     (["report", "--wind", "20,0", "--current", "0.5m/s,180"],
      "--current 0.5m/s,180 --wind 20,0: the IMO MSC.137(76) criteria are for calm water"),

@@ -154,6 +154,8 @@ def register(subparsers) -> None:
         "bench", help="hardware-in-the-loop runner: the FMU in real time, NMEA 0183 out, orders in over UDP",
         description=__doc__.split("\n\n")[1], epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.error = _one_line_error(p)
+    from ..trials.environment import dash_values
+    dash_values(p, ("--current", "--wind", "--origin"))  # --current -1,90: the speed's own message
     g = p.add_argument_group("run")
     g.add_argument("--fmu", help="FMU to run (default dist/ship.fmu, built when missing or stale)")
     g.add_argument("--step", type=r("step"), default=0.1, help="communication step [s], 0.001 to 10 (default 0.1)")
@@ -198,7 +200,7 @@ def register(subparsers) -> None:
                         + ", and " + ",".join(f"{k}:{v:g}" for k, v in WIND_SENTENCES.items()) + " with --wind)")
     n.add_argument("--origin", type=_origin, default=(57.5, 11.5), metavar="LAT,LON",
                    help="latitude,longitude [deg] of x = y = 0, |LAT| < 90 (default 57.5,11.5; south or west: "
-                        "--origin=-33.9,-70.5); a run that reaches a pole stops")
+                        "--origin -33.9,-70.5); a run that reaches a pole stops")
     n.add_argument("--start-utc", type=_utc, help="UTC time of t = 0, ISO 8601 (default: now)")
     n.add_argument("--simulator-flags", action="store_true",
                    help="mark the data as simulated (GGA quality 8, mode S); many listeners then show no fix")

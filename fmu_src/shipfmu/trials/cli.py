@@ -13,7 +13,7 @@ from ..fmi import FMURefused, check_span
 from ..metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY, format_metrics
 from ..native import NativeBuildError
 from .common import RPM_MAX, RUDDER_LIMIT_DEG, StopToken, TrialSetup, check, interruptible, to_jsonable
-from .environment import MissingInputs, parse_speed_dir
+from .environment import MissingInputs, dash_values, parse_speed_dir
 from . import imo
 from .imo import IMO_RUDDER_MIN_DEG, IMO_ZIGZAGS
 from .runs import SPIRAL_RUDDERS, TRIALS, frame_of
@@ -390,7 +390,7 @@ def register(subparsers) -> None:
     ts = t.add_subparsers(dest="trial_name", required=True, metavar="TRIAL", parser_class=_OneLineParser)
 
     def add(name, help_, step_help):
-        p = ts.add_parser(name, help=help_, description=help_)
+        p = dash_values(ts.add_parser(name, help=help_, description=help_))
         _common(p, step_help)
         p.add_argument("--out", default=None, help=f"PNG to write (default out/trials/{name}.png)")
         p.set_defaults(func=_run_trial, prog_name=p.prog)
@@ -434,8 +434,8 @@ def register(subparsers) -> None:
                                                                  f"[-{RPM_MAX:g}, --rpm) (default: -rpm)")
     p.add_argument("--max-time", type=number, default=7200.0, help="longest run [s]")
 
-    r = one_line_errors(subparsers.add_parser("report", help="run the IMO MSC.137(76) trials and write a report "
-                                                             "with pass/fail and margins"))
+    r = dash_values(one_line_errors(subparsers.add_parser("report", help="run the IMO MSC.137(76) trials and write "
+                                                                         "a report with pass/fail and margins")))
     _common(r, "zigzag communication step [s] (default 0.01, the reference rule)")
     r.add_argument("-o", "--output", default="out/report/report.md",
                    help="report file (.md: Markdown + PNGs beside it; .html: self-contained) or a directory")

@@ -176,3 +176,46 @@ def water_track(run: dict, env: Environment) -> dict:
     out["x"] = np.asarray(run["x"], float) - vn * t
     out["y"] = np.asarray(run["y"], float) - ve * t
     return out
+
+
+def dash_values(parser, options=("--current", "--wind")):
+    """Let a value of `options` that starts with '-' reach the option's own type (`--current -1,90`).
+
+    argparse takes "-1,90" for an option (it is no plain negative number) and says only "expected one
+    argument"; joined as ``--current=-1,90`` the value reaches parse_speed_dir, whose message says
+    what is wrong with it. A word that is one of the parser's options (``--current --json``) is left
+    alone, and so is anything after ``--``. Abbreviations argparse accepts (``--cur``) count.
+    Patches `parser` in place (a sub-parser is called through parse_known_args) and returns it.
+    """
+    parse = parser.parse_known_args
+
+    def option_of(word: str):
+        known = parser._option_string_actions  # argparse's own table: the abbreviation rule matches it
+        if word in known:
+            return word
+        hits = {o for o in known if o.startswith(word)} if word.startswith("--") and parser.allow_abbrev else ()
+        return next(iter(hits)) if len(hits) == 1 else None
+
+    def joined(args):
+        args, out, i = list(args), [], 0
+        while i < len(args):
+            word = args[i]
+            if word == "--":
+                return out + args[i:]
+            name = option_of(word) if word.startswith("-") and "=" not in word else None
+            nxt = args[i + 1] if i + 1 < len(args) else None
+            if (name in options and nxt is not None and nxt.startswith("-") and nxt != "--"
+                    and option_of(nxt) is None):
+                out.append(f"{word}={nxt}")
+                i += 2
+                continue
+            out.append(word)
+            i += 1
+        return out
+
+    def parse_known_args(args=None, namespace=None):
+        import sys
+        return parse(joined(sys.argv[1:] if args is None else args), namespace)
+
+    parser.parse_known_args = parse_known_args
+    return parser
