@@ -186,7 +186,7 @@ def test_pacing_at_rtf_20_never_releases_early_and_keeps_absolute_deadlines(fmu,
     assert wall >= 4.0 and s["wall_time"] >= 4.0 - 1e-9 and s["duration_error"] >= -1e-9
     r = load_csv(rec)
     k = np.arange(len(r["time"]))
-    assert len(k) == 800 and np.allclose(r["time"], 0.1 * k, atol=1e-9)
+    assert len(k) == 801 and np.allclose(r["time"], 0.1 * k, atol=1e-9)  # t = 0 .. 80 s, as the RMC
     assert (r["late"] >= 0.0).all()  # never early ...
     assert np.allclose(r["wall"] - r["late"], k * 0.005, atol=3e-6)  # ... on deadlines k H / rtf
     assert s["late"]["max"] >= r["late"].max() - 1e-6 and s["misses"] >= int((r["late"] > 1e-3).sum())
@@ -198,6 +198,47 @@ def test_pacing_at_rtf_20_never_releases_early_and_keeps_absolute_deadlines(fmu,
         stamp = dt.datetime.combine(dt.date(2026, 3, 1), m.timestamp, dt.timezone.utc).timestamp()
         assert stamp - START_UTC == pytest.approx(0.1 * n, abs=1e-6)
         assert arrived >= w0 + n * 0.005
+
+
+def _stamps(rx) -> list:
+    out = []
+    while True:
+        try:
+            m = pynmea2.parse(rx.recv(256).decode(), check=True)
+        except socket.timeout:
+            return out
+        out.append(dt.datetime.combine(dt.date(2026, 3, 1), m.timestamp, dt.timezone.utc).timestamp() - START_UTC)
+
+
+@pytest.mark.parametrize("every", [1, 10])
+def test_the_record_ends_at_the_same_instant_as_the_sentences(fmu, tmp_path, every):
+    """--duration 120 sends RMC for t = 0 .. 120 s (121 of them): the CSV covers the same instants,
+    its last row the final state (with the orders of the last step: no step follows it)."""
+    rx = receiver()
+    rec = tmp_path / "end.csv"
+    try:
+        assert bench_main.main(["--fmu", str(fmu), "--afap", "--duration", "120", "--cmd-in", "off",
+                                "--nmea-out", "%s:%d" % rx.getsockname(), "--sentences", "RMC:1", "--rudder", "10",
+                                "--start-utc", "2026-03-01T12:00:00Z", "--record", str(rec),
+                                "--record-every", str(every)]) == 0
+        stamps = _stamps(rx)
+    finally:
+        rx.close()
+    assert stamps == pytest.approx([float(n) for n in range(121)], abs=1e-6)
+    r = load_csv(rec)
+    t = r["time"]
+    assert len(t) == 1200 // every + 1 and t[-1] == pytest.approx(120.0) and t[-2] == pytest.approx(120.0 - 0.1 * every)
+    assert set(np.round(stamps, 6)) <= set(np.round(t, 6))
+    assert np.degrees(r["rudder_cmd"][-1]) == pytest.approx(10.0) and r["rpm_cmd"][-1] == 70.0
+    assert r["psi"][-1] > r["psi"][-2] > 0.0  # the state after the last step, turning to starboard
+
+
+def test_a_run_of_no_steps_records_its_one_instant(fmu, tmp_path):
+    rec = tmp_path / "zero.csv"
+    assert bench_main.main(["--fmu", str(fmu), "--afap", "--duration", "0", "--cmd-in", "off", "--nmea-out",
+                            f"{LOCAL}:9", "--sentences", "RMC:1", "--record", str(rec)]) == 0
+    r = np.atleast_1d(np.genfromtxt(rec, delimiter=",", names=True))
+    assert len(r) == 1 and r["time"][0] == 0.0 and r["rpm_cmd"][0] == 70.0
 
 
 # --- closed loop with an external controller ---------------------------------------------------

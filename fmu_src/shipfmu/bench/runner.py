@@ -3,7 +3,8 @@
 Each step k, released at its absolute deadline t0 + k H / rtf:
 
 1. publish the sentences due at simulated time t_k = k H (the FMU outputs at t_k),
-2. record the CSV row (outputs at t_k, orders applied over [t_k, t_k + H)),
+2. record the CSV row (outputs at t_k, orders applied over [t_k, t_k + H)); the run's last
+   instant (the duration, or the stop) is recorded too, with the orders of the step before it,
 3. take the orders received so far (or the autopilot's rudder), expire stale ones,
 4. doStep(t_k, H), then wait for step k + 1's deadline while reading the command socket.
 
@@ -500,10 +501,19 @@ class Bench:
                         return False  # a flood: it has had its share of this wait; sleep the rest
                 return True
 
+            def record(k, wake, late, rudder, rpm, out) -> None:
+                if writer and k % c.record_every == 0:
+                    writer.writerow([f"{self.t:.6g}", f"{wake - t0:.6f}", f"{late:.6f}", f"{rudder:.9g}",
+                                     f"{rpm:.9g}", "" if self.orders.course is None
+                                     else f"{math.radians(self.orders.course):.9g}",
+                                     *(f"{out[n]:.9g}" for n in OUTPUTS)])
+
             t0 = pacer.start()
             self.started = True
             next_report = t0 + c.report_every if c.report_every else None
             k = 0
+            # the orders of the last step (at k = 0 the initial ones): the final row's, no step follows it
+            rudder, rpm = math.radians(self.orders.rudder.value), self.orders.rpm.value
             while True:
                 idled, reading_left = False, read_budget
                 wake = pacer.wait(k, idle, cancelled=self._stop.is_set)
@@ -516,6 +526,7 @@ class Bench:
                 self._publish(k, out, out_sock)
                 if n_steps is not None and k >= n_steps or self._stop.is_set():
                     self.stats.add(late)
+                    record(k, wake, late, rudder, rpm, out)  # the final state, as the sentences just sent
                     break
                 if inbox is not None and not idled:  # no time to wait (late, or --afap): read here, bounded
                     self._read(inbox, budget=MAX_DATAGRAMS_PER_STEP)
@@ -531,11 +542,7 @@ class Bench:
                 else:
                     rudder = math.radians(self.orders.rudder.value)
                 rpm = self.orders.rpm.value
-                if writer and k % c.record_every == 0:
-                    writer.writerow([f"{self.t:.6g}", f"{wake - t0:.6f}", f"{late:.6f}", f"{rudder:.9g}",
-                                     f"{rpm:.9g}", "" if self.orders.course is None
-                                     else f"{math.radians(self.orders.course):.9g}",
-                                     *(f"{out[n]:.9g}" for n in OUTPUTS)])
+                record(k, wake, late, rudder, rpm, out)
                 stepper.set("rudder", float(rudder))
                 stepper.set("rpm", float(rpm))
                 stepper.t = self.t  # the communication point is k*H, not a sum of floats
