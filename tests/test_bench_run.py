@@ -210,10 +210,11 @@ def _stamps(rx) -> list:
         out.append(dt.datetime.combine(dt.date(2026, 3, 1), m.timestamp, dt.timezone.utc).timestamp() - START_UTC)
 
 
-@pytest.mark.parametrize("every", [1, 10])
+@pytest.mark.parametrize("every", [1, 10, 7])
 def test_the_record_ends_at_the_same_instant_as_the_sentences(fmu, tmp_path, every):
     """--duration 120 sends RMC for t = 0 .. 120 s (121 of them): the CSV covers the same instants,
-    its last row the final state (with the orders of the last step: no step follows it)."""
+    its last row the final state (with the orders of the last step: no step follows it), whatever
+    --record-every (7: rows every 0.7 s, and t = 120 s)."""
     rx = receiver()
     rec = tmp_path / "end.csv"
     try:
@@ -227,8 +228,10 @@ def test_the_record_ends_at_the_same_instant_as_the_sentences(fmu, tmp_path, eve
     assert stamps == pytest.approx([float(n) for n in range(121)], abs=1e-6)
     r = load_csv(rec)
     t = r["time"]
-    assert len(t) == 1200 // every + 1 and t[-1] == pytest.approx(120.0) and t[-2] == pytest.approx(120.0 - 0.1 * every)
-    assert set(np.round(stamps, 6)) <= set(np.round(t, 6))
+    k = list(range(0, 1201, every)) + ([1200] if 1200 % every else [])  # every n-th step, and the last
+    assert np.allclose(t, 0.1 * np.array(k), atol=1e-9) and t[-1] == pytest.approx(120.0)
+    if every in (1, 10):
+        assert set(np.round(stamps, 6)) <= set(np.round(t, 6))
     assert np.degrees(r["rudder_cmd"][-1]) == pytest.approx(10.0) and r["rpm_cmd"][-1] == 70.0
     assert r["psi"][-1] > r["psi"][-2] > 0.0  # the state after the last step, turning to starboard
 

@@ -501,8 +501,8 @@ class Bench:
                         return False  # a flood: it has had its share of this wait; sleep the rest
                 return True
 
-            def record(k, wake, late, rudder, rpm, out) -> None:
-                if writer and k % c.record_every == 0:
+            def record(k, wake, late, rudder, rpm, out, last=False) -> None:
+                if writer and (last or k % c.record_every == 0):
                     writer.writerow([f"{self.t:.6g}", f"{wake - t0:.6f}", f"{late:.6f}", f"{rudder:.9g}",
                                      f"{rpm:.9g}", "" if self.orders.course is None
                                      else f"{math.radians(self.orders.course):.9g}",
@@ -526,7 +526,7 @@ class Bench:
                 self._publish(k, out, out_sock)
                 if n_steps is not None and k >= n_steps or self._stop.is_set():
                     self.stats.add(late)
-                    record(k, wake, late, rudder, rpm, out)  # the final state, as the sentences just sent
+                    record(k, wake, late, rudder, rpm, out, last=True)  # the final state, whatever --record-every
                     break
                 if inbox is not None and not idled:  # no time to wait (late, or --afap): read here, bounded
                     self._read(inbox, budget=MAX_DATAGRAMS_PER_STEP)
