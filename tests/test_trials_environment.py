@@ -196,7 +196,8 @@ def test_a_head_wind_lowers_the_speed_and_a_following_wind_raises_it(fmu):
     kw = dict(duration=600.0, step=0.5, plot=False)
     U = {w: turning_trial(fmu, TrialSetup(wind_speed=20.0, wind_dir_deg=w) if w is not None else TrialSetup(),
                           0.0, **kw).metrics["U_steady_m_s"] for w in (None, 0.0, 180.0)}
-    # measured: 7.330 m/s calm, 6.757 in 20 m/s from ahead, 7.507 from astern
+    # measured, mean over 500-600 s: 7.330 m/s calm, 6.757 in 20 m/s from ahead, 7.507 from astern
+    # (steady, after about 800 s: 6.752 and 7.508)
     assert U[0.0] < U[None] - 0.3 and U[180.0] > U[None] + 0.1
 
 
