@@ -100,3 +100,16 @@ def test_the_gm_sets_are_applied(osp_runs):
     """A stiffer ship heels less in the same wind, load and turn: the sets reach the FMU."""
     heel = {gm: np.max(np.abs(r["phi"])) for gm, r in osp_runs.items()}
     assert heel["0.3"] > heel["0.5"] > 3 * heel["3.0"] > 0
+
+
+def test_build_help_names_the_file_it_writes(ssp):
+    """--help and the build agree on where the .ssp goes: OUT/sr108.ssp, by default out/ssp/sr108.ssp."""
+    import subprocess
+    r = subprocess.run([sys.executable, str(EXAMPLES / "ssp" / "build_ssp.py"), "--help"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    text = " ".join(r.stdout.split())
+    assert ssp == ssp.parent / build_ssp.SSP_NAME  # the fixture built into its own OUT
+    assert f"OUT/{build_ssp.SSP_NAME}" in text and f"default {build_ssp.DEFAULT_OUT / build_ssp.SSP_NAME}" in text
+    assert "out/sr108.ssp" not in text
+    assert run_ssp.DEFAULT_SSP == build_ssp.DEFAULT_OUT / build_ssp.SSP_NAME  # where run_ssp.py looks by default

@@ -1,14 +1,14 @@
-"""Build the SSP 1.0 package of the OSP example system: out/sr108.ssp.
+"""Build the SSP 1.0 package of the OSP example system: OUT/sr108.ssp (default out/ssp/sr108.ssp).
 
-    python examples/ssp/build_ssp.py [--out out/ssp] [--native | --fmu FMU]
+    python examples/ssp/build_ssp.py [--out OUT] [--native | --fmu FMU]
 
 The .ssp is a zip: SystemStructure.ssd (the ship bound to resources/gm0.3.ssv), its variants
 SystemStructure_gm0.5.ssd and SystemStructure_gm3.0.ssd (identical but for that binding: libcosim
 applies only a component's first parameter binding, so a GM is chosen by choosing the SSD),
 resources/{Ship,Autopilot,CurrentLoad,Environment}.fmu (built by examples/osp/run_osp.py's build:
 the ship is the pythonfmu FMU, or the native one with --native, or a copy of --fmu) and
-resources/gm{0.3,0.5,3.0}.ssv. Nothing binary is kept in the repository: the FMUs and the .ssp
-are written under --out.
+resources/gm{0.3,0.5,3.0}.ssv. Nothing binary is kept in the repository: the FMUs (OUT/fmus) and
+the .ssp are written under --out.
 """
 from __future__ import annotations
 
@@ -24,6 +24,8 @@ import run_osp  # noqa: E402
 GM_SETS = ("0.3", "0.5", "3.0")
 FMUS = ("Ship.fmu", "Autopilot.fmu", "CurrentLoad.fmu", "Environment.fmu")
 DEFAULT_BINDING = 'source="resources/gm0.3.ssv"'
+DEFAULT_OUT = Path("out/ssp")
+SSP_NAME = "sr108.ssp"
 
 
 def ssd_name(gm: str) -> str:
@@ -41,11 +43,11 @@ def variants() -> dict:
     return {ssd_name(gm): text.replace(DEFAULT_BINDING, f'source="resources/gm{gm}.ssv"') for gm in GM_SETS}
 
 
-def build(out: Path = Path("out/ssp"), native: bool = False, fmu=None) -> Path:
-    """Build the FMUs into out/fmus and zip them with the SSDs and .ssv files into out/sr108.ssp."""
+def build(out: Path = DEFAULT_OUT, native: bool = False, fmu=None) -> Path:
+    """Build the FMUs into OUT/fmus and zip them with the SSDs and .ssv files into OUT/sr108.ssp; return its path."""
     out = Path(out)
     fmus = run_osp.build(out / "fmus", native=native, fmu=fmu)
-    ssp = out / "sr108.ssp"
+    ssp = out / SSP_NAME
     tmp = ssp.with_suffix(".ssp.part")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         for name, text in variants().items():
@@ -60,7 +62,8 @@ def build(out: Path = Path("out/ssp"), native: bool = False, fmu=None) -> Path:
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=Path("out/ssp"), help="output directory (default out/ssp)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"output directory: writes OUT/{SSP_NAME} and OUT/fmus/ (default {DEFAULT_OUT})")
     ship = ap.add_mutually_exclusive_group()
     ship.add_argument("--native", action="store_true", help="the ship is the native FMU (built for linux64)")
     ship.add_argument("--fmu", type=Path, help="the ship FMU file to use")

@@ -26,7 +26,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "osp"))
 import run_osp  # noqa: E402
-from build_ssp import GM_SETS, ssd_name  # noqa: E402
+from build_ssp import DEFAULT_OUT, GM_SETS, SSP_NAME, ssd_name  # noqa: E402
+
+DEFAULT_SSP = DEFAULT_OUT / SSP_NAME
 
 TRACKED = run_osp.TRACKED
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -117,7 +119,7 @@ if __name__ == "__main__":
     ap.add_argument("--host", choices=("fmpy", "libcosim"), default="fmpy")
     ap.add_argument("--gm", default=GM_SETS[0], help=f"GM parameter set: {', '.join(GM_SETS)} (default 0.3)")
     ap.add_argument("--stop", type=float, help="stop time [s] (default: the SSD's, 900 s)")
-    ap.add_argument("--ssp", type=Path, default=Path("out/ssp/sr108.ssp"))
+    ap.add_argument("--ssp", type=Path, default=DEFAULT_SSP)
     a = ap.parse_args()
     if a.gm not in GM_SETS:
         sys.exit(f"run_ssp.py: --gm {a.gm}: not one of {', '.join(GM_SETS)}")
