@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from fmihost import Host
+from pythonfmu.enums import Fmi2Status
 from shipfmu import native
 
 OSP = Path(__file__).resolve().parent.parent / "examples" / "osp"
@@ -218,3 +219,24 @@ def test_son_nomoto_chosen_in_an_osp_file_sails_the_reference_turn(ship_fmu, tmp
     assert obs.last_integer_values(ship, [var["roll_model"].reference]) == [2]
     ref = load_reference("turn_d35_gm0.3")
     check_track({k: np.asarray(v) for k, v in res.items()}, {k: v[1:] for k, v in ref.items()})  # from t = 0.1 s
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("wind_speed_mean", 100.0, "wind_speed_mean = 100.0 m/s must be in [0, 70] m/s"),
+    ("wind_speed_mean", -1.0, "wind_speed_mean = -1.0 m/s must be in [0, 70] m/s"),
+    ("current_speed_mean", 12.0, "current_speed_mean = 12.0 m/s must be in [0, 10] m/s"),
+    ("wind_direction_change", 20.0, "wind_direction_mean + wind_direction_change = "),
+    ("current_direction_mean", -13.0, "current_direction_mean = -13.0 rad must be within +-4 pi rad"),
+    ("t_wind_ramp", math.nan, "t_wind_ramp = nan is not finite"),
+])
+def test_environment_refuses_out_of_range_parameters(name, value, message):
+    """An out-of-range parameter is refused (its steps too, the message naming it and its value), not clipped:
+    wind_speed_mean 100 m/s used to blow at 70 m/s."""
+    logged = []
+    env = environment(**{name: value})
+    env.log = lambda msg, status=None, *a, **k: logged.append((status, msg))
+    assert message in env.failed
+    assert env.do_step(0.0, 300.0) is False
+    assert logged and message in logged[-1][1] and logged[-1][0] == Fmi2Status.error
+    assert all(getattr(env, n) == 0.0 for n in ENV), "nothing out of range reaches the ship"
+    assert environment(**{name: 0.0}).failed == "" and environment().do_step(0.0, 1.0) is True

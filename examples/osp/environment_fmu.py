@@ -16,7 +16,11 @@ realised as gust_components cosines at the centres f_i of equal bins of [gust_f_
 amplitudes sqrt(2 S(f_i) df) (so their variance is the spectrum's over that band) and phases
 2 pi * random.Random(gust_seed).random(): the same seed gives the same wind in every host
 (CPython's Mersenne Twister random() is stable across versions and platforms).
-Speeds are clipped to the ship's input ranges (wind [0, 70], current [0, 10] m/s).
+Parameters outside the ship's input ranges are refused (like bad gust parameters: an fmi2Error
+log line at exitInitializationMode, then every step refused): current_speed_mean in [0, 10] m/s,
+wind_speed_mean in [0, 70] m/s, the current's and the wind's directions (before and after the
+change) within +-4 pi rad, every Real finite. Only the gusts are clipped, so that the gusty wind
+speed stays in [0, 70] m/s.
 Outputs are values at the end of each step (and at the start time after initialisation).
 """
 import math
@@ -26,6 +30,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
 NPD_N = 0.468
+# the ship's input ranges (its modelDescription's min/max of current_speed, wind_speed, the directions)
+CURRENT_MAX, WIND_MAX, DIRECTION_MAX = 10.0, 70.0, 4.0 * math.pi
 
 
 def npd_spectrum(f: float, u0: float) -> float:
@@ -87,12 +93,32 @@ class Environment(Fmi2Slave):
                                        variability=Fmi2Variability.fixed,
                                        description="number of gust cosines (1..10000)"))
 
+    def parameter_errors(self) -> list:
+        """What is wrong with the parameters, one message each naming the parameter and its value."""
+        errors = [f"{name} = {getattr(self, name)} is not finite" for name, _, _ in self.PARAMETERS
+                  if not math.isfinite(getattr(self, name))]
+        for name, hi in (("current_speed_mean", CURRENT_MAX), ("wind_speed_mean", WIND_MAX)):
+            v = getattr(self, name)
+            if not 0.0 <= v <= hi:
+                errors.append(f"{name} = {v} m/s must be in [0, {hi:g}] m/s (the ship's input range)")
+        for name, v in (("current_direction_mean", self.current_direction_mean),
+                        ("wind_direction_mean", self.wind_direction_mean),
+                        ("wind_direction_mean + wind_direction_change",
+                         self.wind_direction_mean + self.wind_direction_change)):
+            if not abs(v) <= DIRECTION_MAX:
+                errors.append(f"{name} = {v} rad must be within +-4 pi rad (the ship's input range)")
+        return errors
+
     def exit_initialization_mode(self):
         try:
+            errors = self.parameter_errors()
+            if errors:
+                raise ValueError("; ".join(errors))
             self._gusts = self.gust_table()
         except ValueError as e:  # pythonfmu can only answer fmi2OK here: refuse the steps instead
             self.failed = str(e)
             self.log(self.failed, Fmi2Status.error)
+            return  # outputs stay 0: no out-of-range value reaches the ship
         self.update(self.t0)
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
@@ -119,10 +145,10 @@ class Environment(Fmi2Slave):
 
     def update(self, t: float) -> None:
         kc = ramp(t, 0.0, self.t_current_ramp)
-        self.current_speed = min(10.0, max(0.0, kc * self.current_speed_mean))
+        self.current_speed = kc * self.current_speed_mean  # in range: the parameter was checked
         self.current_direction = self.current_direction_mean
         kw = ramp(t, 0.0, self.t_wind_ramp)
-        self.wind_speed = min(70.0, max(0.0, kw * (self.wind_speed_mean + self.gust(t))))
+        self.wind_speed = min(WIND_MAX, max(0.0, kw * (self.wind_speed_mean + self.gust(t))))  # gusts clipped
         self.wind_direction = self.wind_direction_mean + self.wind_direction_change * ramp(
             t, self.t_wind_change, self.t_wind_change_ramp)
 
