@@ -125,7 +125,7 @@ def test_the_native_ship_in_libcosim_sails_the_same_track(system, tmp_path):
     r = subprocess.run([sys.executable, str(OSP / "run_osp.py"), "--native", "--dir", str(d), "--stop", "100"],
                        capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.splitlines()[-1].startswith("t = 100 s: x = ")  # (libcosim logs to stdout before it)
+    assert r.stdout.splitlines()[-1].startswith("t = 100 s: x = ")  # (libcosim's warnings, if any, before it)
     assert native.model_identifier(d / "Ship.fmu") == "ShipNative"
     res = run_osp.run(d, STOP, sample_every=10.0)
     _, ref = system
@@ -240,3 +240,19 @@ def test_environment_refuses_out_of_range_parameters(name, value, message):
     assert logged and message in logged[-1][1] and logged[-1][0] == Fmi2Status.error
     assert all(getattr(env, n) == 0.0 for n in ENV), "nothing out of range reaches the ship"
     assert environment(**{name: 0.0}).failed == "" and environment().do_step(0.0, 1.0) is True
+
+
+def _cli_lines(r):
+    return [line for line in (r.stdout + r.stderr).splitlines() if line.strip()]
+
+
+def test_run_osp_prints_only_its_result_unless_verbose(fmu, tmp_path):
+    """libcosim's [debug]/[info] lines (about a hundred a run) are off by default, back with --verbose."""
+    cmd = [sys.executable, str(OSP / "run_osp.py"), "--fmu", str(fmu), "--dir", str(tmp_path), "--stop", "1"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    own = [line for line in _cli_lines(r) if "[warning]" not in line]
+    assert len(own) == 1 and own[0].startswith("t = 1 s: x = "), own[:5]
+    r = subprocess.run(cmd + ["--verbose"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert any("[debug]" in line for line in _cli_lines(r)) and any("[info]" in line for line in _cli_lines(r))

@@ -1,6 +1,6 @@
 """Build the OSP example's FMUs and run the system in libcosim (libcosimpy).
 
-    python examples/osp/run_osp.py [--stop 900] [--dir examples/osp] [--native | --fmu FMU]
+    python examples/osp/run_osp.py [--stop 900] [--dir examples/osp] [--native | --fmu FMU] [--verbose]
 
 Ship.fmu (this project), Autopilot.fmu, CurrentLoad.fmu and Environment.fmu (small pythonfmu examples)
 are built next to OspSystemStructure.xml; libcosim reads the *_OspModelDescription.xml files beside
@@ -8,6 +8,7 @@ the FMUs. OspSystemStructure_turn.xml (the ship alone: the son_nomoto 35 deg ref
 copied there too: run(directory, 1200, 0.1, config="OspSystemStructure_turn.xml").
 Ship.fmu is the pythonfmu FMU by default; --native makes it the native FMU (shipfmu build --native,
 modelIdentifier ShipNative: no Python needed by the ship), --fmu copies any ship FMU file there.
+libcosim logs only warnings and errors; --verbose gives its [info] and [debug] lines back.
 """
 from __future__ import annotations
 
@@ -45,6 +46,13 @@ def build(directory: Path = HERE, native: bool = False, fmu=None) -> Path:
         if (directory / name).resolve() != (HERE / name):
             shutil.copy2(HERE / name, directory / name)
     return directory
+
+
+def libcosim_log_level(verbose: bool = False) -> None:
+    """libcosim's console log (stdout): warnings and errors only, or everything from [debug] on if `verbose`
+    (libcosimc's own default prints about a hundred [debug]/[info] lines per run)."""
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(CosimLogLevel.DEBUG if verbose else CosimLogLevel.WARNING)
 
 
 def run(directory: Path = HERE, stop_time: float = 900.0, sample_every: float = 1.0,
@@ -88,7 +96,9 @@ if __name__ == "__main__":
     ship = ap.add_mutually_exclusive_group()
     ship.add_argument("--native", action="store_true", help="the ship is the native FMU (built for linux64)")
     ship.add_argument("--fmu", type=Path, help="the ship FMU file to use (copied to DIR/Ship.fmu)")
+    ap.add_argument("--verbose", action="store_true", help="show libcosim's [info] and [debug] log lines")
     a = ap.parse_args()
+    libcosim_log_level(a.verbose)
     res = run(build(a.dir, native=a.native, fmu=a.fmu), a.stop)
     print(f"t = {res['time'][-1]:.0f} s: x = {res['x'][-1]:.1f} m, y = {res['y'][-1]:.1f} m, "
           f"psi = {math.degrees(res['psi'][-1]):.2f} deg, rudder = {math.degrees(res['rudder_angle'][-1]):.2f} deg")
