@@ -77,6 +77,7 @@ def test_fmpy_parameter_set_is_the_bindings_with_component_prefixes(ssp):
 def test_fmpy_ssp_run_gives_the_osp_tracks(ssp, osp_runs, gm):
     osp = osp_runs[gm]
     res = run_ssp.run_fmpy(ssp, gm, STOP)
+    assert res["parameters"]["ship.GM"] == float(gm) and res["parameters"]["environment.gust_seed"] == 1
     every = int(round(SAMPLE / H))
     idx = np.arange(every - 1, len(osp["time"]) * every, every)  # rows at t = 1, 2, ... s
     assert np.allclose(res["time"][idx], osp["time"], atol=1e-9)
@@ -91,6 +92,7 @@ def test_libcosim_ssp_run_gives_the_osp_tracks_exactly(ssp, osp_runs, gm):
     """libcosim from the SSP applies the bindings and the step itself: the run is the OSP run, bit for bit."""
     osp = osp_runs[gm]
     res = run_ssp.run_libcosim(ssp, gm, STOP, sample_every=SAMPLE)
+    assert res["parameters"]["ship.GM"] == float(gm) and res["parameters"]["environment.gust_seed"] == 1
     assert np.array_equal(res["time"], osp["time"])
     for n in run_ssp.TRACKED:
         assert np.array_equal(res[n], osp[n]), n
@@ -113,3 +115,94 @@ def test_build_help_names_the_file_it_writes(ssp):
     assert f"OUT/{build_ssp.SSP_NAME}" in text and f"default {build_ssp.DEFAULT_OUT / build_ssp.SSP_NAME}" in text
     assert "out/sr108.ssp" not in text
     assert run_ssp.DEFAULT_SSP == build_ssp.DEFAULT_OUT / build_ssp.SSP_NAME  # where run_ssp.py looks by default
+
+
+def _variant(ssp, tmp_path, old, new, member="resources/gm0.3.ssv"):
+    """A copy of the archive with `old` replaced by `new` in `member` (None: `member` left out)."""
+    out = tmp_path / f"bad_{len(list(tmp_path.glob('bad_*.ssp')))}.ssp"
+    with zipfile.ZipFile(ssp) as zi, zipfile.ZipFile(out, "w") as zo:
+        for item in zi.infolist():
+            data = zi.read(item)
+            if item.filename == member:
+                if new is None:
+                    continue
+                assert old.encode() in data
+                data = data.replace(old.encode(), new.encode())
+            zo.writestr(item, data)
+    return out
+
+
+def _cli(ssp, host, *args):
+    import subprocess
+    return subprocess.run([sys.executable, str(EXAMPLES / "ssp" / "run_ssp.py"), "--host", host, "--ssp", str(ssp),
+                           "--stop", "1", *args], capture_output=True, text=True, timeout=600)
+
+
+REAL_GM = '<ssv:Real value="0.3"/>'
+ROLL = '</ssv:Parameters>'
+
+
+@pytest.mark.parametrize("host", ["fmpy", "libcosim"])
+@pytest.mark.parametrize("old, new, message", [
+    (REAL_GM, '<ssv:Integer value="3"/>', "ship.GM = 3: given as Integer, but ship's GM is a Real"),
+    ('name="GM"', 'name="Gm"', "ship.Gm = 0.3: ship (resources/Ship.fmu) has no variable 'Gm' (did you mean GM?)"),
+    (REAL_GM, '<ssv:Real value="INF"/>', "ship.GM = INF: not a valid Real value"),
+    (ROLL, '<ssv:Parameter name="roll_model"><ssv:Integer value="7"/></ssv:Parameter>' + ROLL,
+     "ship.roll_model = 7: out of ship's range [1, 3] for roll_model"),
+    (ROLL, '<ssv:Parameter name="x"><ssv:Real value="7"/></ssv:Parameter>' + ROLL, "x is a continuous output"),
+    (REAL_GM, '<ssv:Real value="fast"/>', "a parameter binding: not valid SSP 1.0: ERROR (line 5, column 0): Element"),
+    (ROLL, '</ssv:Parameter>', "a parameter binding: Opening and ending tag mismatch"),
+    (None, None, "There is no item named 'resources/gm0.3.ssv' in the archive"),
+])
+def test_a_bad_binding_is_refused_before_the_run_in_one_line(ssp, tmp_path, host, old, new, message):
+    """fmpy used to set an Integer 3 as GM 3.0 and raise a KeyError traceback for "Gm"; libcosim dropped both
+    with a warning; both printed "GM 0.3 m". Now every binding is checked against the modelDescription."""
+    r = _cli(_variant(ssp, tmp_path, old, new), host)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and r.stdout == ""
+    assert r.stderr.count("\n") == 1 and r.stderr.startswith("run_ssp.py: ") and message in r.stderr, r.stderr
+    if old is not None and "fast" not in new and "mismatch" not in message:
+        assert "parameter set 'GM 0.3' (resources/gm0.3.ssv)" in r.stderr
+
+
+def test_a_bad_ssd_is_refused_in_one_line(ssp, tmp_path):
+    for bad, message in ((_variant(ssp, tmp_path, 'stopTime="900"', 'stopTime="long"', "SystemStructure.ssd"),
+                          "SystemStructure.ssd: not valid SSP 1.0: "),
+                         (_variant(ssp, tmp_path, "<ssd:Elements>", "<ssd:Elementz>", "SystemStructure.ssd"),
+                          "SystemStructure.ssd: not well-formed XML: "),
+                         (_variant(ssp, tmp_path, "", None, "SystemStructure_gm0.5.ssd"), "no SystemStructure_gm0.5.ssd")):
+        r = _cli(bad, "fmpy", "--gm", "0.5" if "gm0.5" in message else "0.3")
+        assert r.returncode == 2 and "Traceback" not in r.stderr and message in r.stderr, r.stderr
+        assert r.stderr.count("\n") == 1
+
+
+def test_a_value_that_does_not_reach_the_ship_is_refused_in_libcosim(ssp, tmp_path):
+    """Unchecked, libcosim drops GM given as an Integer with a warning: the read-back after initialisation sees it."""
+    bad = _variant(ssp, tmp_path, REAL_GM, '<ssv:Integer value="3"/>')
+    with pytest.raises(run_ssp.SspError, match=r"parameter set 'GM 0.3' \(resources/gm0.3.ssv\): ship.GM = 3 "
+                                               r"\(Integer\) was bound, but after initialisation ship reports GM = 0.3"):
+        run_ssp.run_libcosim(bad, "0.3", 1.0, check=False)
+
+
+def test_a_value_that_does_not_reach_the_ship_is_refused_in_fmpy(ssp, monkeypatch):
+    """A host that loses a bound value (here fmpy's set_value made to skip the ship's GM) is caught by the read-back,
+    before the first step."""
+    import fmpy.ssp.simulation as sim
+    set_value, steps = sim.set_value, []
+    monkeypatch.setattr(sim, "set_value", lambda c, n, v: None if (c.name, n) == ("ship", "GM") else set_value(c, n, v))
+    monkeypatch.setattr(sim.FMU2Slave, "doStep", lambda self, *a, **k: steps.append(a))
+    with pytest.raises(run_ssp.SspError, match=r"parameter set 'GM 3.0' \(resources/gm3.0.ssv\): ship.GM = 3.0 "
+                                               r"\(Real\) was bound, but after initialisation ship reports GM = 0.3"):
+        run_ssp.run_fmpy(ssp, "3.0", 1.0)
+    assert steps == []
+
+
+@pytest.mark.parametrize("host", ["fmpy", "libcosim"])
+def test_the_printed_gm_is_what_the_ship_reports_and_nothing_else_is_printed(ssp, host):
+    r = _cli(ssp, host, "--gm", "3.0")
+    assert r.returncode == 0, r.stderr
+    own = [line for line in (r.stdout + r.stderr).splitlines() if line.strip() and "[warning]" not in line]
+    assert len(own) == 1 and own[0].startswith(f"{host}, GM 3.0 m: t = 1 s: x = "), own[:5]
+    if host == "libcosim":
+        r = _cli(ssp, host, "--verbose")
+        assert r.returncode == 0 and any("[debug]" in line for line in r.stdout.splitlines())

@@ -65,8 +65,10 @@ def run(directory: Path = HERE, stop_time: float = 900.0, sample_every: float = 
     return sample(ex, stop_time, sample_every, tracked)
 
 
-def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance: str = "ship") -> dict:
-    """Step a libcosim execution to stop_time, reading `tracked` of `instance` every `sample_every` s."""
+def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance: str = "ship", on_first=None) -> dict:
+    """Step a libcosim execution to stop_time, reading `tracked` of `instance` every `sample_every` s.
+    on_first(ex, observer), if given, is called at the first communication point (the FMUs are then
+    initialised and the observer holds every variable's value), before it is sampled."""
     from libcosimpy.CosimObserver import CosimObserver
 
     ship = ex.slave_index_from_instance_name(instance)
@@ -82,6 +84,8 @@ def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance:
     for k in range(1, n_samples + 1):
         t_ns = round(k * sample_every * 1e9)  # libcosim counts integer ns: no drift of the sample times
         assert ex.simulate_until(t_ns), f"libcosim failed at t = {t_ns / 1e9} s"
+        if k == 1 and on_first is not None:
+            on_first(ex, obs)
         for n, val in zip(tracked, obs.last_real_values(ship, vrs)):
             out[n].append(val)
         out["time"].append(t_ns / 1e9)
