@@ -1,6 +1,6 @@
 """Build the OSP example's FMUs and run the system in libcosim (libcosimpy).
 
-    python examples/osp/run_osp.py [--stop 900] [--dir examples/osp] [--native | --fmu FMU]
+    python examples/osp/run_osp.py [--stop 900] [--dir examples/osp] [--native | --fmu FMU] [--verbose]
 
 Ship.fmu (this project), Autopilot.fmu, CurrentLoad.fmu and Environment.fmu (small pythonfmu examples)
 are built next to OspSystemStructure.xml; libcosim reads the *_OspModelDescription.xml files beside
@@ -8,6 +8,7 @@ the FMUs. OspSystemStructure_turn.xml (the ship alone: the son_nomoto 35 deg ref
 copied there too: run(directory, 1200, 0.1, config="OspSystemStructure_turn.xml").
 Ship.fmu is the pythonfmu FMU by default; --native makes it the native FMU (shipfmu build --native,
 modelIdentifier ShipNative: no Python needed by the ship), --fmu copies any ship FMU file there.
+libcosim logs only warnings and errors; --verbose gives its [info] and [debug] lines back.
 """
 from __future__ import annotations
 
@@ -47,6 +48,13 @@ def build(directory: Path = HERE, native: bool = False, fmu=None) -> Path:
     return directory
 
 
+def libcosim_log_level(verbose: bool = False) -> None:
+    """libcosim's console log (stdout): warnings and errors only, or everything from [debug] on if `verbose`
+    (libcosimc's own default prints about a hundred [debug]/[info] lines per run)."""
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(CosimLogLevel.DEBUG if verbose else CosimLogLevel.WARNING)
+
+
 def run(directory: Path = HERE, stop_time: float = 900.0, sample_every: float = 1.0,
         config: str = "OspSystemStructure.xml", tracked=TRACKED) -> dict:
     """Run the system of `config` (in `directory`) to stop_time; return {"time": [...], name: [...]}
@@ -57,8 +65,10 @@ def run(directory: Path = HERE, stop_time: float = 900.0, sample_every: float = 
     return sample(ex, stop_time, sample_every, tracked)
 
 
-def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance: str = "ship") -> dict:
-    """Step a libcosim execution to stop_time, reading `tracked` of `instance` every `sample_every` s."""
+def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance: str = "ship", on_first=None) -> dict:
+    """Step a libcosim execution to stop_time, reading `tracked` of `instance` every `sample_every` s.
+    on_first(ex, observer), if given, is called at the first communication point (the FMUs are then
+    initialised and the observer holds every variable's value), before it is sampled."""
     from libcosimpy.CosimObserver import CosimObserver
 
     ship = ex.slave_index_from_instance_name(instance)
@@ -74,6 +84,8 @@ def sample(ex, stop_time: float, sample_every: float, tracked=TRACKED, instance:
     for k in range(1, n_samples + 1):
         t_ns = round(k * sample_every * 1e9)  # libcosim counts integer ns: no drift of the sample times
         assert ex.simulate_until(t_ns), f"libcosim failed at t = {t_ns / 1e9} s"
+        if k == 1 and on_first is not None:
+            on_first(ex, obs)
         for n, val in zip(tracked, obs.last_real_values(ship, vrs)):
             out[n].append(val)
         out["time"].append(t_ns / 1e9)
@@ -88,7 +100,9 @@ if __name__ == "__main__":
     ship = ap.add_mutually_exclusive_group()
     ship.add_argument("--native", action="store_true", help="the ship is the native FMU (built for linux64)")
     ship.add_argument("--fmu", type=Path, help="the ship FMU file to use (copied to DIR/Ship.fmu)")
+    ap.add_argument("--verbose", action="store_true", help="show libcosim's [info] and [debug] log lines")
     a = ap.parse_args()
+    libcosim_log_level(a.verbose)
     res = run(build(a.dir, native=a.native, fmu=a.fmu), a.stop)
     print(f"t = {res['time'][-1]:.0f} s: x = {res['x'][-1]:.1f} m, y = {res['y'][-1]:.1f} m, "
           f"psi = {math.degrees(res['psi'][-1]):.2f} deg, rudder = {math.degrees(res['rudder_angle'][-1]):.2f} deg")
