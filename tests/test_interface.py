@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -26,7 +27,11 @@ def test_fmu_validates_and_carries_the_curated_xml(fmu):
     assert validate_fmu(str(fmu)) == []
     with zipfile.ZipFile(fmu) as z:
         names = set(z.namelist())
-        assert z.read("modelDescription.xml").decode("utf-8") == render()
+        built = z.read("modelDescription.xml").decode("utf-8")
+    # the built XML is the curated one plus the build's generationDateAndTime (fmpy info shows it)
+    from shipfmu.modeldescription import unstamp
+    assert unstamp(built) == render() and re.search(r'generationDateAndTime="\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ"', built)
+    with zipfile.ZipFile(fmu) as z:
         doc = z.read("documentation/index.html").decode("utf-8")
     assert f"binaries/linux64/{MODEL_IDENTIFIER}.so" in names
     from shipfmu.build import private_name

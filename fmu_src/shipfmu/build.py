@@ -8,7 +8,7 @@ import zipfile
 from pathlib import Path
 
 from . import MODEL_IDENTIFIER, __version__
-from .modeldescription import DEFAULT_EXPERIMENT, DESCRIPTION, render
+from .modeldescription import DEFAULT_EXPERIMENT, DESCRIPTION, render, stamp
 from .variables import ENUMERATIONS, VARIABLES
 
 PKG = Path(__file__).resolve().parent
@@ -178,7 +178,7 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
         raise RuntimeError(f"pythonfmu at {runtime} carries no binaries")
     tmp = dest.with_name(dest.name + ".part")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("modelDescription.xml", xml)
+        z.writestr("modelDescription.xml", stamp(xml))
         z.writestr("documentation/index.html", documentation_html())
         z.writestr("documentation/externalDependencies.txt", external_dependencies(binaries))
         for b in binaries:

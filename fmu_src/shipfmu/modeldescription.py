@@ -6,7 +6,9 @@ committed `modeldescription/modelDescription.xml` can be checked against a fresh
 from __future__ import annotations
 
 import json
+import re
 import uuid
+from typing import Optional
 from xml.sax.saxutils import quoteattr
 
 from . import MODEL_IDENTIFIER, __version__
@@ -68,6 +70,30 @@ def _scalar(v: Var, vr: int) -> str:
         tattrs.append(("start", _num(v.start)))
     body = " ".join(f"{k}={quoteattr(val)}" for k, val in tattrs)
     return f'    <ScalarVariable {head}>\n      <{v.type}{" " + body if body else ""}/>\n    </ScalarVariable>'
+
+
+def generation_date() -> str:
+    """Now (or SOURCE_DATE_EPOCH, for reproducible builds) as FMI's xs:dateTime, UTC."""
+    import os
+    import time
+    epoch = os.environ.get("SOURCE_DATE_EPOCH", "")
+    t = int(epoch) if epoch.isdigit() else time.time()
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t))
+
+
+def stamp(xml: str, when: Optional[str] = None) -> str:
+    """The XML of a built FMU: `xml` with generationDateAndTime (the curated file has none, so that it
+    is the same text for every build)."""
+    out, n = re.subn(r'(generationTool="[^"]*")', rf'\1 generationDateAndTime="{when or generation_date()}"', xml,
+                     count=1)
+    if n != 1:
+        raise ValueError("no generationTool attribute to stamp after")
+    return out
+
+
+def unstamp(xml: str) -> str:
+    """`xml` without its generationDateAndTime (to compare a built FMU's XML with the curated one)."""
+    return re.sub(r' generationDateAndTime="[^"]*"', "", xml, count=1)
 
 
 def render() -> str:

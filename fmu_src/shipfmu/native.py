@@ -383,7 +383,8 @@ def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=
         src = _sources_dir(tmp / "sources")
         stage = tmp / "fmu"
         binaries = build_binaries(src, stage, platforms, log)
-        xml = render_xml()
+        from .modeldescription import stamp
+        xml = stamp(render_xml())
         with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", xml)
             for plat, (_, name) in PLATFORMS.items():
