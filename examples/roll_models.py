@@ -1,6 +1,6 @@
 """How far the default roll coupling (sohn_kim) is from Son & Nomoto's (son_nomoto), per manoeuvre and GM.
 
-    python examples/roll_models.py [--fmu dist/ship-native.fmu] [--gm 0.3,0.5,1,3] [--quick] [--markdown]
+    python examples/roll_models.py [--fmu dist/ship-native.fmu] [--gm 0.3,0.5,1,3] [--quick] [--markdown] [--coupling]
 
 Runs through the FMU, with shipfmu.trials, for each GM (default 0.3, 0.5, 1.0 and 3.0 m) and both
 roll models: the 35° and 10° turning circles (advance at 90°, tactical diameter, steady heel), the
@@ -8,8 +8,10 @@ roll models: the 35° and 10° turning circles (advance at 90°, tactical diamet
 rudder (a one-point spiral: held until r and U are steady). Prints sohn_kim, son_nomoto and the
 difference sohn_kim − son_nomoto: in percent of son_nomoto, for heel in degrees. `--quick`: GM
 0.3 m only and four manoeuvres (35° and 10° turns, 10°/10° zigzag, 1° rudder); `--markdown`: the
-table as in the README. The native FMU (`shipfmu build --native`) is the default: ~35x faster
-than dist/ship.fmu, the same physics; the whole table takes about 20 s with it.
+table as in the README; `--coupling`: instead, why they differ (each model's heel-dependent yaw
+moment at sohn_kim's steady turns, as a share of the hull's sway-yaw moment). The default FMU is
+the native one (`shipfmu build --native`): ~35x faster than dist/ship.fmu with the same physics;
+the whole table takes about 20 s with it.
 """
 from __future__ import annotations
 
@@ -18,7 +20,9 @@ import math
 import sys
 from pathlib import Path
 
-from shipfmu.trials import TrialSetup, spiral_trial, turning_trial, zigzag_trial
+from shipfmu.data import SOHN_KIM, SON_NOMOTO, Coefficients
+from shipfmu.hull import N_H_sway, roll_coupling
+from shipfmu.trials import L, TrialSetup, spiral_trial, turning_trial, zigzag_trial
 from shipfmu.trials.cli import one_line_errors
 
 MODELS = ("sohn_kim", "son_nomoto")
@@ -77,6 +81,34 @@ def run(fmu=FMU, gms=GMS, kinds=tuple(MANOEUVRES), log=None) -> list:
                              "sohn_kim": a, "son_nomoto": b, "diff": a - b if heel else 100.0 * (a - b) / b,
                              "diff_unit": "°" if heel else "%"})
     return rows
+
+
+def coupling(fmu=FMU, gms=(0.3, 3.0), rudders=(1.0, 10.0, 35.0)) -> list:
+    """Why the models differ: the heel-dependent yaw moment N_roll of each model, evaluated at the
+    same state, sohn_kim's steady starboard turn (v', r', φ measured through the FMU), as a share
+    of the hull's own sway-yaw moment N_v v' + N_r r' + cubic terms there (a negative share: it
+    acts against that moment, with the rudder). Rows {"GM", "rudder_deg", "v", "r", "phi_deg",
+    "sohn_kim", "son_nomoto"} (v', r' non-dimensional, shares as fractions)."""
+    c, rows = Coefficients(), []
+    for gm in gms:
+        for d in rudders:
+            m = turning_trial(fmu, TrialSetup(GM=gm), d, duration=3000.0, plot=False).metrics
+            U = m["U_steady_m_s"]
+            v, r, phi = m["v_steady_m_s"] / U, m["r_steady_rad_s"] * L / U, math.radians(m["steady_heel_deg"])
+            hull = N_H_sway(c, v, r, c.N_v, c.N_r)
+            share = {name: roll_coupling(c, v, r, phi, model)[1] / hull
+                     for name, model in (("sohn_kim", SOHN_KIM), ("son_nomoto", SON_NOMOTO))}
+            rows.append({"GM": gm, "rudder_deg": d, "v": v, "r": r, "phi_deg": m["steady_heel_deg"], **share})
+    return rows
+
+
+def coupling_table(rows: list) -> str:
+    head = f"{'GM [m]':>6} {'rudder':>6} {'v_prime':>8} {'r_prime':>8} {'heel':>7}  N_roll/N_hull: {'sohn_kim':>8} {'son_nomoto':>10}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        lines.append(_minus(f"{r['GM']:>6g} {r['rudder_deg']:>5g}° {r['v']:>8.4f} {r['r']:>8.4f} {r['phi_deg']:>6.2f}°"
+                            f"  {'':>14} {100 * r['sohn_kim']:>6.1f} % {100 * r['son_nomoto']:>8.1f} %"))
+    return "\n".join(lines)
 
 
 def _minus(text: str) -> str:
@@ -140,12 +172,18 @@ def main(argv=None) -> list:
     p.add_argument("--quick", action="store_true", help="GM 0.3 m (unless --gm) and four manoeuvres: "
                    + ", ".join(MANOEUVRES[k][0] for k in QUICK))
     p.add_argument("--markdown", action="store_true", help="print the README table")
+    p.add_argument("--coupling", action="store_true", help="instead: each model's heel-dependent yaw moment at "
+                   "sohn_kim's steady turns (1°, 10°, 35° rudder), as a share of the hull's sway-yaw moment")
     a = p.parse_args(argv)
     if not a.fmu.is_file():
         p.exit(2, f"{p.prog}: error: --fmu {a.fmu}: no such file (build it: shipfmu build --native)\n")
     gms = a.gm or ((0.3,) if a.quick else GMS)
     kinds = QUICK if a.quick else tuple(MANOEUVRES)
     try:
+        if a.coupling:
+            rows = coupling(a.fmu, a.gm or (0.3, 3.0))
+            print(coupling_table(rows))
+            return rows
         rows = run(a.fmu, gms, kinds, log=lambda s: print(s, file=sys.stderr, flush=True))
     except Exception as e:  # a file that is not this FMU, a run the FMU refused: one line, no traceback
         p.exit(1, f"{p.prog}: error: {a.fmu}: {type(e).__name__}: {e}\n")
