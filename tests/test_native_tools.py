@@ -104,7 +104,7 @@ def test_bench_afap_gives_the_pythonfmu_track(native_fmu, fmu, tmp_path):
             rows[name] = [{k: v for k, v in row.items() if k not in ("wall", "late")} for row in csv.DictReader(fh)]
         s = json.loads(stats.read_text())
         assert s["steps"] == 1201 and s["misses"] == 0
-    assert len(rows["native"]) == 1200 and rows["native"][-1]["time"] == "119.9"  # a row per release before its step
+    assert len(rows["native"]) == 1201 and rows["native"][-1]["time"] == "120"  # a row per release, and the last instant
     assert float(rows["native"][-1]["psi"]) > 0.5
     assert rows["native"] == rows["python"]  # the record's 9 digits
 
