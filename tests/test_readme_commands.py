@@ -1,0 +1,109 @@
+"""Every command the README shows in its ```sh blocks, run as a newcomer would: in README order, in a fresh
+directory holding only the examples, with the installed `shipfmu`, `fmpy` and `python`. Long commands run in
+a quick form (named below, with the reason); commands that need a cluster or a second program are skipped,
+saying why. A command the README gains must be added to COMMANDS, so this test cannot go stale silently."""
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+NATIVE = "--fmu dist/ship-native.fmu"
+
+#: README command -> ("run", the command as run (None: as written), why a quick form) or ("skip", why)
+COMMANDS = {
+    "bash tools/run demo": ("skip", "creates its own .venv: CI runs it on Python 3.9 (.ci/run); `shipfmu demo` below"),
+    "bash tools/run test": ("skip", "this suite"),
+    "shipfmu build": ("run", None, ""),
+    "shipfmu build --native": ("run", None, ""),
+    "shipfmu demo --rudder 20 --gm 0.5 --roll-model son_nomoto": ("run", None, ""),
+    "fmpy validate dist/ship.fmu": ("run", None, ""),
+    "fmpy simulate dist/ship.fmu --start-values rudder 0.6109 --output-file out/turn.csv": ("run", None, ""),
+    "python examples/turning_circle.py": ("run", None, ""),
+    "python examples/zigzag.py": ("run", f"python examples/zigzag.py {NATIVE}", "the native FMU: 60 000 doSteps"),
+    "shipfmu trial turning --rudder 35 --gm 0.3 --roll-model son_nomoto --json": ("run", None, ""),
+    "shipfmu trial zigzag --rudder 20 --switch 10 --first port": ("run", None, ""),
+    "shipfmu trial spiral --gm 0.3": ("run", f"shipfmu trial spiral --gm 0.3 {NATIVE}", "19 000 s simulated"),
+    "shipfmu trial pullout": ("run", None, ""),
+    "shipfmu trial initial-turning": ("run", None, ""),
+    "shipfmu trial stopping --stop-rpm 0": ("run", None, ""),
+    "shipfmu report --gm 0.3 --roll-model sohn_kim -o out/report.html":
+        ("run", f"shipfmu report --gm 0.3 --roll-model sohn_kim -o out/report.html {NATIVE}", "eleven trials"),
+    "shipfmu trial turning --current 2,90 --wind 25,0": ("run", None, ""),
+    "python examples/gm_study.py": ("run", f"python examples/gm_study.py --quick --no-progress {NATIVE}",
+                                    "about 7 min in full"),
+    "shipfmu bench": ("run", "shipfmu bench --afap --duration 5", "real time without end"),
+    "shipfmu bench --rtf 20 --duration 600 --autopilot --course-step 30:45 --record out/bench.csv":
+        ("run", "shipfmu bench --afap --duration 60 --autopilot --course-step 30:45 --record out/bench.csv",
+         "30 s of wall time at --rtf 20"),
+    'echo "rudder=10 rpm=80" > /dev/udp/127.0.0.1/10111': ("skip", "needs a bench listening: tests/test_bench_run.py"),
+    "shipfmu sweep examples/sweeps/gm_roll_models.toml":
+        ("run", "shipfmu sweep examples/sweeps/gm_roll_models.toml --dry-run", "30 runs on a LocalCluster"),
+    "shipfmu sweep SPEC.toml --serial":
+        ("run", "shipfmu sweep examples/sweeps/zigzag_rudder.toml --serial --dry-run", "SPEC: a spec of the examples"),
+    "shipfmu sweep SPEC.toml --scheduler tcp://head-node:8786": ("skip", "needs a dask cluster"),
+    "shipfmu sweep SPEC.toml --dry-run": ("run", "shipfmu sweep examples/sweeps/zigzag_rudder.toml --dry-run", "SPEC"),
+    "shipfmu sweep SPEC.toml --trials-from my_trials.py":
+        ("run", "shipfmu sweep examples/sweeps/turning_in_ship_lengths.toml --trials-from "
+                "examples/sweeps/my_trials.py --dry-run", "SPEC and the example's trials file"),
+    "python examples/gm_sweep.py": ("run", f"python examples/gm_sweep.py --serial {NATIVE}", "the native FMU"),
+    "dask scheduler": ("skip", "a cluster's head node"),
+    "dask worker tcp://head-node:8786 --nworkers auto --nthreads 1": ("skip", "a cluster's compute node"),
+    "shipfmu sweep spec.toml --scheduler tcp://head-node:8786": ("skip", "needs a dask cluster"),
+    "DASK_SCHEDULER_ADDRESS=tcp://head-node:8786 shipfmu sweep spec.toml": ("skip", "needs a dask cluster"),
+    "shipfmu sweep spec.toml --scheduler-file ~/scheduler.json": ("skip", "needs a dask cluster"),
+    "python benchmarks/bench_sweep.py --scheduler tcp://head-node:8786 --runs 200": ("skip", "needs a dask cluster"),
+}
+
+
+def readme_commands() -> list:
+    """The command lines of the README's ```sh blocks, comments and blank lines dropped."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    out = []
+    for block in re.findall(r"^```(?:sh|bash)\n(.*?)^```", text, flags=re.M | re.S):
+        for line in block.splitlines():
+            line = re.sub(r"\s+#.*$", "", line).strip()
+            if line and not line.startswith("#"):
+                out.append(line)
+    return out
+
+
+def test_every_readme_command_is_known():
+    shown = readme_commands()
+    assert shown, "no ```sh blocks found"
+    assert [c for c in shown if c not in COMMANDS] == [], "a README command this test does not run or skip"
+    assert [c for c in COMMANDS if c not in shown] == [], "a command the README no longer shows"
+
+
+def test_the_readme_commands_run_in_order_in_a_fresh_directory(tmp_path):
+    """In README order: `shipfmu build` first, then everything that reads dist/ and out/."""
+    work = tmp_path / "newcomer"
+    work.mkdir()
+    for d in ("examples", "benchmarks"):
+        shutil.copytree(ROOT / d, work / d, ignore=shutil.ignore_patterns("*.fmu", "__pycache__"))
+    bindir = Path(sys.executable).parent
+    env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
+    failures = []
+    for cmd in readme_commands():
+        what = COMMANDS[cmd]
+        if what[0] == "skip":
+            continue
+        line = what[1] or cmd
+        argv = shlex.split(line)
+        if argv[0] == "python":
+            argv[0] = sys.executable
+        r = subprocess.run(argv, cwd=work, env=env, capture_output=True, text=True, timeout=900)
+        if r.returncode != 0 or "Traceback" in r.stderr:
+            failures.append(f"{line}: exit {r.returncode}\n{r.stderr[-800:]}")
+    assert not failures, "\n\n".join(failures)
+    assert (work / "dist" / "ship.fmu").is_file() and (work / "dist" / "ship-native.fmu").is_file()
+    assert len((work / "out" / "turn.csv").read_text().splitlines()) == 752  # the README's 751 rows + header
+    html = (work / "out" / "report.html").read_text(encoding="utf-8")
+    assert "IMO" in html
