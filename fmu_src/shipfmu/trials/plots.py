@@ -27,62 +27,55 @@ def plot_turning(run: Mapping, m: Mapping, path, title: str = "", limits_L: Sequ
     plt = pyplot()
     t = np.asarray(run["time"], float)
     side = 1.0 if m.get("turn_direction", "starboard") == "starboard" else -1.0
-    fig = plt.figure(figsize=(13, 7))
-    ax = fig.add_axes([0.05, 0.08, 0.45, 0.82])
+    fig = plt.figure(figsize=(13, 7.5))
+    # the map above its legend: the marks' values go in the legend, not over the ship outlines
+    ax = fig.add_axes([0.05, 0.25, 0.45, 0.66])
     ax.plot(run["y"], run["x"], lw=1.2, color="C0", label="track of G" + (" over the ground" if "x_water" in run else ""))
     if "x_water" in run:  # in a current: the track relative to the water, the still-water circle
         ax.plot(run["y_water"], run["x_water"], lw=1.0, ls=":", color="0.4", label="track relative to the water")
     t360 = _time_to_turn(run, 360.0) or t[-1]
     ship_outlines(ax, run, every_s=30.0, t_max=t360)
     L = _P.L
-    for deg, key_x, key_y, label in ((90, "advance_90_m", "transfer_90_m", "90°"),
-                                     (180, "advance_180_m", "tactical_diameter_180_m", "180°")):
-        if key_x in m and key_y in m:
-            ax.plot(side * m[key_y], m[key_x], "o", color="C3", ms=7, zorder=5)
-    if "advance_90_m" in m:
-        ax.annotate(f"advance {m['advance_90_m']:.0f} m = {m['advance_90_m'] / L:.2f} L\n"
-                    f"transfer {m['transfer_90_m']:.0f} m", (side * m["transfer_90_m"], m["advance_90_m"]),
-                    xytext=(side * 20, 12), textcoords="offset points", color="C3",
-                    ha="left" if side > 0 else "right")
-    if "tactical_diameter_180_m" in m:
-        ax.annotate(f"tactical diameter {m['tactical_diameter_180_m']:.0f} m = "
-                    f"{m['tactical_diameter_180_m'] / L:.2f} L", (side * m["tactical_diameter_180_m"],
-                                                                 m["advance_180_m"]),
-                    xytext=(-side * 10, -40), textcoords="offset points", color="C3",
-                    ha="right" if side > 0 else "left")
+    if "advance_90_m" in m and "transfer_90_m" in m:
+        ax.plot(side * m["transfer_90_m"], m["advance_90_m"], "o", color="C3", ms=8, mec="w", zorder=5,
+                label=f"90° heading change: advance {m['advance_90_m']:.0f} m = {m['advance_90_m'] / L:.2f} L, "
+                      f"transfer {m['transfer_90_m']:.0f} m")
+    if "tactical_diameter_180_m" in m and "advance_180_m" in m:
+        ax.plot(side * m["tactical_diameter_180_m"], m["advance_180_m"], "s", color="C3", ms=8, mec="w", zorder=5,
+                label=f"180° heading change: tactical diameter {m['tactical_diameter_180_m']:.0f} m = "
+                      f"{m['tactical_diameter_180_m'] / L:.2f} L")
     adv_lim, td_lim = limits_L
     ax.axhline(adv_lim * L, color="C1", ls="--", lw=1, label=f"IMO advance limit {adv_lim:g} L")
     ax.axvline(side * td_lim * L, color="C2", ls="--", lw=1, label=f"IMO tactical-diameter limit {td_lim:g} L")
     ax.plot([0], [0], "k^", ms=8, label="rudder order (t = 0)")
     track_axes(ax)
-    # the inside of the circle is empty: legend there
-    ax.legend(loc="center", bbox_to_anchor=(0.5, 0.6), fontsize=8, framealpha=0.9)
-    ax.set_title(f"track; ship outlines (true scale) every 30 s to 360°")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, ncol=1, frameon=False)
+    ax.set_title("track; ship outlines (true scale) every 30 s to 360°")
+    # signed as ordered (+ starboard), like the title's rudder angle
     a1 = fig.add_axes([0.58, 0.69, 0.35, 0.23])
-    a1.plot(t, np.degrees(side * (run["psi"] - run["psi"][0])), label="heading change [deg]")
-    a1.set_ylabel("heading change [deg]")
+    l1 = a1.plot(t, np.degrees(run["psi"] - run["psi"][0]), label="heading change ψ − ψ₀ [deg]")
+    a1.set_ylabel("heading change [deg]\n(+ starboard)")
     a1b = a1.twinx()  # the rudder on its own scale: it would be flat next to 700° of heading
-    a1b.plot(t, np.degrees(side * np.asarray(run["delta"])), color="C1", label="rudder angle [deg]")
-    a1b.set_ylabel("rudder angle [deg]", color="C1")
-    a1b.set_ylim(0, 1.15 * max(1.0, float(np.max(np.abs(np.degrees(run["delta"]))))))
-    a1.legend(loc="upper left", fontsize=8)
-    a1b.legend(loc="lower right", fontsize=8)
+    l2 = a1b.plot(t, np.degrees(np.asarray(run["delta"])), color="C1", label="rudder angle δ [deg]")
+    a1b.set_ylabel("rudder angle δ [deg]", color="C1")
+    dmax = 1.15 * max(1.0, float(np.max(np.abs(np.degrees(run["delta"])))))
+    a1b.set_ylim(*((0, dmax) if side > 0 else (-dmax, 0)))
+    a1.legend(l1 + l2, [x.get_label() for x in l1 + l2], loc="center right", fontsize=8)
     a2 = fig.add_axes([0.58, 0.39, 0.35, 0.23], sharex=a1)
     a2.plot(t, np.degrees(run["phi"]), color="C3")
     if "steady_heel_deg" in m:
         a2.axhline(m["steady_heel_deg"], color="0.4", ls=":", lw=1,
                    label=f"steady {m['steady_heel_deg']:.2f}°, max outward {m['max_outward_heel_deg']:.2f}°")
-        a2.legend(loc="lower right", fontsize=8)
+        a2.legend(loc="center right", fontsize=8)
     a2.set_ylabel("roll φ [deg]\n(+ stbd down)")
     a3 = fig.add_axes([0.58, 0.08, 0.35, 0.23], sharex=a1)
-    a3.plot(t, np.hypot(run["u"], run["v"]), color="C0", label="speed U [m/s]")
+    l1 = a3.plot(t, np.hypot(run["u"], run["v"]), color="C0", label="speed U [m/s]")
     a3.set_ylabel("speed U [m/s]")
     a3.set_xlabel("time [s]")
     a3b = a3.twinx()
-    a3b.plot(t, np.degrees(side * np.asarray(run["beta"])), color="C4", label="drift angle β [deg]")
+    l2 = a3b.plot(t, np.degrees(np.asarray(run["beta"])), color="C4", label="drift angle β [deg]")
     a3b.set_ylabel("drift angle β [deg]", color="C4")
-    a3.legend(loc="upper center", fontsize=8)
-    a3b.legend(loc="center right", fontsize=8)
+    a3.legend(l1 + l2, [x.get_label() for x in l1 + l2], loc="center right", fontsize=8)
     for a in (a1, a2, a3):
         a.grid(True, alpha=0.3)
     if title:
