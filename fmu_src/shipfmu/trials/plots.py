@@ -15,6 +15,12 @@ from ..data import SR108 as _P
 from ..plotting import pyplot, save_figure, ship_outlines, track_axes
 
 
+def overshoot_peaks(m: Mapping) -> list:
+    """The zigzag's heading extrema that are overshoots: a peak after a rudder reversal, inside its
+    half-cycle (not the run's last sample)."""
+    return [e for e in m.get("heading_extrema", []) if e.get("complete", True)]
+
+
 def _time_to_turn(run, deg: float) -> Optional[float]:
     psi = np.abs(np.asarray(run["psi"], float) - run["psi"][0])
     i = np.nonzero(psi >= math.radians(deg))[0]
@@ -99,7 +105,8 @@ def plot_zigzag(run: Mapping, m: Mapping, path, rudder_deg: float, switch_deg: f
     a1.plot(t, np.degrees(run["delta"]), label="rudder angle δ [deg]")
     for sgn in (1, -1):
         a1.axhline(sgn * switch_deg, color="0.5", ls=":", lw=1)
-    ex = m.get("heading_extrema", [])
+    # a peak cut off by the end of the run (or the next reversal) is not an overshoot: not marked
+    ex = overshoot_peaks(m)
     for e in ex:  # "max"/"min" are in the mirrored frame of a port-first run: use the sign of psi
         peak = e["psi_deg"] > 0
         a1.plot(e["t_s"], e["psi_deg"], "v" if peak else "^", color="C3")
@@ -192,9 +199,11 @@ def plot_pullout(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     ax.legend(fontsize=8)
     ax.set_title("track; ship outlines (true scale) and dots every 60 s")
     a1 = fig.add_axes([0.55, 0.55, 0.38, 0.36])
-    a1.plot(t, np.degrees(side * np.asarray(run["r"])), label="yaw rate r (turn direction +) [deg/s]")
-    a1.axvline(m["t_release_s"], color="C3", ls="--", lw=1, label="release")
-    a1.axhline(m["r_residual_deg_s"], color="0.4", ls=":", label=f"residual {m['r_residual_deg_s']:.4f} °/s")
+    # signed like the title's rudder angle (+ starboard); the metrics are in the turn's direction
+    a1.plot(t, np.degrees(np.asarray(run["r"])), label="yaw rate r [deg/s] (+ starboard)")
+    a1.axvline(m["t_release_s"], color="C3", ls="--", lw=1, label="release: rudder to midships")
+    a1.axhline(side * m["r_residual_deg_s"], color="0.4", ls=":",
+               label=f"residual {side * m['r_residual_deg_s']:+.4f} °/s (mean of the run's end)")
     a1.set_ylabel("r [deg/s]")
     a1.legend(fontsize=8)
     a2 = fig.add_axes([0.55, 0.09, 0.38, 0.36], sharex=a1)
@@ -207,9 +216,12 @@ def plot_pullout(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     a2b.set_ylabel("roll φ [deg]", color="C3")
     a2.legend(loc="upper right", fontsize=8)
     a2b.legend(loc="center right", fontsize=8)
-    tau = m.get("r_decay_time_constant_s")
-    a2.set_title(f"decay after release: half-time {m.get('r_half_time_s', float('nan')):.0f} s"
-                 + (f", time constant {tau:.0f} s" if tau and np.isfinite(tau) else ""))
+    tau, th = m.get("r_decay_time_constant_s"), m.get("r_half_time_s", float("nan"))
+    # each number says what it is: a reader of the report has no metrics.json
+    defs = [f"decay after the release: half-time {th:.0f} s = time for r to halve after the release"]
+    if tau and np.isfinite(tau):
+        defs.append(f"time constant τ {tau:.0f} s: r ∝ exp(−t/τ) while r falls from 1/2 to 1/4 of its value")
+    a2.set_title("\n".join(defs), fontsize=9)
     for a in (a1, a2):
         a.grid(True, alpha=0.3, which="both")
     if title:
@@ -234,20 +246,21 @@ def plot_initial_turning(run: Mapping, m: Mapping, path, limit_L: float = 2.5, t
     part = {k: np.asarray(run[k])[sel] for k in ("time", "x", "y", "psi", "delta")}
     fig = plt.figure(figsize=(13, 7))
     a1 = fig.add_axes([0.07, 0.55, 0.88, 0.36])
-    a1.plot(s[sel] / L, np.degrees(side * (part["psi"] - part["psi"][0])), label="heading change [deg]")
-    a1.plot(s[sel] / L, np.degrees(side * part["delta"]), label="rudder angle [deg]")
-    a1.axhline(h, color="0.5", ls=":", lw=1)
+    # signed like the title's rudder angle (+ starboard)
+    a1.plot(s[sel] / L, np.degrees(part["psi"] - part["psi"][0]), label="heading change ψ − ψ₀ [deg]")
+    a1.plot(s[sel] / L, np.degrees(part["delta"]), label="rudder angle δ [deg]")
+    a1.axhline(side * h, color="0.5", ls=":", lw=1)
     a1.axvline(limit_L, color="C2", ls="--", label=f"IMO limit {limit_L:g} L")
     if m.get("reached"):
         d = m[f"distance_run_{key}_m"] / L
-        a1.plot(d, h, "o", color="C3", zorder=5)
+        a1.plot(d, side * h, "o", color="C3", zorder=5)
         a1.annotate(f"{h:g}° after {m[f'distance_run_{key}_m']:.0f} m = {d:.2f} L "
-                    f"({m[f'time_to_{key}_s']:.1f} s)", (d, h), xytext=(-10, 14), textcoords="offset points",
-                    color="C3", ha="right")
+                    f"({m[f'time_to_{key}_s']:.1f} s)", (d, side * h), xytext=(-10, 14 * side), textcoords="offset points",
+                    color="C3", ha="right", va="bottom" if side > 0 else "top")
     a1.set_xlabel("distance run along the track [ship lengths L = 175 m]")
-    a1.set_ylabel("angle [deg]")
+    a1.set_ylabel("angle [deg] (+ starboard)")
     a1.set_xlim(0, d_lim)
-    a1.legend(loc="upper left", fontsize=8)
+    a1.legend(loc="upper left" if side > 0 else "lower left", fontsize=8)
     a1.grid(True, alpha=0.3)
     a2 = fig.add_axes([0.07, 0.08, 0.88, 0.36])
     a2.plot(part["x"], part["y"], lw=1.2)
