@@ -285,10 +285,25 @@ def plot_stopping(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     fig = plt.figure(figsize=(13, 8))
     ax = fig.add_axes([0.07, 0.78, 0.88, 0.12])
     ax.plot(run["x"], run["y"], lw=1.2)
-    every = 30.0 if t[-1] < 600 else 300.0
-    ship_outlines(ax, run, every_s=every, rotated=True)
-    track_axes(ax, rotated=True)
-    ax.set_title(f"track; ship outlines (true scale) every {every:g} s")
+    reach = float(np.ptp(run["x"]))
+    if reach < 12 * _P.L:  # a crash stop: true scale, the outlines readable
+        every = 30.0
+        ship_outlines(ax, run, every_s=every, rotated=True)
+        track_axes(ax, rotated=True)
+        ax.set_title(f"track; ship outlines (true scale) every {every:g} s")
+    else:  # a coast of many ship lengths: a 175 m outline would be a speck on it; times along the track
+        every = 600.0 if t[-1] > 3000 else 300.0
+        k = np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, every) - 1e-9)
+        ax.plot(np.asarray(run["x"])[k], np.asarray(run["y"])[k], "o", color="k", ms=3)
+        for i in k[1:]:
+            ax.annotate(f"{t[i]:.0f} s", (run["x"][i], run["y"][i]), xytext=(0, 5), textcoords="offset points",
+                        fontsize=7, ha="center")
+        half = max(3.0 * _P.B, 1.5 * float(np.max(np.abs(run["y"]))))
+        ax.set_ylim(half, -half)  # East down, like the rotated map
+        ax.set_xlabel("x, North [m]")
+        ax.set_ylabel("y, East [m]\n(+ down)")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"track ({reach / _P.L:.0f} L long; across-track scale exaggerated); dots every {every:g} s")
     a1 = fig.add_axes([0.07, 0.42, 0.88, 0.30])
     a1.plot(s, run["u"], label="surge speed u [m/s]")
     a1.plot(s, U, ls="--", label="speed U [m/s]")
@@ -304,16 +319,20 @@ def plot_stopping(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     a1.set_ylabel("speed [m/s]")
     a1.legend(fontsize=8, loc="upper right")
     a2 = fig.add_axes([0.07, 0.07, 0.88, 0.26])
-    a2.plot(t, run["shaft_rpm"], color="C2", label="shaft speed [rpm]")
-    a2.plot(t, run["rpm_cmd"], color="C2", ls=":", label="commanded rpm")
-    a2.set_ylabel("shaft speed [rpm]")
+    lines = a2.plot(t, run["shaft_rpm"], color="C2", label="shaft speed [rpm]")
+    lines += a2.plot(t, run["rpm_cmd"], color="C2", ls=":", label="commanded rpm")
+    a2.set_ylabel("shaft speed [rpm]", color="C2")
     a2.set_xlabel("time [s]")
     a2b = a2.twinx()
-    a2b.plot(t, run["u"], color="C0", label="u [m/s]")
+    lines += a2b.plot(t, run["u"], color="C0", label="surge speed u [m/s] (right axis)")
     a2b.set_ylabel("surge speed u [m/s]", color="C0")
-    a2.legend(fontsize=8, loc="center right")
+    a2.legend(lines, [x.get_label() for x in lines], fontsize=8, loc="upper right")
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     if title:
+        # runs.py's title is "... 70 → -70 rpm, <setup label ending in 70 rpm>": say the approach rpm once
+        again = f", {m.get('approach_rpm', float('nan')):g} rpm"
+        if title.endswith(again) and f"{m.get('approach_rpm'):g} →" in title:
+            title = title[: -len(again)]
         fig.suptitle(title)
     return save_figure(fig, path)
