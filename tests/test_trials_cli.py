@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from shipfmu.cli import main
+import shipfmu.trials.cli  # noqa: F401  (before a test replaces run_imo_trials: the CLI reads its defaults at import)
 from shipfmu.trials import L, TrialSetup, run_imo_trials, write_report
 from shipfmu.trials.imo import evaluate, report_json
 
@@ -153,3 +154,49 @@ def test_gm_study_example(fmu, tmp_path):
     summary = res["summary"].read_text()
     assert "| GM [m] |" in summary and summary.count("![") == 5
     assert (tmp_path / "table.csv").read_text().count("\n") == 5
+
+
+def test_report_pdf_is_a_multi_page_pdf(imo, tmp_path):
+    setup, results, _ = imo
+    pdf = write_report(results, setup, tmp_path / "report.pdf")
+    data = pdf.read_bytes()
+    assert data.startswith(b"%PDF")
+    pages = len(re.findall(rb"/Type\s*/Page\b", data))
+    assert pages >= 1 + 9, "text page(s), then one page per figure"
+
+
+def test_cli_html_report_is_one_file(fmu, imo, tmp_path, monkeypatch):
+    """The trials draw their PNGs in a scratch folder: nothing but the .html lands beside it."""
+    import shipfmu.trials.imo as imo_mod
+    setup, results, _ = imo
+    seen = {}
+
+    def fake(fmu_, setup_, out_dir, **kw):
+        seen["out_dir"] = Path(out_dir)
+        return results
+    monkeypatch.setattr(imo_mod, "run_imo_trials", fake)
+    assert main(["report", "--fmu", str(fmu), "-o", str(tmp_path / "r.html"), "--no-progress"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]
+    assert seen["out_dir"].resolve() != tmp_path.resolve() and not seen["out_dir"].exists()
+    html = (tmp_path / "r.html").read_text()
+    assert not re.findall(r"<img[^>]*src=['\"](?!data:image/png;base64,)", html)
+    assert "model is symmetric" in html and "Son &amp; Nomoto" in html
+
+
+def test_cli_report_refuses_an_unknown_suffix(fmu, tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["report", "--fmu", str(fmu), "-o", str(tmp_path / "r.docx")])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown report format '.docx'" in err
+
+
+def test_interrupted_report_claims_no_verdict(imo, tmp_path):
+    setup, results, _ = imo
+    part = {k: v for k, v in results.items() if k.startswith("turning")}
+    part["interrupted"] = True
+    text = write_report(part, setup, tmp_path / "r.md").read_text()
+    verdict = text.split("## Verdict")[1].split("## Criteria")[0]
+    assert "INTERRUPTED" in text and "No verdict" in verdict and "pass" not in verdict.replace("PASS", "")
+    assert "All" not in verdict
+    assert report_json(part, setup)["all_passed"] is False

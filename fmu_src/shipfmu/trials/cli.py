@@ -6,6 +6,7 @@ import inspect
 import json
 import math
 import sys
+import tempfile
 import zipfile
 from pathlib import Path
 
@@ -184,6 +185,7 @@ def _validate(a) -> None:
             _opt("--astern-rpm", a.astern_rpm, -RPM_MAX, 0.0, high_open=True, unit="rpm",
                  why=f"a full-astern order; the FMU saturates at -{RPM_MAX:g} rpm")
         _span("the longest zigzag", max(d for _, d in IMO_ZIGZAGS), "--step", step)
+        _report_path(a)
     fmu = Path(a.fmu)
     if fmu.exists() and not fmu.is_file():
         raise UsageError(f"--fmu {a.fmu}: not a file")
@@ -346,24 +348,36 @@ def _report(a) -> int:
     return _guarded(a, _report_run)
 
 
+def _report_path(a) -> tuple:
+    """(report file, format) from -o and --format; an unknown suffix without --format is refused."""
+    out = Path(a.output)
+    if out.suffix == "":
+        fmt = a.format or "md"
+        return out / f"report.{fmt}", fmt
+    fmt = a.format or imo.FORMATS.get(out.suffix.lower())
+    if fmt is None:
+        raise UsageError(f"--output {a.output}: unknown report format {out.suffix!r} (use .md, .html or .pdf, "
+                         "or give --format)")
+    return out, fmt
+
+
 def _report_run(a) -> int:
     from .imo import report_json, run_imo_trials, write_report
     setup, fmu = _setup(a), _fmu(a)
-    out = Path(a.output)
-    fmt = a.format or ("html" if out.suffix.lower() in (".html", ".htm") else "md")
-    if out.suffix == "":
-        out = out / f"report.{fmt}"
-    try:
-        results = run_imo_trials(fmu, setup, out_dir=out.parent, **_kw(a, zigzag_step="step"),
-                                 astern_rpm=a.astern_rpm, progress=not a.no_progress,
-                                 allow_environment=a.allow_environment)
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    for key, res in results.items():
-        if key != "interrupted":
-            _warn(a, res.metrics.get("fmu_warnings", ()), f" ({key})")
-    path = write_report(results, setup, out, fmt=fmt, fmu=fmu)
+    out, fmt = _report_path(a)
+    # HTML and PDF hold their figures: the PNGs are drawn in a scratch folder, not beside the report
+    with tempfile.TemporaryDirectory(prefix="shipfmu-report-") as scratch:
+        try:
+            results = run_imo_trials(fmu, setup, out_dir=out.parent if fmt == "md" else Path(scratch),
+                                     **_kw(a, zigzag_step="step"), astern_rpm=a.astern_rpm,
+                                     progress=not a.no_progress, allow_environment=a.allow_environment)
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        for key, res in results.items():
+            if key != "interrupted":
+                _warn(a, res.metrics.get("fmu_warnings", ()), f" ({key})")
+        path = write_report(results, setup, out, fmt=fmt, fmu=fmu)
     data = report_json(results, setup)
     if a.json:
         print(json.dumps({**data, "report": str(path)}, indent=1))
@@ -438,8 +452,9 @@ def register(subparsers) -> None:
                                                                          "a report with pass/fail and margins")))
     _common(r, "zigzag communication step [s] (default 0.01, the reference rule)")
     r.add_argument("-o", "--output", default="out/report/report.md",
-                   help="report file (.md: Markdown + PNGs beside it; .html: self-contained) or a directory")
-    r.add_argument("--format", choices=["md", "html"], default=None, help="override the format chosen by the suffix")
+                   help="report file (.md: Markdown + PNGs beside it; .html: one self-contained file; .pdf: "
+                        "text pages and the figures) or a directory (report.md in it)")
+    r.add_argument("--format", choices=["md", "html", "pdf"], default=None, help="override the format chosen by the suffix")
     r.add_argument("--astern-rpm", type=number, default=None, help="full-astern order of the stopping test [rpm], "
                                                                    f"[-{RPM_MAX:g}, 0) (default -rpm)")
     r.add_argument("--check", action="store_true", help="exit 1 when a criterion fails")

@@ -218,8 +218,18 @@ def _fmt(x: float, unit: str) -> str:
     return f"{x:.2f} {unit}" if math.isfinite(x) else "not reached"
 
 
-def _summary_lines(crit: list) -> list:
+#: why the port and starboard columns agree (said wherever both are shown)
+SYMMETRY = ("Port and starboard values are identical because the model is symmetric (mirror image): SR-108's "
+            "single propeller makes a real ship turn differently to port and starboard, but that asymmetry is "
+            "not in Son & Nomoto's data, so the model has none.")
+
+
+def _summary_lines(crit: list, interrupted: bool = False) -> list:
     fails = [c for c in crit if not c.passed]
+    if interrupted:  # a verdict needs every trial: say what was checked, claim nothing
+        return [f"No verdict: the trials were interrupted. {len(crit)} checks were evaluated before the "
+                f"interruption ({len(crit) - len(fails)} within their limits, {len(fails)} not); run the report "
+                "to its end for a verdict."]
     if not crit:
         return ["No criterion evaluated (no trial finished)."]
     if not fails:
@@ -286,11 +296,16 @@ def _form_rows(results: dict, crit: list) -> list:
     return rows
 
 
+#: report formats by file suffix
+FORMATS = {".md": "md", ".html": "html", ".htm": "html", ".pdf": "pdf"}
+
+
 def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = None, fmu=None) -> Path:
     """Write the MSC.137(76) report to `path` (.md: Markdown with the PNGs beside it; .html: one
-    self-contained file with the PNGs embedded). Returns the path."""
+    self-contained file with the PNGs embedded; .pdf: text pages, then one page per figure).
+    Returns the path."""
     path = Path(path)
-    fmt = fmt or ("html" if path.suffix.lower() in (".html", ".htm") else "md")
+    fmt = fmt or FORMATS.get(path.suffix.lower(), "md")
     crit, info = evaluate(results)
     trials = {k: v for k, v in results.items() if k != "interrupted"}
     from .. import __version__
@@ -316,7 +331,10 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
              "PASS" if c.passed else "FAIL", c.note) for c in crit]
     form = _form_rows(results, crit)
     figs = [(k, r.plot) for k, r in trials.items() if r.plot]
-    summary = _summary_lines(crit)
+    summary = _summary_lines(crit, bool(results.get("interrupted")))
+    sym = SYMMETRY if setup.environment.calm else (
+        "Port and starboard differ here only through the current or wind: the model itself is symmetric (SR-108's "
+        "single-propeller asymmetry is not in Son & Nomoto's data).")
     limits = _limitations(setup, info, trials)
     title = f"SR-108 manoeuvrability against IMO MSC.137(76): {setup.label()}"
     if not setup.environment.calm:
@@ -324,12 +342,14 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
         summary = [f"This is {NOT_IMO}: the trials ran in {setup.environment.describe()}, the criteria are for "
                    "calm water. PASS and FAIL below compare with limits not meant for this environment."] + summary
     path.parent.mkdir(parents=True, exist_ok=True)
+    if fmt == "pdf":
+        return _write_pdf(path, title, head, summary, rows, form, sym, limits, figs)
     if fmt == "md":
         L_ = [f"# {title}", "", *(f"- **{k}**: {v}" for k, v in head), "", "## Verdict", "", *summary, "",
               "## Criteria", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         L_ += ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
         L_ += ["", "## IMO reporting form (MSC/Circ.1053 appendix 6)", "", "| test | port | starboard | IMO criterion |",
-               "|---|---|---|---|", *(f"| {a} | {b} | {c} | {d} |" for a, b, c, d in form)]
+               "|---|---|---|---|", *(f"| {a} | {b} | {c} | {d} |" for a, b, c, d in form), "", sym]
         L_ += ["", "## Limitations", "", *(f"- {x}" for x in limits), "", "## Trials", ""]
         for k, p in figs:
             rel = Path(p).resolve()
@@ -351,7 +371,7 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
                 for r in rows) + "</table>",
             "<h2>IMO reporting form (MSC/Circ.1053 appendix 6)</h2>",
             "<table class='grid'>" + cell(("test", "port", "starboard", "IMO criterion"), "th")
-            + "".join(cell(r) for r in form) + "</table>",
+            + "".join(cell(r) for r in form) + "</table>", f"<p>{e(sym)}</p>",
             "<h2>Limitations</h2><ul>" + "".join(f"<li>{e(x)}</li>" for x in limits) + "</ul>", "<h2>Trials</h2>"]
     for k, p in figs:
         b64 = base64.b64encode(Path(p).read_bytes()).decode("ascii")
@@ -366,11 +386,56 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
     return path
 
 
+def _write_pdf(path: Path, title, head, summary, rows, form, sym, limits, figs) -> Path:
+    """The report as a PDF (matplotlib's PDF backend): A4 text pages, then one landscape page per figure."""
+    import textwrap
+    from matplotlib.backends.backend_pdf import PdfPages
+    from ..plotting import pyplot
+    plt = pyplot()
+    lines: list = [("h1", title), ("", "")]
+    lines += [("", f"{k}: {v}") for k, v in head]
+    lines += [("", ""), ("h2", "Verdict"), *(("", x) for x in summary), ("", ""), ("h2", "Criteria")]
+    for r in rows:  # clause, criterion, side, value, limit, margin, margin %, result, note
+        lines.append(("", f"{r[7]}  {r[0]} {r[1]} ({r[2]}): {r[3]} against {r[4]}, margin {r[5]} ({r[6]})"))
+        if r[8]:
+            lines.append(("note", r[8]))
+    lines += [("", ""), ("h2", "IMO reporting form (MSC/Circ.1053 appendix 6): port / starboard / criterion")]
+    lines += [("", f"{a}: {b or '-'} / {c} / {d}") for a, b, c, d in form]
+    lines += [("", sym), ("", ""), ("h2", "Limitations"), *(("", f"- {x}") for x in limits)]
+    lines += [("", ""), ("h2", "Sources"), *(("", f"- {t}: {u}") for t, u in SOURCES)]
+    size = {"h1": 13, "h2": 11, "": 8.5, "note": 7.5}
+    width = {"h1": 80, "h2": 95, "": 120, "note": 130}
+    wrapped = [(k, w) for k, text in lines for w in (textwrap.wrap(text, width[k], subsequent_indent="    ") or [""])]
+    with PdfPages(path) as pdf:
+        md = pdf.infodict()
+        md["Title"] = title
+        per_page = 62
+        for start in range(0, len(wrapped), per_page):
+            fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait
+            y = 0.95
+            for kind, text in wrapped[start:start + per_page]:
+                fig.text(0.07, y, text, fontsize=size[kind], va="top", color="0.3" if kind == "note" else "k",
+                         weight="bold" if kind in ("h1", "h2") else "normal", family="DejaVu Sans")
+                y -= 0.0145 * (1.4 if kind in ("h1", "h2") else 1.0)
+            pdf.savefig(fig)
+            plt.close(fig)
+        for k, p in figs:
+            img = plt.imread(str(p))
+            fig = plt.figure(figsize=(11.69, 8.27))  # A4 landscape
+            ax = fig.add_axes([0.02, 0.02, 0.96, 0.90])
+            ax.imshow(img)
+            ax.axis("off")
+            fig.text(0.5, 0.96, k.replace("_", " "), ha="center", fontsize=12, weight="bold")
+            pdf.savefig(fig, dpi=150)
+            plt.close(fig)
+    return path
+
+
 def report_json(results: dict, setup: TrialSetup) -> dict:
     """The report's numbers: setup, V, L/V, every criterion with value, limit, margin, pass."""
     crit, info = evaluate(results)
     return to_jsonable({"setup": setup.as_dict(), **info, "interrupted": bool(results.get("interrupted")),
                         "calm_water": setup.environment.calm, "imo_assessment": setup.environment.calm,
                         "conditions": conditions(setup),
-                        "all_passed": bool(crit) and all(c.passed for c in crit),
+                        "all_passed": bool(crit) and all(c.passed for c in crit) and not results.get("interrupted"),
                         "criteria": [c.as_dict() for c in crit]})
