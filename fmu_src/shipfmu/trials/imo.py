@@ -404,7 +404,7 @@ def _write_pdf(path: Path, title, head, summary, rows, form, sym, limits, figs) 
     lines += [("", sym), ("", ""), ("h2", "Limitations"), *(("", f"- {x}") for x in limits)]
     lines += [("", ""), ("h2", "Sources"), *(("", f"- {t}: {u}") for t, u in SOURCES)]
     size = {"h1": 13, "h2": 11, "": 8.5, "note": 7.5}
-    width = {"h1": 80, "h2": 95, "": 120, "note": 130}
+    width = {"h1": 58, "h2": 85, "": 100, "note": 110}  # characters that fit the A4 width at these sizes
     wrapped = [(k, w) for k, text in lines for w in (textwrap.wrap(text, width[k], subsequent_indent="    ") or [""])]
     with PdfPages(path) as pdf:
         md = pdf.infodict()
