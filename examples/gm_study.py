@@ -310,7 +310,7 @@ def figures(results: dict, out: Path, gms=GMS, models=MODELS) -> dict:
         fig.tight_layout()
         save(fig, "zigzag_tracks")
 
-        fig, axs = plt.subplots(len(gms), 2, figsize=(14, 3.2 * len(gms)), squeeze=False, sharex=True)
+        fig, axs = plt.subplots(len(gms), 2, figsize=(14, 3.9 * len(gms)), squeeze=False, sharex=True)
         for (a_h, a_p), g in zip(axs, gms):
             for m in models:
                 r = get(results, "zigzag", m, g)
@@ -328,11 +328,10 @@ def figures(results: dict, out: Path, gms=GMS, models=MODELS) -> dict:
                          label=f"rudder angle ({models[0]})")
             a_h.set_ylabel(f"GM {g:g} m\nheading ψ, rudder δ [deg]")
             a_p.set_ylabel("roll φ [deg]")
-            for a in (a_h, a_p):
-                lo, hi = a.get_ylim()
-                a.set_ylim(lo - 0.75 * (hi - lo), hi)  # room for the legend below the curves
+            for a in (a_h, a_p):  # legends above the panels: the y-ranges stay the data's
                 a.grid(True, alpha=0.3)
-                a.legend(fontsize=7, loc="lower left", ncol=2)
+                a.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False,
+                         borderaxespad=0.2)
         axs[-1][0].set_xlabel("time [s]")
         axs[-1][1].set_xlabel("time [s]")
         fig.suptitle("20°/20° zigzag: heading and rudder (left), roll (right)")
