@@ -221,3 +221,38 @@ def test_imo_overshoot_limits_follow_msc137():
     assert c.passed and c.margin == pytest.approx(1.3) and c.margin_percent == pytest.approx(100 * 1.3 / 4.5)
     assert not Criterion("5.3.1", "advance", "port", 4.6, 4.5, "L").passed
     assert not Criterion("5.3.4", "stop", "ahead", math.inf, 15.0, "L").passed
+
+
+def _figure_texts(monkeypatch, make):
+    """Every text of the figure `make()` draws (titles, labels, legend entries, annotations)."""
+    import shipfmu.trials.plots as plots
+    got = []
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: got.append(fig) or path)
+    make()
+    texts = [t.get_text() for t in got[0].findobj(lambda a: hasattr(a, "get_text"))]
+    return "\n".join(texts), got[0]
+
+
+def test_port_figures_show_the_signed_rudder_of_their_title(fmu, monkeypatch):
+    text, fig = _figure_texts(monkeypatch, lambda: turning_trial(fmu, TrialSetup(), 35.0, side="port", duration=400.0))
+    assert "rudder -35°" in text and "tactical diameter" in text
+    rud = [ln for a in fig.axes for ln in a.get_lines() if ln.get_label().startswith("rudder angle")][0]
+    assert min(rud.get_ydata()) == pytest.approx(-35.0, abs=0.01) and max(rud.get_ydata()) <= 0.0
+
+
+def test_zigzag_figure_marks_no_overshoot_at_the_run_end(fmu, monkeypatch):
+    """Ended 3 s after the third reversal: that half-cycle's peak is not reached, so no mark."""
+    res = zigzag_trial(fmu, TrialSetup(), 20.0, 20.0, duration=300.0, step=0.05, plot=False)
+    t3 = res.metrics["rudder_reversal_times_s"][2]
+    text, _ = _figure_texts(monkeypatch, lambda: zigzag_trial(fmu, TrialSetup(), 20.0, 20.0, duration=t3 + 3.0,
+                                                              step=0.05))
+    marks = [ln for ln in text.splitlines() if ln.endswith("°") and ln[:-1].replace(".", "").isdigit()]
+    assert len(marks) == 2, marks
+
+
+def test_pullout_and_stopping_figures_say_what_they_show(fmu, monkeypatch):
+    text, _ = _figure_texts(monkeypatch, lambda: pullout_trial(fmu, TrialSetup(), 20.0, hold=200.0, after=300.0))
+    assert "half-time" in text and "time for r to halve after the release" in text and "time constant" in text
+    text, fig = _figure_texts(monkeypatch, lambda: stopping_trial(fmu, TrialSetup(), max_time=400.0))
+    assert "70 → -70 rpm" in text and text.count("70 rpm") == 1
+    assert "surge speed u [m/s] (right axis)" in [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
