@@ -15,6 +15,12 @@ from ..data import SR108 as _P
 from ..plotting import pyplot, save_figure, ship_outlines, track_axes
 
 
+def overshoot_peaks(m: Mapping) -> list:
+    """The zigzag's heading extrema that are overshoots: a peak after a rudder reversal, inside its
+    half-cycle (not the run's last sample)."""
+    return [e for e in m.get("heading_extrema", []) if e.get("complete", True)]
+
+
 def _time_to_turn(run, deg: float) -> Optional[float]:
     psi = np.abs(np.asarray(run["psi"], float) - run["psi"][0])
     i = np.nonzero(psi >= math.radians(deg))[0]
@@ -27,62 +33,55 @@ def plot_turning(run: Mapping, m: Mapping, path, title: str = "", limits_L: Sequ
     plt = pyplot()
     t = np.asarray(run["time"], float)
     side = 1.0 if m.get("turn_direction", "starboard") == "starboard" else -1.0
-    fig = plt.figure(figsize=(13, 7))
-    ax = fig.add_axes([0.05, 0.08, 0.45, 0.82])
+    fig = plt.figure(figsize=(13, 7.5))
+    # the map above its legend: the marks' values go in the legend, not over the ship outlines
+    ax = fig.add_axes([0.05, 0.25, 0.45, 0.66])
     ax.plot(run["y"], run["x"], lw=1.2, color="C0", label="track of G" + (" over the ground" if "x_water" in run else ""))
     if "x_water" in run:  # in a current: the track relative to the water, the still-water circle
         ax.plot(run["y_water"], run["x_water"], lw=1.0, ls=":", color="0.4", label="track relative to the water")
     t360 = _time_to_turn(run, 360.0) or t[-1]
     ship_outlines(ax, run, every_s=30.0, t_max=t360)
     L = _P.L
-    for deg, key_x, key_y, label in ((90, "advance_90_m", "transfer_90_m", "90°"),
-                                     (180, "advance_180_m", "tactical_diameter_180_m", "180°")):
-        if key_x in m and key_y in m:
-            ax.plot(side * m[key_y], m[key_x], "o", color="C3", ms=7, zorder=5)
-    if "advance_90_m" in m:
-        ax.annotate(f"advance {m['advance_90_m']:.0f} m = {m['advance_90_m'] / L:.2f} L\n"
-                    f"transfer {m['transfer_90_m']:.0f} m", (side * m["transfer_90_m"], m["advance_90_m"]),
-                    xytext=(side * 20, 12), textcoords="offset points", color="C3",
-                    ha="left" if side > 0 else "right")
-    if "tactical_diameter_180_m" in m:
-        ax.annotate(f"tactical diameter {m['tactical_diameter_180_m']:.0f} m = "
-                    f"{m['tactical_diameter_180_m'] / L:.2f} L", (side * m["tactical_diameter_180_m"],
-                                                                 m["advance_180_m"]),
-                    xytext=(-side * 10, -40), textcoords="offset points", color="C3",
-                    ha="right" if side > 0 else "left")
+    if "advance_90_m" in m and "transfer_90_m" in m:
+        ax.plot(side * m["transfer_90_m"], m["advance_90_m"], "o", color="C3", ms=8, mec="w", zorder=5,
+                label=f"90° heading change: advance {m['advance_90_m']:.0f} m = {m['advance_90_m'] / L:.2f} L, "
+                      f"transfer {m['transfer_90_m']:.0f} m")
+    if "tactical_diameter_180_m" in m and "advance_180_m" in m:
+        ax.plot(side * m["tactical_diameter_180_m"], m["advance_180_m"], "s", color="C3", ms=8, mec="w", zorder=5,
+                label=f"180° heading change: tactical diameter {m['tactical_diameter_180_m']:.0f} m = "
+                      f"{m['tactical_diameter_180_m'] / L:.2f} L")
     adv_lim, td_lim = limits_L
     ax.axhline(adv_lim * L, color="C1", ls="--", lw=1, label=f"IMO advance limit {adv_lim:g} L")
     ax.axvline(side * td_lim * L, color="C2", ls="--", lw=1, label=f"IMO tactical-diameter limit {td_lim:g} L")
     ax.plot([0], [0], "k^", ms=8, label="rudder order (t = 0)")
     track_axes(ax)
-    # the inside of the circle is empty: legend there
-    ax.legend(loc="center", bbox_to_anchor=(0.5, 0.6), fontsize=8, framealpha=0.9)
-    ax.set_title(f"track; ship outlines (true scale) every 30 s to 360°")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, ncol=1, frameon=False)
+    ax.set_title("track; ship outlines (true scale) every 30 s to 360°")
+    # signed as ordered (+ starboard), like the title's rudder angle
     a1 = fig.add_axes([0.58, 0.69, 0.35, 0.23])
-    a1.plot(t, np.degrees(side * (run["psi"] - run["psi"][0])), label="heading change [deg]")
-    a1.set_ylabel("heading change [deg]")
+    l1 = a1.plot(t, np.degrees(run["psi"] - run["psi"][0]), label="heading change ψ − ψ₀ [deg]")
+    a1.set_ylabel("heading change [deg]\n(+ starboard)")
     a1b = a1.twinx()  # the rudder on its own scale: it would be flat next to 700° of heading
-    a1b.plot(t, np.degrees(side * np.asarray(run["delta"])), color="C1", label="rudder angle [deg]")
-    a1b.set_ylabel("rudder angle [deg]", color="C1")
-    a1b.set_ylim(0, 1.15 * max(1.0, float(np.max(np.abs(np.degrees(run["delta"]))))))
-    a1.legend(loc="upper left", fontsize=8)
-    a1b.legend(loc="lower right", fontsize=8)
+    l2 = a1b.plot(t, np.degrees(np.asarray(run["delta"])), color="C1", label="rudder angle δ [deg]")
+    a1b.set_ylabel("rudder angle δ [deg]", color="C1")
+    dmax = 1.15 * max(1.0, float(np.max(np.abs(np.degrees(run["delta"])))))
+    a1b.set_ylim(*((0, dmax) if side > 0 else (-dmax, 0)))
+    a1.legend(l1 + l2, [x.get_label() for x in l1 + l2], loc="center right", fontsize=8)
     a2 = fig.add_axes([0.58, 0.39, 0.35, 0.23], sharex=a1)
     a2.plot(t, np.degrees(run["phi"]), color="C3")
     if "steady_heel_deg" in m:
         a2.axhline(m["steady_heel_deg"], color="0.4", ls=":", lw=1,
                    label=f"steady {m['steady_heel_deg']:.2f}°, max outward {m['max_outward_heel_deg']:.2f}°")
-        a2.legend(loc="lower right", fontsize=8)
+        a2.legend(loc="center right", fontsize=8)
     a2.set_ylabel("roll φ [deg]\n(+ stbd down)")
     a3 = fig.add_axes([0.58, 0.08, 0.35, 0.23], sharex=a1)
-    a3.plot(t, np.hypot(run["u"], run["v"]), color="C0", label="speed U [m/s]")
+    l1 = a3.plot(t, np.hypot(run["u"], run["v"]), color="C0", label="speed U [m/s]")
     a3.set_ylabel("speed U [m/s]")
     a3.set_xlabel("time [s]")
     a3b = a3.twinx()
-    a3b.plot(t, np.degrees(side * np.asarray(run["beta"])), color="C4", label="drift angle β [deg]")
+    l2 = a3b.plot(t, np.degrees(np.asarray(run["beta"])), color="C4", label="drift angle β [deg]")
     a3b.set_ylabel("drift angle β [deg]", color="C4")
-    a3.legend(loc="upper center", fontsize=8)
-    a3b.legend(loc="center right", fontsize=8)
+    a3.legend(l1 + l2, [x.get_label() for x in l1 + l2], loc="center right", fontsize=8)
     for a in (a1, a2, a3):
         a.grid(True, alpha=0.3)
     if title:
@@ -106,7 +105,8 @@ def plot_zigzag(run: Mapping, m: Mapping, path, rudder_deg: float, switch_deg: f
     a1.plot(t, np.degrees(run["delta"]), label="rudder angle δ [deg]")
     for sgn in (1, -1):
         a1.axhline(sgn * switch_deg, color="0.5", ls=":", lw=1)
-    ex = m.get("heading_extrema", [])
+    # a peak cut off by the end of the run (or the next reversal) is not an overshoot: not marked
+    ex = overshoot_peaks(m)
     for e in ex:  # "max"/"min" are in the mirrored frame of a port-first run: use the sign of psi
         peak = e["psi_deg"] > 0
         a1.plot(e["t_s"], e["psi_deg"], "v" if peak else "^", color="C3")
@@ -199,9 +199,11 @@ def plot_pullout(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     ax.legend(fontsize=8)
     ax.set_title("track; ship outlines (true scale) and dots every 60 s")
     a1 = fig.add_axes([0.55, 0.55, 0.38, 0.36])
-    a1.plot(t, np.degrees(side * np.asarray(run["r"])), label="yaw rate r (turn direction +) [deg/s]")
-    a1.axvline(m["t_release_s"], color="C3", ls="--", lw=1, label="release")
-    a1.axhline(m["r_residual_deg_s"], color="0.4", ls=":", label=f"residual {m['r_residual_deg_s']:.4f} °/s")
+    # signed like the title's rudder angle (+ starboard); the metrics are in the turn's direction
+    a1.plot(t, np.degrees(np.asarray(run["r"])), label="yaw rate r [deg/s] (+ starboard)")
+    a1.axvline(m["t_release_s"], color="C3", ls="--", lw=1, label="release: rudder to midships")
+    a1.axhline(side * m["r_residual_deg_s"], color="0.4", ls=":",
+               label=f"residual {side * m['r_residual_deg_s']:+.4f} °/s (mean of the run's end)")
     a1.set_ylabel("r [deg/s]")
     a1.legend(fontsize=8)
     a2 = fig.add_axes([0.55, 0.09, 0.38, 0.36], sharex=a1)
@@ -214,9 +216,12 @@ def plot_pullout(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     a2b.set_ylabel("roll φ [deg]", color="C3")
     a2.legend(loc="upper right", fontsize=8)
     a2b.legend(loc="center right", fontsize=8)
-    tau = m.get("r_decay_time_constant_s")
-    a2.set_title(f"decay after release: half-time {m.get('r_half_time_s', float('nan')):.0f} s"
-                 + (f", time constant {tau:.0f} s" if tau and np.isfinite(tau) else ""))
+    tau, th = m.get("r_decay_time_constant_s"), m.get("r_half_time_s", float("nan"))
+    # each number says what it is: a reader of the report has no metrics.json
+    defs = [f"decay after the release: half-time {th:.0f} s = time for r to halve after the release"]
+    if tau and np.isfinite(tau):
+        defs.append(f"time constant τ {tau:.0f} s: r ∝ exp(−t/τ) while r falls from 1/2 to 1/4 of its value")
+    a2.set_title("\n".join(defs), fontsize=9)
     for a in (a1, a2):
         a.grid(True, alpha=0.3, which="both")
     if title:
@@ -241,20 +246,21 @@ def plot_initial_turning(run: Mapping, m: Mapping, path, limit_L: float = 2.5, t
     part = {k: np.asarray(run[k])[sel] for k in ("time", "x", "y", "psi", "delta")}
     fig = plt.figure(figsize=(13, 7))
     a1 = fig.add_axes([0.07, 0.55, 0.88, 0.36])
-    a1.plot(s[sel] / L, np.degrees(side * (part["psi"] - part["psi"][0])), label="heading change [deg]")
-    a1.plot(s[sel] / L, np.degrees(side * part["delta"]), label="rudder angle [deg]")
-    a1.axhline(h, color="0.5", ls=":", lw=1)
+    # signed like the title's rudder angle (+ starboard)
+    a1.plot(s[sel] / L, np.degrees(part["psi"] - part["psi"][0]), label="heading change ψ − ψ₀ [deg]")
+    a1.plot(s[sel] / L, np.degrees(part["delta"]), label="rudder angle δ [deg]")
+    a1.axhline(side * h, color="0.5", ls=":", lw=1)
     a1.axvline(limit_L, color="C2", ls="--", label=f"IMO limit {limit_L:g} L")
     if m.get("reached"):
         d = m[f"distance_run_{key}_m"] / L
-        a1.plot(d, h, "o", color="C3", zorder=5)
+        a1.plot(d, side * h, "o", color="C3", zorder=5)
         a1.annotate(f"{h:g}° after {m[f'distance_run_{key}_m']:.0f} m = {d:.2f} L "
-                    f"({m[f'time_to_{key}_s']:.1f} s)", (d, h), xytext=(-10, 14), textcoords="offset points",
-                    color="C3", ha="right")
+                    f"({m[f'time_to_{key}_s']:.1f} s)", (d, side * h), xytext=(-10, 14 * side), textcoords="offset points",
+                    color="C3", ha="right", va="bottom" if side > 0 else "top")
     a1.set_xlabel("distance run along the track [ship lengths L = 175 m]")
-    a1.set_ylabel("angle [deg]")
+    a1.set_ylabel("angle [deg] (+ starboard)")
     a1.set_xlim(0, d_lim)
-    a1.legend(loc="upper left", fontsize=8)
+    a1.legend(loc="upper left" if side > 0 else "lower left", fontsize=8)
     a1.grid(True, alpha=0.3)
     a2 = fig.add_axes([0.07, 0.08, 0.88, 0.36])
     a2.plot(part["x"], part["y"], lw=1.2)
@@ -279,10 +285,25 @@ def plot_stopping(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     fig = plt.figure(figsize=(13, 8))
     ax = fig.add_axes([0.07, 0.78, 0.88, 0.12])
     ax.plot(run["x"], run["y"], lw=1.2)
-    every = 30.0 if t[-1] < 600 else 300.0
-    ship_outlines(ax, run, every_s=every, rotated=True)
-    track_axes(ax, rotated=True)
-    ax.set_title(f"track; ship outlines (true scale) every {every:g} s")
+    reach = float(np.ptp(run["x"]))
+    if reach < 12 * _P.L:  # a crash stop: true scale, the outlines readable
+        every = 30.0
+        ship_outlines(ax, run, every_s=every, rotated=True)
+        track_axes(ax, rotated=True)
+        ax.set_title(f"track; ship outlines (true scale) every {every:g} s")
+    else:  # a coast of many ship lengths: a 175 m outline would be a speck on it; times along the track
+        every = 600.0 if t[-1] > 3000 else 300.0
+        k = np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, every) - 1e-9)
+        ax.plot(np.asarray(run["x"])[k], np.asarray(run["y"])[k], "o", color="k", ms=3)
+        for i in k[1:]:
+            ax.annotate(f"{t[i]:.0f} s", (run["x"][i], run["y"][i]), xytext=(0, 5), textcoords="offset points",
+                        fontsize=7, ha="center")
+        half = max(3.0 * _P.B, 1.5 * float(np.max(np.abs(run["y"]))))
+        ax.set_ylim(half, -half)  # East down, like the rotated map
+        ax.set_xlabel("x, North [m]")
+        ax.set_ylabel("y, East [m]\n(+ down)")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"track ({reach / _P.L:.0f} L long; across-track scale exaggerated); dots every {every:g} s")
     a1 = fig.add_axes([0.07, 0.42, 0.88, 0.30])
     a1.plot(s, run["u"], label="surge speed u [m/s]")
     a1.plot(s, U, ls="--", label="speed U [m/s]")
@@ -298,16 +319,20 @@ def plot_stopping(run: Mapping, m: Mapping, path, title: str = "") -> Path:
     a1.set_ylabel("speed [m/s]")
     a1.legend(fontsize=8, loc="upper right")
     a2 = fig.add_axes([0.07, 0.07, 0.88, 0.26])
-    a2.plot(t, run["shaft_rpm"], color="C2", label="shaft speed [rpm]")
-    a2.plot(t, run["rpm_cmd"], color="C2", ls=":", label="commanded rpm")
-    a2.set_ylabel("shaft speed [rpm]")
+    lines = a2.plot(t, run["shaft_rpm"], color="C2", label="shaft speed [rpm]")
+    lines += a2.plot(t, run["rpm_cmd"], color="C2", ls=":", label="commanded rpm")
+    a2.set_ylabel("shaft speed [rpm]", color="C2")
     a2.set_xlabel("time [s]")
     a2b = a2.twinx()
-    a2b.plot(t, run["u"], color="C0", label="u [m/s]")
+    lines += a2b.plot(t, run["u"], color="C0", label="surge speed u [m/s] (right axis)")
     a2b.set_ylabel("surge speed u [m/s]", color="C0")
-    a2.legend(fontsize=8, loc="center right")
+    a2.legend(lines, [x.get_label() for x in lines], fontsize=8, loc="upper right")
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     if title:
+        # runs.py's title is "... 70 → -70 rpm, <setup label ending in 70 rpm>": say the approach rpm once
+        again = f", {m.get('approach_rpm', float('nan')):g} rpm"
+        if title.endswith(again) and f"{m.get('approach_rpm'):g} →" in title:
+            title = title[: -len(again)]
         fig.suptitle(title)
     return save_figure(fig, path)
