@@ -36,6 +36,7 @@ COMMANDS = {
     "shipfmu trial stopping --stop-rpm 0": ("run", None, ""),
     "shipfmu report --gm 0.3 --roll-model sohn_kim -o out/report.html":
         ("run", f"shipfmu report --gm 0.3 --roll-model sohn_kim -o out/report.html {NATIVE}", "eleven trials"),
+    "shipfmu report -o out/report.pdf": ("run", f"shipfmu report -o out/report.pdf {NATIVE}", "eleven trials"),
     "shipfmu trial turning --current 2,90 --wind 25,0": ("run", None, ""),
     "python examples/gm_study.py": ("run", f"python examples/gm_study.py --quick --no-progress {NATIVE}",
                                     "about 7 min in full"),
@@ -106,4 +107,5 @@ def test_the_readme_commands_run_in_order_in_a_fresh_directory(tmp_path):
     assert (work / "dist" / "ship.fmu").is_file() and (work / "dist" / "ship-native.fmu").is_file()
     assert len((work / "out" / "turn.csv").read_text().splitlines()) == 752  # the README's 751 rows + header
     html = (work / "out" / "report.html").read_text(encoding="utf-8")
-    assert "IMO" in html
+    assert "IMO" in html and "src='data:image/png;base64," in html
+    assert (work / "out" / "report.pdf").read_bytes()[:5] == b"%PDF-"
