@@ -521,15 +521,49 @@ def test_an_unusable_fmu_record_or_port_is_a_one_line_error(fmu, capsys, tmp_pat
                                        "BadZipFile: File is not a zip file\n")
     assert bench_main.main(["--fmu", str(fmu), "--cmd-in", "off", "--record", str(tmp_path)]) == 2
     assert capsys.readouterr().err == f"shipfmu bench: error: --record {tmp_path}: is a directory, not a file\n"
+
+
+def test_a_command_port_in_use_names_its_address(fmu, capsys, tmp_path):
+    """The port bound first (as another bench would): one line naming the address, exit 2, nothing run."""
     taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     taken.bind((LOCAL, 0))
+    record = tmp_path / "run.csv"
     try:
         port = taken.getsockname()[1]
-        assert bench_main.main(["--fmu", str(fmu), "--cmd-in", f"{LOCAL}:{port}", "--duration", "1", "--afap"]) == 1
+        assert bench_main.main(["--fmu", str(fmu), "--cmd-in", f"{LOCAL}:{port}", "--duration", "1", "--afap",
+                                "--record", str(record)]) == 2
     finally:
         taken.close()
+    out, err = capsys.readouterr()
+    assert err == (f"shipfmu bench: error: cannot listen on {LOCAL}:{port}: address already in use "
+                   "(another bench? --cmd-in sets the address, off for none)\n")
+    assert out == "" and not record.exists()
+
+
+def test_a_second_bench_on_the_same_port_is_refused(fmu, capsys):
+    """The bench's own socket (SO_REUSEPORT set after its bind) still keeps a second bench off the port."""
+    first = Bench(BenchConfig(fmu=fmu, rtf=1.0, nmea_out=[(LOCAL, 9)], sentences={"HDT": 1.0},
+                              cmd_in=(LOCAL, 0), announce=False))
+    t = threading.Thread(target=first.run)
+    t.start()
+    try:
+        assert first.ready.wait(GIVE_UP), "the first bench did not start"
+        host, port = first.cmd_address
+        assert bench_main.main(["--fmu", str(fmu), "--cmd-in", f"{host}:{port}", "--duration", "1", "--afap"]) == 2
+    finally:
+        first.stop()
+        t.join(GIVE_UP)
     err = capsys.readouterr().err
-    assert err == f"shipfmu bench: error: --cmd-in {LOCAL}:{port}: Address already in use\n"
+    assert err.startswith(f"shipfmu bench: error: cannot listen on {LOCAL}:{port}: address already in use")
+    assert err.count("\n") == 1
+
+
+def test_a_command_address_that_cannot_be_bound_is_one_line(fmu, capsys):
+    # 192.0.2.1 (TEST-NET-1) is no address of this machine
+    assert bench_main.main(["--fmu", str(fmu), "--cmd-in", "192.0.2.1:10111", "--allow-remote",
+                            "--duration", "1", "--afap"]) == 2
+    err = capsys.readouterr().err
+    assert err == "shipfmu bench: error: cannot listen on 192.0.2.1:10111 (--cmd-in): cannot assign requested address\n"
 
 
 @pytest.mark.skipif(not hasattr(os, "SCHED_FIFO"), reason="Linux scheduling policies")

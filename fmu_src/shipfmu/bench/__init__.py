@@ -264,8 +264,9 @@ def config_from_args(args):
 
 
 def main(args) -> int:
-    """`shipfmu bench`: 0 on a clean stop (duration reached, Ctrl-C), 2 on a bad configuration,
-    1 when the run could not go on (the FMU refused a step, a position past a pole, a socket error)."""
+    """`shipfmu bench`: 0 on a clean stop (duration reached, Ctrl-C), 2 on a bad configuration (also
+    an FMU that does not load, an unwritable --record, a --cmd-in address that cannot be bound), 1 when
+    the run could not go on (the FMU refused a step, a position past a pole, a socket error)."""
     from .runner import Bench, BenchError, ConfigError
 
     def fail(msg: str, code: int) -> int:
@@ -289,7 +290,7 @@ def main(args) -> int:
     except KeyboardInterrupt:  # a second Ctrl-C: run() has cleaned up already
         bench.print_report()
         return 130
-    except ConfigError as e:  # found once the run set up (an FMU that does not load, an unwritable --record)
+    except ConfigError as e:  # found once the run set up (an FMU that does not load, --record, --cmd-in in use)
         return fail(str(e), 2)
     except (BenchError, OSError) as e:
         code = fail(str(e), 1)

@@ -18,6 +18,7 @@ READ_SHARE of each wait, no more: the loop then sleeps to its deadline.
 from __future__ import annotations
 
 import csv
+import errno
 import ipaddress
 import json
 import logging
@@ -61,6 +62,16 @@ READ_SHARE = 0.5
 
 class ConfigError(ValueError):
     """A bench configuration that cannot run (the message says what to change)."""
+
+
+def listen_error(address: tuple, e: OSError) -> str:
+    """One line for a socket that cannot be bound to `address`: the address, the reason, a hint."""
+    where = f"{address[0]}:{address[1]}"
+    if e.errno == errno.EADDRINUSE:
+        return (f"cannot listen on {where}: address already in use "
+                "(another bench? --cmd-in sets the address, off for none)")
+    why = (e.strerror or str(e)).rstrip(".")
+    return f"cannot listen on {where} (--cmd-in): {why[:1].lower() + why[1:]}"
 
 
 class BenchError(RuntimeError):
@@ -456,8 +467,8 @@ class Bench:
             if c.cmd_in:
                 try:
                     inbox = Inbox(c.cmd_in, self._take, on_error=self._reject, peers=c.sender_queues)
-                except OSError as e:
-                    raise BenchError(f"--cmd-in {c.cmd_in[0]}:{c.cmd_in[1]}: {e.strerror or e}") from None
+                except OSError as e:  # a configuration error (exit 2), found only when binding
+                    raise ConfigError(listen_error(c.cmd_in, e)) from None
                 self.cmd_address = inbox.address
             self._check_fmu()
             try:
