@@ -431,8 +431,11 @@ def test_a_run_that_reaches_a_pole_stops_cleanly_without_an_invalid_sentence(fmu
     assert len(sentences) > 100 and all(m.latitude <= 90.0 and m.lat_dir == "N" for m in sentences)
     assert max(m.latitude for m in sentences) > 89.9999
     t = load_csv(csv_path)["time"]
-    steps = json.loads(js.read_text())["steps"]
-    assert 10.0 < t[-1] < 20.0 and steps == len(t)
+    def no_nan(name):
+        raise AssertionError(f"{name} in --stats-json: not JSON")
+    stats = json.loads(js.read_text(), parse_constant=no_nan)
+    assert 10.0 < t[-1] < 20.0 and stats["steps"] == len(t)
+    assert stats["rtf"] is None and stats["duration_error"] is None  # as fast as possible: none
 
 
 # --- internal autopilot ------------------------------------------------------------------------
@@ -462,9 +465,9 @@ def test_internal_autopilot_course_change_as_fast_as_possible(fmu, tmp_path):
 # --- addresses and configuration ---------------------------------------------------------------
 
 @pytest.mark.parametrize("args, message", [
-    (["--nmea-out", "10.0.0.1:10110"], "not a loopback address"),
-    (["--cmd-in", "0.0.0.0:10111"], "not a loopback address"),
-    (["--nmea-out", "192.168.1.255"], "not a loopback address"),
+    (["--nmea-out", "10.0.0.1:10110"], "--nmea-out 10.0.0.1:10110: not a loopback address"),
+    (["--cmd-in", "0.0.0.0:10111"], "--cmd-in 0.0.0.0:10111: not a loopback address"),
+    (["--nmea-out", "192.168.1.255"], "--nmea-out 192.168.1.255:10110: not a loopback address"),
     (["--nmea-out", "example.com:10110"], "--nmea-out: address 'example.com:10110': HOST must be a numeric IPv4"),
     (["--nmea-out", "127.0.0.1:0"], "PORT must be in [1, 65535]"),
     (["--rudder", "40"], "--rudder 40 deg outside +-35 deg"),

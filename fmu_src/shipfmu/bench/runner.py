@@ -64,6 +64,17 @@ class ConfigError(ValueError):
     """A bench configuration that cannot run (the message says what to change)."""
 
 
+def _json_safe(value):
+    """NaN (no duration error as fast as possible, no samples) as null: JSON has no NaN, strict readers refuse it."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
 def listen_error(address: tuple, e: OSError) -> str:
     """One line for a socket that cannot be bound to `address`: the address, the reason, a hint."""
     where = f"{address[0]}:{address[1]}"
@@ -238,11 +249,11 @@ class BenchConfig:
                     nmea.utc_fields(t)
                 except nmea.NMEAError as e:
                     raise ConfigError(f"--start-utc: {e}") from None
-        addrs = list(self.nmea_out) + ([self.cmd_in] if self.cmd_in else [])
-        remote = [f"{h}:{p}" for h, p in addrs if not is_loopback(h)]
+        addrs = [("--nmea-out", a) for a in self.nmea_out] + ([("--cmd-in", self.cmd_in)] if self.cmd_in else [])
+        remote = [f"{option} {h}:{p}" for option, (h, p) in addrs if not is_loopback(h)]
         if remote and not self.allow_remote:
-            raise ConfigError(f"{', '.join(remote)} is not a loopback address; the bench only talks to "
-                              "127.0.0.1 unless --allow-remote is given")
+            raise ConfigError(f"{', '.join(remote)}: not a loopback address (127.x.x.x); the bench talks to "
+                              "other hosts only with --allow-remote")
         for h, p in self.nmea_out:
             if p == 0:
                 raise ConfigError(f"--nmea-out {h}:{p}: port 0 is no destination")
@@ -590,7 +601,8 @@ class Bench:
         if not self.cfg.stats_json:
             return None
         try:
-            Path(self.cfg.stats_json).write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+            text = json.dumps(_json_safe(self.summary()), indent=2, allow_nan=False)
+            Path(self.cfg.stats_json).write_text(text + "\n", encoding="utf-8")
         except OSError as e:
             msg = f"--stats-json {self.cfg.stats_json}: {e.strerror or e}"
             log.error(msg)
