@@ -33,7 +33,8 @@ elsewhere cannot drown its orders.
 examples:
   shipfmu bench                                     real time, NMEA to 127.0.0.1:10110 (OpenCPN: UDP input port 10110)
   shipfmu bench --rtf 20 --duration 600 --autopilot --course-step 30:45 --record run.csv
-  echo "rudder=10" > /dev/udp/127.0.0.1/10111       (bash) 10 deg starboard rudder
+  echo "rudder=10" > /dev/udp/127.0.0.1/10111       (bash) 10 deg starboard rudder, for --cmd-timeout s
+  while :; do echo "rudder=10" > /dev/udp/127.0.0.1/10111; sleep 1; done      ... renewed: held
 """
 
 
