@@ -7,7 +7,7 @@ Prints wall times (best of --repeat) for
   4. the same two with Nonaka's free-surface correction on (its cost should stay within 10 %),
 and their ratios against the baselines measured in the same run (runs interleaved, best of N).
 
-    python benchmarks/bench_turning.py [--repeat 3] [--fmu dist/ship.fmu]
+    python benchmarks/bench_turning.py [--repeat 5] [--fmu dist/ship.fmu]
 """
 from __future__ import annotations
 
@@ -54,7 +54,7 @@ def dostep_loop(fmu, free_surface: bool = False) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--fmu", default="dist/ship.fmu")
     a = ap.parse_args()
     fmu = ensure_fmu(a.fmu)
