@@ -431,8 +431,11 @@ def test_a_run_that_reaches_a_pole_stops_cleanly_without_an_invalid_sentence(fmu
     assert len(sentences) > 100 and all(m.latitude <= 90.0 and m.lat_dir == "N" for m in sentences)
     assert max(m.latitude for m in sentences) > 89.9999
     t = load_csv(csv_path)["time"]
-    steps = json.loads(js.read_text())["steps"]
-    assert 10.0 < t[-1] < 20.0 and steps == len(t)
+    def no_nan(name):
+        raise AssertionError(f"{name} in --stats-json: not JSON")
+    stats = json.loads(js.read_text(), parse_constant=no_nan)
+    assert 10.0 < t[-1] < 20.0 and stats["steps"] == len(t)
+    assert stats["rtf"] is None and stats["duration_error"] is None  # as fast as possible: none
 
 
 # --- internal autopilot ------------------------------------------------------------------------
@@ -462,9 +465,9 @@ def test_internal_autopilot_course_change_as_fast_as_possible(fmu, tmp_path):
 # --- addresses and configuration ---------------------------------------------------------------
 
 @pytest.mark.parametrize("args, message", [
-    (["--nmea-out", "10.0.0.1:10110"], "not a loopback address"),
-    (["--cmd-in", "0.0.0.0:10111"], "not a loopback address"),
-    (["--nmea-out", "192.168.1.255"], "not a loopback address"),
+    (["--nmea-out", "10.0.0.1:10110"], "--nmea-out 10.0.0.1:10110: not a loopback address"),
+    (["--cmd-in", "0.0.0.0:10111"], "--cmd-in 0.0.0.0:10111: not a loopback address"),
+    (["--nmea-out", "192.168.1.255"], "--nmea-out 192.168.1.255:10110: not a loopback address"),
     (["--nmea-out", "example.com:10110"], "--nmea-out: address 'example.com:10110': HOST must be a numeric IPv4"),
     (["--nmea-out", "127.0.0.1:0"], "PORT must be in [1, 65535]"),
     (["--rudder", "40"], "--rudder 40 deg outside +-35 deg"),
@@ -521,15 +524,49 @@ def test_an_unusable_fmu_record_or_port_is_a_one_line_error(fmu, capsys, tmp_pat
                                        "BadZipFile: File is not a zip file\n")
     assert bench_main.main(["--fmu", str(fmu), "--cmd-in", "off", "--record", str(tmp_path)]) == 2
     assert capsys.readouterr().err == f"shipfmu bench: error: --record {tmp_path}: is a directory, not a file\n"
+
+
+def test_a_command_port_in_use_names_its_address(fmu, capsys, tmp_path):
+    """The port bound first (as another bench would): one line naming the address, exit 2, nothing run."""
     taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     taken.bind((LOCAL, 0))
+    record = tmp_path / "run.csv"
     try:
         port = taken.getsockname()[1]
-        assert bench_main.main(["--fmu", str(fmu), "--cmd-in", f"{LOCAL}:{port}", "--duration", "1", "--afap"]) == 1
+        assert bench_main.main(["--fmu", str(fmu), "--cmd-in", f"{LOCAL}:{port}", "--duration", "1", "--afap",
+                                "--record", str(record)]) == 2
     finally:
         taken.close()
+    out, err = capsys.readouterr()
+    assert err == (f"shipfmu bench: error: cannot listen on {LOCAL}:{port}: address already in use "
+                   "(another bench? --cmd-in sets the address, off for none)\n")
+    assert out == "" and not record.exists()
+
+
+def test_a_second_bench_on_the_same_port_is_refused(fmu, capsys):
+    """The bench's own socket (SO_REUSEPORT set after its bind) still keeps a second bench off the port."""
+    first = Bench(BenchConfig(fmu=fmu, rtf=1.0, nmea_out=[(LOCAL, 9)], sentences={"HDT": 1.0},
+                              cmd_in=(LOCAL, 0), announce=False))
+    t = threading.Thread(target=first.run)
+    t.start()
+    try:
+        assert first.ready.wait(GIVE_UP), "the first bench did not start"
+        host, port = first.cmd_address
+        assert bench_main.main(["--fmu", str(fmu), "--cmd-in", f"{host}:{port}", "--duration", "1", "--afap"]) == 2
+    finally:
+        first.stop()
+        t.join(GIVE_UP)
     err = capsys.readouterr().err
-    assert err == f"shipfmu bench: error: --cmd-in {LOCAL}:{port}: Address already in use\n"
+    assert err.startswith(f"shipfmu bench: error: cannot listen on {LOCAL}:{port}: address already in use")
+    assert err.count("\n") == 1
+
+
+def test_a_command_address_that_cannot_be_bound_is_one_line(fmu, capsys):
+    # 192.0.2.1 (TEST-NET-1) is no address of this machine
+    assert bench_main.main(["--fmu", str(fmu), "--cmd-in", "192.0.2.1:10111", "--allow-remote",
+                            "--duration", "1", "--afap"]) == 2
+    err = capsys.readouterr().err
+    assert err == "shipfmu bench: error: cannot listen on 192.0.2.1:10111 (--cmd-in): cannot assign requested address\n"
 
 
 @pytest.mark.skipif(not hasattr(os, "SCHED_FIFO"), reason="Linux scheduling policies")
