@@ -45,6 +45,10 @@ COMMANDS = {
         ("run", "shipfmu bench --afap --duration 60 --autopilot --course-step 30:45 --record out/bench.csv",
          "30 s of wall time at --rtf 20"),
     'echo "rudder=10 rpm=80" > /dev/udp/127.0.0.1/10111': ("skip", "needs a bench listening: tests/test_bench_run.py"),
+    'while :; do echo "rudder=10 rpm=80" > /dev/udp/127.0.0.1/10111; sleep 1; done':
+        ("skip", "an order loop for a running bench: tests/test_bench_run.py"),
+    "shipfmu bench --cmd-timeout 0": ("run", "shipfmu bench --cmd-timeout 0 --afap --duration 5", "real time without end"),
+    'echo "course=90" > /dev/udp/127.0.0.1/10111': ("skip", "needs a bench listening with --autopilot"),
     "shipfmu sweep examples/sweeps/gm_roll_models.toml":
         ("run", "shipfmu sweep examples/sweeps/gm_roll_models.toml --dry-run", "30 runs on a LocalCluster"),
     "shipfmu sweep SPEC.toml --serial":
