@@ -232,11 +232,14 @@ void simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
     double dy_E = u * spsi + v * cphi * cpsi + c_E;
     double cog = (dx_N != 0.0 || dy_E != 0.0) ? atan2(dy_E, dx_N) : psi;
     cog = py_mod(cog, 2.0 * SHIP_PI);
-    double u_g, v_g, u_rw, v_rw, Wl[4];
-    ground_velocity(u, v, psi, phi, c_N, c_E, &u_g, &v_g);
-    relative_wind(u_g, v_g, psi, w_N, w_E, &u_rw, &v_rw);
-    wind_loads(u, v, psi, phi, heeling_arm(&sim->model.P, sim->GM, sim->model.roll_model == FROZEN_ROLL), sim->env,
-               &sim->model.W, Wl);
+    /* ground_velocity() and relative_wind() written out with the trigonometry above (the same expressions,
+       so the same bits as the Python outputs; a getReal after every step pays for it) */
+    double u_g = u + (c_N * cpsi + c_E * spsi), v_g = v * cphi + (c_E * cpsi - c_N * spsi);
+    double u_rw = u_g - (w_N * cpsi + w_E * spsi), v_rw = v_g - (w_E * cpsi - w_N * spsi);
+    double Wl[4] = {0.0, 0.0, 0.0, 0.0};
+    if (w_N != 0.0 || w_E != 0.0)
+        wind_loads(u, v, psi, phi, heeling_arm(&sim->model.P, sim->GM, sim->model.roll_model == FROZEN_ROLL),
+                   sim->env, &sim->model.W, Wl);
     out[OUT_sog] = py_hypot(dx_N, dy_E);
     out[OUT_cog] = cog < 2.0 * SHIP_PI ? cog : 0.0;
     out[OUT_X_wind] = Wl[0];
