@@ -17,6 +17,17 @@ def fmu(tmp_path_factory) -> Path:
     return build(tmp_path_factory.mktemp("fmu") / "ship.fmu")
 
 
+@pytest.fixture(scope="module", params=["pythonfmu", "native"])
+def any_fmu(request, fmu, tmp_path_factory):
+    """Each built FMU in turn (the native one skips, saying why, where it cannot be built)."""
+    if request.param == "pythonfmu":
+        return fmu
+    from native_helpers import REASON, build_once
+    if REASON is not None:
+        pytest.skip(f"native FMU not buildable here: {REASON}")
+    return build_once(tmp_path_factory)
+
+
 @pytest.fixture(scope="session")
 def turn(fmu):
     """turn(rudder_deg, **params) -> run dict, cached for the session (runs are deterministic)."""

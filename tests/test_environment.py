@@ -16,16 +16,6 @@ from shipfmu.wind import blendermann_coefficients, environment, wind_loads
 DEG = math.pi / 180.0
 
 
-@pytest.fixture(scope="module", params=["pythonfmu", "native"])
-def any_fmu(request, fmu, tmp_path_factory):
-    if request.param == "pythonfmu":
-        return fmu
-    from native_helpers import REASON, build_once
-    if REASON is not None:
-        pytest.skip(f"native FMU not buildable here: {REASON}")
-    return build_once(tmp_path_factory)
-
-
 def run(fmu, T, h=1.0, params=None, zigzag=None, **inputs):
     """Outputs every h over T s; zigzag=(rudder, heading) switches the rudder like a Z-test."""
     host = Host(fmu, params={**(params or {}), **inputs})  # inputs set in initialisation mode

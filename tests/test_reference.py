@@ -15,17 +15,6 @@ from shipfmu.metrics import turning_metrics, zigzag_metrics
 TOL_XY_M, TOL_PSI_DEG, TOL_PHI_DEG = 0.1, 0.01, 0.005
 
 
-@pytest.fixture(scope="module", params=["pythonfmu", "native"])
-def any_fmu(request, fmu, tmp_path_factory):
-    """Each built FMU in turn: the reference runs hold for both."""
-    if request.param == "pythonfmu":
-        return fmu
-    from native_helpers import REASON, build_once
-    if REASON is not None:
-        pytest.skip(f"native FMU not buildable here: {REASON}")
-    return build_once(tmp_path_factory)
-
-
 def check_track(run: dict, ref: dict) -> None:
     assert np.allclose(run["time"], ref["time"], atol=1e-9)
     for k in ("x", "y"):
