@@ -185,18 +185,7 @@ def test_environment_refuses_bad_gust_parameters():
     assert env.do_step(0.0, 1.0) is False
 
 
-@pytest.fixture(scope="module", params=["pythonfmu", "native"])
-def ship_fmu(request, fmu, tmp_path_factory):
-    """Each built ship FMU in turn."""
-    if request.param == "pythonfmu":
-        return fmu
-    from native_helpers import REASON, build_once
-    if REASON is not None:
-        pytest.skip(f"native FMU not buildable here: {REASON}")
-    return build_once(tmp_path_factory)
-
-
-def test_son_nomoto_chosen_in_an_osp_file_sails_the_reference_turn(ship_fmu, tmp_path):
+def test_son_nomoto_chosen_in_an_osp_file_sails_the_reference_turn(any_fmu, tmp_path):
     """OspSystemStructure_turn.xml sets roll_model as <Integer value="2"/>: libcosim applies it (the FMU reads
     back 2) and the 35 deg turn at GM 0.3 matches the MSS reference to test_reference's tolerances
     (the default sohn_kim would be 40 m off)."""
@@ -207,7 +196,7 @@ def test_son_nomoto_chosen_in_an_osp_file_sails_the_reference_turn(ship_fmu, tmp
     from libcosimpy.CosimObserver import CosimObserver
     from test_reference import check_track
     import shutil
-    shutil.copyfile(ship_fmu, tmp_path / "Ship.fmu")
+    shutil.copyfile(any_fmu, tmp_path / "Ship.fmu")
     shutil.copy2(OSP / "OspSystemStructure_turn.xml", tmp_path)
     ex = CosimExecution.from_osp_config_file(str(tmp_path / "OspSystemStructure_turn.xml"))
     ship = ex.slave_index_from_instance_name("ship")

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from shipfmu.cli import main
+from test_trials_errors import test_bad_option_values_are_one_line_usage_errors as one_line_usage_error
 from shipfmu.trials import TrialResult, TrialSetup, run_imo_trials, turning_trial, write_report, zigzag_trial
 from shipfmu.trials.environment import KNOT, Environment, MissingInputs, check_inputs, water_track
 from shipfmu.trials.imo import NOT_IMO, report_json
@@ -83,13 +84,7 @@ BAD = [
 @pytest.mark.parametrize("args,says", BAD, ids=[" ".join(a) for a, _ in BAD])
 def test_bad_environment_values_are_one_line_usage_errors(args, says, capsys, tmp_path):
     """Refused before the FMU is built or run: exit 2, one line naming the option and the value."""
-    with pytest.raises(SystemExit) as e:
-        main([*args, "--fmu", str(tmp_path / "never_built.fmu")])
-    err = capsys.readouterr().err
-    assert e.value.code == 2
-    line, = err.strip().splitlines()
-    assert says in line and line.startswith(f"shipfmu {args[0]}"), line
-    assert not (tmp_path / "never_built.fmu").exists()
+    one_line_usage_error(args, says, capsys, tmp_path)
 
 
 def test_the_library_report_refuses_an_environment_unless_allowed(tmp_path):
