@@ -13,7 +13,7 @@ from .actuators import sat
 from .data import DEFAULT_GM, DEFAULT_LIMITS, SR108_COEFFICIENTS, SR108_WINDAGE, FROZEN_ROLL, Windage
 from .dynamics import NO_LOADS, ShipModel, current_offset, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
-from .wind import NO_ENV, environment, ground_velocity, heeling_arm, relative_wind, wind_loads
+from .wind import NO_ENV, environment, heeling_arm, wind_loads
 
 
 FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface factors [-]
@@ -228,10 +228,14 @@ class Simulator:
         dy_E = u * spsi + v * cphi * cpsi + c_E
         cog = math.atan2(dy_E, dx_N) if (dx_N or dy_E) else psi
         cog = cog % (2.0 * math.pi)
-        u_g, v_g = ground_velocity(u, v, psi, phi, c_N, c_E)
-        u_rw, v_rw = relative_wind(u_g, v_g, psi, w_N, w_E)
-        arm = heeling_arm(self.model.P, self.GM, self.model.roll_model == FROZEN_ROLL)
-        X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
+        # wind.ground_velocity and wind.relative_wind written out with the trigonometry above (the same
+        # expressions, so the same bits; this runs after every doStep)
+        u_g, v_g = u + (c_N * cpsi + c_E * spsi), v * cphi + (c_E * cpsi - c_N * spsi)
+        u_rw, v_rw = u_g - (w_N * cpsi + w_E * spsi), v_g - (w_E * cpsi - w_N * spsi)
+        X_w = Y_w = K_w = N_w = 0.0
+        if w_N != 0.0 or w_E != 0.0:
+            arm = heeling_arm(self.model.P, self.GM, self.model.roll_model == FROZEN_ROLL)
+            X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
         return {"x": x, "y": y, "psi": psi, "phi": phi, "u": u, "v": v, "r": r, "p": p,
                 "rudder_angle": delta, "shaft_rpm": n, "U": U,
                 "beta": math.atan2(-v, u) if (u or v) else 0.0,
