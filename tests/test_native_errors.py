@@ -42,7 +42,9 @@ def test_non_finite_input_is_refused_state_kept_and_retry_works(native_fmu, fmu,
             texts.append([m for st, m in h.msgs if st == 3])
             assert h.out() == before
             if f == native_fmu:
-                assert h.s.getBooleanStatus(TERMINATED) is False  # the ship can be retried
+                # the same step again would be refused: terminated, so that a host ends the run; the
+                # instance still takes a step with good input
+                assert h.s.getBooleanStatus(TERMINATED) is True
             h.set(name, good)
             h.step(10.0)
             assert h.out()["x"] > before["x"]
@@ -167,7 +169,8 @@ def test_substep_cap_and_capsize_are_refused_with_the_state_kept(native_fmu):
             h.s.doStep(0.0, 20.0)
         assert "the ship capsizes" in h.errors()[-1]
         assert h.out() == before
-        assert h.s.getBooleanStatus(TERMINATED) is False
+        assert h.s.getBooleanStatus(TERMINATED) is True
+        assert h.s.getRealStatus(2) == h.t  # fmi2LastSuccessfulTime: where the state was kept
     finally:
         h.close()
 

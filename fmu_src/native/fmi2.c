@@ -7,8 +7,12 @@
  *   a set of several values is checked whole before any is applied.
  * - The hardening rules of the slave (ranges at fmi2ExitInitializationMode, inputs at every step,
  *   the substep cap, capsize and non-finite states refused with the state kept), the same messages.
- * - A refused fmi2DoStep returns fmi2Discard and changes nothing: fmi2GetBooleanStatus(fmi2Terminated)
- *   stays false and the step can be retried (with good input).
+ * - A refused fmi2DoStep returns fmi2Discard and changes nothing. The same step with the same inputs would
+ *   be refused again, so fmi2GetBooleanStatus(fmi2Terminated) is then true (fmi2LastSuccessfulTime the time
+ *   the state was kept at) and a host that follows the standard ends the run there (fmpy retries a Discard
+ *   for ever otherwise). The instance stays usable: a step with other inputs, a shorter step or a restored
+ *   state goes on. The reason is logged once; a host that retries the same refused step REPEATS_MAX times
+ *   gets fmi2Error, so that no host retries for ever.
  * - FMU states are serialized blobs (magic, version, size, GUID, FNV-1a checksum), validated on
  *   restore like any input: a foreign or corrupted blob is refused and the current state kept.
  * - Messages of status fmi2Discard and worse always reach the logger; warnings and information
@@ -48,16 +52,35 @@ enum { CAT_WARNING = 1, CAT_ERROR = 2, CAT_ALL = 3 };
 static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError"};
 #define MSG 2048
 
+/* what a live instance and a live FMU state hold in their first word, and what they hold once freed */
+#define TAG_INSTANCE 0x53484950494e5354ULL /* "SHIPINST" */
+#define TAG_STATE 0x5348495053544154ULL    /* "SHIPSTAT" */
+#define TAG_FREED 0x4652454544454144ULL    /* "FREEDEAD" */
+#define REPEATS_MAX 100 /* identical refused doSteps before fmi2Error */
+
+/* an FMU state: the serialized blob, in a list of the instance's states (what fmi2FreeFMUstate may free) */
+typedef struct StateBox {
+    uint64_t tag;
+    struct StateBox *next;
+    unsigned char blob[];
+} StateBox;
+
 typedef struct {
+    uint64_t tag;
     fmi2Type type;
     char *name;
     fmi2CallbackFunctions cb;
+    int host_alloc;             /* the host gave allocateMemory and freeMemory: use both, else neither */
     int logging_on, categories;
     MachineState state;
     double values[N_VARIABLES]; /* inputs and parameters (outputs are computed from the state) */
     double time, stop_time;     /* stop_time: HUGE_VAL when fmi2SetupExperiment gave none */
     int failed;                 /* a parameter or start value was refused at initialisation */
     char failed_msg[1024];
+    int terminated;             /* the last doStep was refused: fmi2Terminated */
+    uint64_t refusal;           /* the refused step (time, size, inputs) and how often it came again */
+    unsigned repeats;
+    StateBox *states;
     Simulator sim;
 } Instance;
 
@@ -73,13 +96,20 @@ static const char *state_name(MachineState s) {
     return "?";
 }
 
+/* the host's allocator when it gave both functions, else the C library's: never one of each */
 static void *alloc(const Instance *inst, size_t n) {
-    return inst->cb.allocateMemory ? inst->cb.allocateMemory(n, 1) : calloc(n, 1);
+    return inst->host_alloc ? inst->cb.allocateMemory(n, 1) : calloc(n, 1);
 }
 static void release(const Instance *inst, void *p) {
     if (!p) return;
-    if (inst->cb.freeMemory) inst->cb.freeMemory(p);
+    if (inst->host_alloc) inst->cb.freeMemory(p);
     else free(p);
+}
+
+static uint64_t fnv1a(const unsigned char *p, size_t n) {
+    uint64_t h = 1469598103934665603ULL;
+    for (size_t i = 0; i < n; i++) { h ^= p[i]; h *= 1099511628211ULL; }
+    return h;
 }
 
 /* the logger is printf-like: our text goes in as the format, so '%' is doubled */
@@ -114,9 +144,10 @@ static fmi2Status bad_state(const Instance *inst, const char *fn) {
     return fmi2Error;
 }
 
+/* a NULL or freed instance (its tag cleared before release) cannot log: fmi2Error, nothing done */
 #define BEGIN(fn, mask)                                                       \
     Instance *inst = (Instance *)c;                                           \
-    if (inst == NULL) return fmi2Error; /* no instance: nowhere to log */    \
+    if (inst == NULL || inst->tag != TAG_INSTANCE) return fmi2Error;          \
     if (!(inst->state & (mask))) return bad_state(inst, fn)
 
 #define NEED(cond, fn, what)                                                  \
@@ -332,6 +363,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     Instance tmp;
     memset(&tmp, 0, sizeof tmp);
     tmp.cb = *functions;
+    tmp.host_alloc = functions->allocateMemory != NULL && functions->freeMemory != NULL;
     tmp.name = (char *)(instanceName ? instanceName : "ShipNative");
     if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) {
         logf_(&tmp, fmi2Error, "fmi2Instantiate: fmuType = %d is neither fmi2ModelExchange nor fmi2CoSimulation",
@@ -347,10 +379,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!inst) return NULL;
     memset(inst, 0, sizeof *inst);
     inst->cb = *functions;
+    inst->host_alloc = tmp.host_alloc;
     size_t n = strlen(tmp.name) + 1;
     inst->name = (char *)alloc(inst, n);
     if (!inst->name) { release(inst, inst); return NULL; }
     memcpy(inst->name, tmp.name, n);
+    inst->tag = TAG_INSTANCE;
     inst->type = fmuType;
     inst->logging_on = loggingOn != fmi2False;
     inst->categories = CAT_ALL;
@@ -361,9 +395,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return inst;
 }
 
+static void free_state(const Instance *inst, StateBox *box) {
+    box->tag = TAG_FREED; /* a host that uses the handle again is refused, not served stale data */
+    release(inst, box);
+}
+
 void fmi2FreeInstance(fmi2Component c) {
     Instance *inst = (Instance *)c;
-    if (!inst) return;
+    if (!inst || inst->tag != TAG_INSTANCE) return; /* NULL, or freed already */
+    for (StateBox *b = inst->states, *next; b; b = next) { /* the states the host did not free */
+        next = b->next;
+        free_state(inst, b);
+    }
+    inst->tag = TAG_FREED;
     release(inst, inst->name);
     release(inst, inst);
 }
@@ -377,9 +421,14 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
         logf_(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s s is not finite", py_repr(startTime, r, sizeof r));
         return fmi2Error;
     }
-    if (stopTimeDefined && !(startTime <= stopTime && stopTime < HUGE_VAL)) {
-        logf_(inst, fmi2Error, "fmi2SetupExperiment: stopTime = %s s must be finite and >= startTime = %s s",
-              py_repr(stopTime, r, sizeof r), py_repr(startTime, a, sizeof a));
+    if (!(fabs(startTime) <= TIME_MAX)) { /* a step would not advance the clock (1e300 + 0.1 == 1e300) */
+        logf_(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s s is beyond +-%g s", py_repr(startTime, r, sizeof r),
+              TIME_MAX);
+        return fmi2Error;
+    }
+    if (stopTimeDefined && !(startTime <= stopTime && stopTime <= TIME_MAX)) {
+        logf_(inst, fmi2Error, "fmi2SetupExperiment: stopTime = %s s must be >= startTime = %s s and at most %g s",
+              py_repr(stopTime, r, sizeof r), py_repr(startTime, a, sizeof a), TIME_MAX);
         return fmi2Error;
     }
     inst->time = startTime;
@@ -425,6 +474,8 @@ fmi2Status fmi2Reset(fmi2Component c) {
     inst->stop_time = HUGE_VAL;
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
+    inst->terminated = 0;
+    inst->repeats = 0;
     reset_values(inst);
     make_simulator(inst->values, &inst->sim);
     return fmi2OK;
@@ -434,6 +485,14 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 #define S_GET (S_INIT | S_POST_INIT)
 #define S_SET (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_EVENT | S_CONTINUOUS)
+
+/* a value as its type writes it: 7 for an Integer (not 7.0), true/false for a Boolean */
+static const char *show(int type, double x, char *buf, size_t size) {
+    if (type == VT_REAL) return py_repr(x, buf, size);
+    if (type == VT_BOOLEAN) return x != 0.0 ? "true" : "false";
+    snprintf(buf, size, "%.0f", x);
+    return buf;
+}
 
 /* Check one value reference for a get/set of `type`; 0 when it is fine, else the message is logged. */
 static int check_vr(Instance *inst, const char *fn, fmi2ValueReference vr, int want, int set, double value) {
@@ -456,14 +515,14 @@ static int check_vr(Instance *inst, const char *fn, fmi2ValueReference vr, int w
     if (!set) return 0;
     if (vi->causality == VC_OUTPUT) {
         logf_(inst, fmi2Error, "%s: variable %s (value reference %u) is an output and cannot be set (value %s refused)",
-              fn, vi->name, vr, py_repr(value, r, sizeof r));
+              fn, vi->name, vr, show(want, value, r, sizeof r));
         return -1;
     }
     if (vi->causality == VC_PARAMETER && !(inst->state & (S_INSTANTIATED | S_INIT))) {
         char old[40];
         logf_(inst, fmi2Error, "%s: parameter %s (value reference %u) is fixed: it can be set only before "
-              "fmi2ExitInitializationMode; value %s refused, %s kept", fn, vi->name, vr, py_repr(value, r, sizeof r),
-              py_repr(inst->values[vr], old, sizeof old));
+              "fmi2ExitInitializationMode; value %s refused, %s kept", fn, vi->name, vr, show(want, value, r, sizeof r),
+              show(want, inst->values[vr], old, sizeof old));
         return -1;
     }
     return 0;
@@ -587,12 +646,6 @@ static uint64_t get_u64(Cursor *c) { uint64_t v = 0; for (int i = 0; i < 8; i++)
 static double get_f64(Cursor *c) { uint64_t v = get_u64(c); double x; memcpy(&x, &v, 8); return x; }
 static void get_raw(Cursor *c, void *d, size_t n) { memcpy(d, c->p + c->o, n); c->o += n; }
 
-static uint64_t fnv1a(const unsigned char *p, size_t n) {
-    uint64_t h = 1469598103934665603ULL;
-    for (size_t i = 0; i < n; i++) { h ^= p[i]; h *= 1099511628211ULL; }
-    return h;
-}
-
 static void serialize(const Instance *inst, unsigned char *buf) {
     Cursor c = {buf, 0};
     char g[BLOB_GUID] = {0};
@@ -695,7 +748,14 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     if (out->failed != 0 && out->failed != 1) append(why, sizeof why, "bad failed flag");
     if (memchr(out->failed_msg, '\0', sizeof out->failed_msg) == NULL) append(why, sizeof why, "unterminated message");
     else if (out->failed && !out->failed_msg[0]) append(why, sizeof why, "failed without a reason");
-    if (!isfinite(out->time) || !(out->stop_time >= out->time)) append(why, sizeof why, "time or stop time");
+    /* a clock beyond TIME_MAX would not advance by a step (1e300 + 0.1 == 1e300) */
+    if (!(fabs(out->time) <= TIME_MAX) || !(out->stop_time >= out->time) ||
+        !(out->stop_time <= TIME_MAX || out->stop_time == HUGE_VAL)) {
+        char m[160], b[40];
+        snprintf(m, sizeof m, "time = %s s, stop time = %s s (at most %g s)", py_repr(out->time, r, sizeof r),
+                 py_repr(out->stop_time, b, sizeof b), TIME_MAX);
+        append(why, sizeof why, m);
+    }
     if (!why[0] && !out->failed && *mstate != S_INIT) parameter_errors(out->values, why, sizeof why);
     int finite = isfinite(s->rudder) && isfinite(s->rpm) && isfinite(s->GM) && isfinite(s->Fn_lin);
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(s->state[i]);
@@ -704,15 +764,18 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     for (int i = 0; i < 4; i++) finite = finite && isfinite(env_in[i]);
     if (!finite) append(why, sizeof why, "non-finite simulator state");
     else {
-        /* the environment held must be one the inputs may hold */
+        /* the inputs held over the last step (rudder, rpm, GM, loads, environment) must be ones the inputs may
+           hold: the outputs are computed from them (a held GM of 1e308 gave K_wind = -inf) */
         double held[N_VARIABLES];
         char herr[MSG] = "";
         memcpy(held, out->values, sizeof held);
+        held[VR_rudder] = s->rudder; held[VR_rpm] = s->rpm; held[VR_GM] = s->GM;
+        held[VR_X_ext] = s->loads[0]; held[VR_Y_ext] = s->loads[1]; held[VR_K_ext] = s->loads[2];
+        held[VR_N_ext] = s->loads[3];
         held[VR_current_speed] = env_in[0]; held[VR_current_direction] = env_in[1];
         held[VR_wind_speed] = env_in[2]; held[VR_wind_direction] = env_in[3];
-        held[VR_GM] = 1.0; /* checked elsewhere */
         input_errors(held, herr, sizeof herr);
-        if (herr[0]) { append(why, sizeof why, "held environment: "); append(why, sizeof why, herr); }
+        if (herr[0]) { append(why, sizeof why, "held inputs: "); append(why, sizeof why, herr); }
         if (has_applied != 0 && has_applied != 1) append(why, sizeof why, "bad current-applied flag");
         if (!(fabs(applied[0]) <= 10.0 && fabs(applied[1]) <= 10.0)) append(why, sizeof why, "current applied beyond 10 m/s");
     }
@@ -759,6 +822,12 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
         fresh.has_applied = has_applied;
         fresh.current_applied[0] = applied[0];
         fresh.current_applied[1] = applied[1];
+        /* a state no step could leave (U beyond Fn_max with each component in range, capsized) */
+        char m[SIM_MSG];
+        if (simulator_state_error(&fresh, fresh.state, m, sizeof m) != SIM_OK) {
+            logf_(inst, fmi2Error, "%s: FMU state refused, current state kept: %s", fn, m);
+            return -1;
+        }
         *s = fresh;
     }
     return 0;
@@ -781,57 +850,93 @@ static fmi2Status restore(Instance *inst, const char *fn, const unsigned char *b
     inst->failed = tmp.failed;
     memcpy(inst->failed_msg, tmp.failed_msg, sizeof inst->failed_msg);
     if (inst->state == S_TERMINATED) inst->state = inst->type == fmi2CoSimulation ? S_STEP_COMPLETE : S_EVENT;
+    inst->terminated = 0; /* another state: a step from it may go on */
+    inst->repeats = 0;
     return fmi2OK;
 }
 
 #define S_STATE (S_INIT | S_POST_INIT)
 
+/* The FMU states this instance made and has not freed: a handle is looked up by its address, so a NULL,
+   freed, uninitialised or foreign handle is refused without reading the memory it points to. A state moves
+   to another instance by fmi2SerializeFMUstate / fmi2DeSerializeFMUstate. */
+static StateBox *own_state(const Instance *inst, fmi2FMUstate s) {
+    for (StateBox *b = inst->states; b; b = b->next)
+        if ((void *)b == s) return b;
+    return NULL;
+}
+
+static StateBox *new_state(Instance *inst, const char *fn) {
+    StateBox *b = (StateBox *)alloc(inst, sizeof(StateBox) + BLOB_SIZE);
+    if (!b) { logf_(inst, fmi2Error, "%s: out of memory", fn); return NULL; }
+    b->tag = TAG_STATE;
+    b->next = inst->states;
+    inst->states = b;
+    return b;
+}
+
+static StateBox *state_of(Instance *inst, const char *fn, fmi2FMUstate s) {
+    StateBox *b = own_state(inst, s);
+    if (!b) logf_(inst, fmi2Error, "%s: %s is not an FMU state of this instance (%s): refused, nothing changed", fn,
+                  s ? "the handle" : "NULL", s ? "freed, never returned by fmi2GetFMUstate or "
+                  "fmi2DeSerializeFMUstate here, or another instance's: move states with fmi2SerializeFMUstate" : "no state");
+    return b;
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     BEGIN("fmi2GetFMUstate", S_STATE);
     NEED(FMUstate != NULL, "fmi2GetFMUstate", "FMUstate is NULL");
-    unsigned char *blob = (unsigned char *)*FMUstate;
-    if (blob == NULL || memcmp(blob, BLOB_MAGIC, 8) != 0) { /* a new one (never overwrite a foreign pointer) */
-        blob = (unsigned char *)alloc(inst, BLOB_SIZE);
-        if (!blob) { logf_(inst, fmi2Error, "fmi2GetFMUstate: out of memory"); return fmi2Error; }
-    }
-    serialize(inst, blob);
-    *FMUstate = blob;
+    /* *FMUstate != NULL: a state returned before, to be reused (FMI 2.0 2.1.8); anything else gets a new one */
+    StateBox *box = *FMUstate ? own_state(inst, *FMUstate) : NULL;
+    if (!box && !(box = new_state(inst, "fmi2GetFMUstate"))) return fmi2Error;
+    serialize(inst, box->blob);
+    *FMUstate = box;
     return fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     BEGIN("fmi2SetFMUstate", S_STATE);
-    return restore(inst, "fmi2SetFMUstate", (const unsigned char *)FMUstate, BLOB_SIZE);
+    StateBox *box = state_of(inst, "fmi2SetFMUstate", FMUstate);
+    if (!box) return fmi2Error;
+    return restore(inst, "fmi2SetFMUstate", box->blob, BLOB_SIZE);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     BEGIN("fmi2FreeFMUstate", S_ANY);
     NEED(FMUstate != NULL, "fmi2FreeFMUstate", "FMUstate is NULL");
-    release(inst, *FMUstate);
+    if (*FMUstate == NULL) return fmi2OK; /* nothing to free, as free(NULL) */
+    StateBox *box = state_of(inst, "fmi2FreeFMUstate", *FMUstate);
+    if (!box) return fmi2Error;
+    for (StateBox **p = &inst->states; *p; p = &(*p)->next) {
+        if (*p == box) { *p = box->next; break; }
+    }
+    free_state(inst, box);
     *FMUstate = NULL;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     BEGIN("fmi2SerializedFMUstateSize", S_ANY);
-    NEED(FMUstate != NULL && size != NULL, "fmi2SerializedFMUstateSize", "FMUstate or size is NULL");
-    NEED(memcmp(FMUstate, BLOB_MAGIC, 8) == 0, "fmi2SerializedFMUstateSize", "not an FMU state of this FMU");
+    NEED(size != NULL, "fmi2SerializedFMUstateSize", "size is NULL");
+    if (!state_of(inst, "fmi2SerializedFMUstateSize", FMUstate)) return fmi2Error;
     *size = BLOB_SIZE;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     BEGIN("fmi2SerializeFMUstate", S_ANY);
-    NEED(FMUstate != NULL && serializedState != NULL, "fmi2SerializeFMUstate", "FMUstate or buffer is NULL");
-    NEED(memcmp(FMUstate, BLOB_MAGIC, 8) == 0, "fmi2SerializeFMUstate", "not an FMU state of this FMU");
+    NEED(serializedState != NULL, "fmi2SerializeFMUstate", "the buffer is NULL");
+    StateBox *box = state_of(inst, "fmi2SerializeFMUstate", FMUstate);
+    if (!box) return fmi2Error;
     if (size < (size_t)BLOB_SIZE) {
         logf_(inst, fmi2Error, "fmi2SerializeFMUstate: buffer of %zu bytes, %d needed", size, (int)BLOB_SIZE);
         return fmi2Error;
     }
-    memcpy(serializedState, FMUstate, BLOB_SIZE);
+    memcpy(serializedState, box->blob, BLOB_SIZE);
     return fmi2OK;
 }
 
+/* *FMUstate is an output (FMI 2.0 2.1.8): it is written, never read; a new state every time */
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     BEGIN("fmi2DeSerializeFMUstate", S_ANY);
@@ -840,11 +945,10 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     MachineState ms;
     if (deserialize(inst, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState, size, &tmp, &ms) != 0)
         return fmi2Error;
-    unsigned char *blob = (unsigned char *)*FMUstate; /* re-use a state of ours when given one */
-    if (blob == NULL || memcmp(blob, BLOB_MAGIC, 8) != 0) blob = (unsigned char *)alloc(inst, BLOB_SIZE);
-    if (!blob) { logf_(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory"); return fmi2Error; }
-    memcpy(blob, serializedState, BLOB_SIZE);
-    *FMUstate = blob;
+    StateBox *box = new_state(inst, "fmi2DeSerializeFMUstate");
+    if (!box) return fmi2Error;
+    memcpy(box->blob, serializedState, BLOB_SIZE);
+    *FMUstate = box;
     return fmi2OK;
 }
 
@@ -877,18 +981,45 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return fmi2Error;
 }
 
+/* A refused doStep. The same step with the same inputs would be refused again: fmi2Terminated is true. The
+   reason is logged once however often the same step comes again; the REPEATS_MAX-th identical retry (a host
+   that does not read fmi2Terminated) is answered fmi2Error, so that no host retries for ever. */
+static fmi2Status refuse_step(Instance *inst, double t, double H, const char *text) {
+    unsigned char k[8 * (2 + N_VARIABLES)];
+    char a[40];
+    memcpy(k, &t, 8);
+    memcpy(k + 8, &H, 8);
+    memcpy(k + 16, inst->values, sizeof inst->values);
+    uint64_t key = fnv1a(k, sizeof k);
+    inst->terminated = 1;
+    if (inst->repeats && key == inst->refusal) {
+        if (++inst->repeats < REPEATS_MAX) return fmi2Discard;
+        if (inst->repeats == REPEATS_MAX)
+            logf_(inst, fmi2Error, "fmi2DoStep: the step from t = %s s was refused %d times with the same inputs "
+                  "(fmi2Terminated is true after the first): fmi2Error, the run cannot go on from here",
+                  py_repr(t, a, sizeof a), REPEATS_MAX);
+        else
+            inst->repeats = REPEATS_MAX + 1; /* one line only, and no overflow */
+        return fmi2Error;
+    }
+    inst->refusal = key;
+    inst->repeats = 1;
+    emit(inst, fmi2Error, text);
+    return fmi2Discard;
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     BEGIN("fmi2DoStep", S_STEP_COMPLETE);
-    char errs[MSG], m[512], a[40], b[40];
+    char errs[MSG], m[512], a[40], b[40], text[MSG + 64];
     errs[0] = '\0'; /* (not = "": that would clear all MSG bytes at every step) */
+    double t = currentCommunicationPoint, H = communicationStepSize;
     if (inst->failed) {
-        logf_(inst, fmi2Error, "step refused: %s", inst->failed_msg);
-        return fmi2Discard;
+        snprintf(text, sizeof text, "step refused: %s", inst->failed_msg);
+        return refuse_step(inst, t, H, text);
     }
     if (!inputs_ok(inst->values)) input_errors(inst->values, errs, sizeof errs);
-    double t = currentCommunicationPoint, H = communicationStepSize;
     if (!(H > 0.0) || !isfinite(H)) {
         snprintf(m, sizeof m, "communicationStepSize = %s s must be finite and > 0", py_repr(H, a, sizeof a));
         append(errs, sizeof errs, m);
@@ -903,8 +1034,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         append(errs, sizeof errs, m);
     }
     if (errs[0]) {
-        logf_(inst, fmi2Error, "step rejected, state kept: %s", errs);
-        return fmi2Discard;
+        snprintf(text, sizeof text, "step rejected, state kept: %s", errs);
+        return refuse_step(inst, t, H, text);
     }
     /* a refused step changes nothing: also the inputs held (the outputs depend on them) */
     Simulator *sim = &inst->sim;
@@ -920,8 +1051,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         memcpy(sim->loads, held + 3, sizeof sim->loads);
         memcpy(sim->env_inputs, held + 3 + N_LOADS, sizeof sim->env_inputs);
         memcpy(sim->env, held + 3 + N_LOADS + 4, sizeof sim->env);
-        logf_(inst, fmi2Error, "step from t = %s s rejected: %s", py_repr(t, a, sizeof a), m);
-        return fmi2Discard;
+        snprintf(text, sizeof text, "step from t = %s s rejected: %s", py_repr(t, a, sizeof a), m);
+        return refuse_step(inst, t, H, text);
     }
     for (int w = WARN_U_MIN; w <= WARN_RPM_MAX; w <<= 1) {
         if (warnings & w) {
@@ -930,6 +1061,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         }
     }
     inst->time = t + H;
+    inst->terminated = 0;
+    inst->repeats = 0;
     return fmi2OK;
 }
 
@@ -963,7 +1096,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     BEGIN("fmi2GetBooleanStatus", S_POST_INIT);
     NEED(value != NULL, "fmi2GetBooleanStatus", "value is NULL");
     if (s != fmi2Terminated) return fmi2Discard;
-    *value = fmi2False; /* a refused step changes nothing: the ship can go on */
+    *value = inst->terminated ? fmi2True : fmi2False; /* see refuse_step */
     return fmi2OK;
 }
 
@@ -993,26 +1126,37 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     BEGIN_ME("fmi2NewDiscreteStates", S_EVENT);
     NEED(info != NULL, "fmi2NewDiscreteStates", "fmi2EventInfo is NULL");
     /* no discrete states and no events: the saturations and the rate limiter are inside the rhs. A current
-       changed at this event changed suddenly: the velocity through the water jumps (as in a doStep) */
-    int jumped = 0;
-    if (!inst->failed && inputs_ok(inst->values)) {
-        hold_inputs(inst);
-        Simulator *s = &inst->sim;
-        if (s->has_applied && (s->env[0] != s->current_applied[0] || s->env[1] != s->current_applied[1])) {
-            double d[4];
-            current_offset(&s->model, s->state, s->env[0] - s->current_applied[0], s->env[1] - s->current_applied[1], d);
-            s->state[0] += d[0];
-            s->state[1] += d[1];
-            s->state[2] += d[2];
-            s->state[6] += d[3];
-            jumped = 1;
+       changed at this event changed suddenly: the velocity through the water jumps (as in a doStep), with the
+       checks of a doStep: inputs in range, and a jump that leaves the model's domain ends the run */
+    int jumped = 0, end = 0;
+    char m[MSG], a[40];
+    if (!inst->failed) {
+        if (!inputs_ok(inst->values)) {
+            m[0] = '\0';
+            input_errors(inst->values, m, sizeof m);
+            logf_(inst, fmi2Error, "fmi2NewDiscreteStates: event at t = %s s refused, state kept: %s",
+                  py_repr(inst->time, a, sizeof a), m);
+            return fmi2Error;
         }
-        s->current_applied[0] = s->env[0];
-        s->current_applied[1] = s->env[1];
-        s->has_applied = 1;
+        Simulator trial = inst->sim;
+        double x[N_STATES];
+        hold_inputs_into(inst, &trial);
+        memcpy(x, trial.state, sizeof x);
+        if (simulator_current_jump(&trial, x, m, sizeof m) != SIM_OK ||
+            simulator_state_error(&trial, x, m, sizeof m) != SIM_OK) {
+            logf_(inst, fmi2Error, "t = %s s: %s: simulation terminated", py_repr(inst->time, a, sizeof a), m);
+            end = 1;
+        } else {
+            jumped = memcmp(x, trial.state, sizeof x) != 0;
+            memcpy(trial.state, x, sizeof x);
+            trial.current_applied[0] = trial.env[0];
+            trial.current_applied[1] = trial.env[1];
+            trial.has_applied = 1;
+            inst->sim = trial;
+        }
     }
     info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
+    info->terminateSimulation = end ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = jumped ? fmi2True : fmi2False;
     info->nextEventTimeDefined = fmi2False;
@@ -1068,9 +1212,10 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
     BEGIN_ME("fmi2SetTime", S_EVENT | S_CONTINUOUS);
-    if (!isfinite(time)) {
+    if (!(fabs(time) <= TIME_MAX)) {
         char r[40];
-        logf_(inst, fmi2Error, "fmi2SetTime: time = %s s is not finite", py_repr(time, r, sizeof r));
+        logf_(inst, fmi2Error, "fmi2SetTime: time = %s s must be finite and within +-%g s", py_repr(time, r, sizeof r),
+              TIME_MAX);
         return fmi2Error;
     }
     inst->time = time;
@@ -1092,6 +1237,11 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
                   py_repr(x[i], r, sizeof r), py_repr(bound, b, sizeof b));
             return fmi2Error;
         }
+    }
+    char m[SIM_MSG];
+    if (simulator_state_error(&inst->sim, x, m, sizeof m) != SIM_OK) { /* as a doStep refuses to end there */
+        logf_(inst, fmi2Discard, "fmi2SetContinuousStates: state refused, state kept: %s", m);
+        return fmi2Discard;
     }
     memcpy(inst->sim.state, x, sizeof inst->sim.state);
     return fmi2OK;

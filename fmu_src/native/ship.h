@@ -143,6 +143,10 @@ void simulator_set_environment(Simulator *sim, double current_speed, double curr
 /* Integrate over H with the inputs held. Returns SIM_*; on failure the state is kept and msg says why.
    new_warnings gets the WARN_* bits raised by this step (texts: simulator_warning). */
 int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size);
+/* x after a sudden change of the current since the last step; SIM_INVALID (msg) when U passes Fn_max */
+int simulator_current_jump(const Simulator *sim, double x[N_STATES], char *msg, size_t msg_size);
+/* SIM_OK when a step can start from x; else why not (not finite, capsized, U beyond Fn_max) in msg */
+int simulator_state_error(const Simulator *sim, const double x[N_STATES], char *msg, size_t msg_size);
 /* the validity warnings newly raised by the current state (WARN_* bits; each once per run) */
 int simulator_check_validity(Simulator *sim);
 void simulator_warning(const Simulator *sim, int which, char *buf, size_t size);

@@ -37,7 +37,7 @@ from pythonfmu.enums import Fmi2Status
 from . import free_surface as _free_surface
 from .modeldescription import DESCRIPTION, LOG_CATEGORIES, MODEL_NAME, guid
 from .simulator import Setup, SimulationError, Simulator
-from .variables import BY_NAME, GM_MAX, INPUTS, PARAMETERS, VARIABLES, value_errors
+from .variables import BY_NAME, GM_MAX, INPUTS, PARAMETERS, TIME_MAX, VARIABLES, value_errors
 
 # The table is read now, while the FMU's resources/ exist: a host may delete its extraction
 # folder after the first instance, and this module stays cached in the process.
@@ -207,6 +207,7 @@ class Ship(Fmi2Slave):
         self.out = self.sim.outputs()
         self._stale = False  # a parameter or start value changed since self.sim was built
         self._setup_error = None  # why the last fmi2SetupExperiment was refused
+        self._refusal = None  # the last refused step (time, size, inputs): its reason is logged once
         self._n_call_errors = 0
         for v in VARIABLES:
             self.register_variable(self._make(v))
@@ -383,9 +384,11 @@ class Ship(Fmi2Slave):
         self.stop_time = math.inf
         if not (type(start_time) in (float, int) and math.isfinite(start_time)):
             self._setup_error = f"fmi2SetupExperiment: startTime = {start_time!r} s is not finite"
-        elif stop_time is not None and not (type(stop_time) in (float, int) and start_time <= stop_time < math.inf):
-            self._setup_error = (f"fmi2SetupExperiment: stopTime = {stop_time!r} s must be finite and "
-                                 f">= startTime = {start_time!r} s")
+        elif not abs(start_time) <= TIME_MAX:  # a step would not advance the clock (1e300 + 0.1 == 1e300)
+            self._setup_error = f"fmi2SetupExperiment: startTime = {float(start_time)!r} s is beyond +-{TIME_MAX:g} s"
+        elif stop_time is not None and not (type(stop_time) in (float, int) and start_time <= stop_time <= TIME_MAX):
+            self._setup_error = (f"fmi2SetupExperiment: stopTime = {stop_time!r} s must be >= startTime = "
+                                 f"{start_time!r} s and at most {TIME_MAX:g} s")
         if self._setup_error:
             self._error(self._setup_error)
             return
@@ -423,8 +426,7 @@ class Ship(Fmi2Slave):
             self._error(f"fmi2DoStep called in {_PHASE[self.phase]}: refused")
             return False
         if self.failed:
-            self._error(f"step refused: {self.failed}")
-            return False
+            return self._refuse_step(current_time, step_size, f"step refused: {self.failed}")
         p = self.values
         ok = all(lo <= p[n] <= hi for n, lo, hi in _INPUT_BOUNDS) and (
             p["roll_model"] == 3 or 0.0 < p["GM"] <= GM_MAX)
@@ -437,8 +439,7 @@ class Ship(Fmi2Slave):
         if not (type(current_time) in (float, int) and abs(current_time - t) <= 1e-9 * max(1.0, abs(t))):
             errs.append(f"currentCommunicationPoint = {current_time!r} s does not match the FMU time {t!r} s")
         if errs:
-            self._error("step rejected, state kept: " + "; ".join(errs))
-            return False
+            return self._refuse_step(current_time, step_size, "step rejected, state kept: " + "; ".join(errs))
         sim = self.sim
         held = sim.rudder, sim.rpm, sim.GM, sim.loads, sim.env_inputs
         sim.rudder, sim.rpm, sim.GM = p["rudder"], p["rpm"], p["GM"]
@@ -450,13 +451,23 @@ class Ship(Fmi2Slave):
             # a refused step changes nothing: also the inputs held (the outputs and states depend on them)
             sim.rudder, sim.rpm, sim.GM, sim.loads = held[:4]
             sim.set_environment(*held[4])
-            self._error(f"step from t = {current_time!r} s rejected: {e}")
-            return False
+            return self._refuse_step(current_time, step_size, f"step from t = {current_time!r} s rejected: {e}")
         for w in warnings:
             self.log(f"t = {current_time + step_size:.6g} s: {w}", Fmi2Status.warning)
         self.time = current_time + step_size
         self.out = sim.outputs()
+        self._refusal = None
         return True
+
+    def _refuse_step(self, t, H, msg: str) -> bool:
+        """fmi2Discard for a refused step, its reason logged once however often the same step (time,
+        size, inputs) comes again: pythonfmu then reports fmi2Terminated = true (for the instance's life),
+        so a host that follows the standard ends the run here (the native FMU: fmi2.c refuse_step)."""
+        key = (t, H, tuple(self.values.values()))
+        if key != self._refusal:
+            self._refusal = key
+            self._error(msg)
+        return False
 
     # --- FMU state --------------------------------------------------------------------------------
 
@@ -503,6 +514,7 @@ class Ship(Fmi2Slave):
         self.failed = failed
         self.out = sim.outputs()
         self._stale = False
+        self._refusal = None
 
     def _decode_state(self, blob):
         if type(blob) is not bytes:
@@ -534,8 +546,9 @@ class Ship(Fmi2Slave):
         time, stop_time, phase, failed = d[k:k + 4]
         if phase not in (0.0, 1.0, 2.0, 3.0) or failed not in (0.0, 1.0):
             return "bad phase or flag", None
-        if not (math.isfinite(time) and stop_time >= time):
-            return f"time = {time!r} s, stop time = {stop_time!r} s", None
+        # a clock beyond TIME_MAX would not advance by a step (1e300 + 0.1 == 1e300)
+        if not (abs(time) <= TIME_MAX and stop_time >= time and (stop_time <= TIME_MAX or stop_time == math.inf)):
+            return f"time = {time!r} s, stop time = {stop_time!r} s (at most {TIME_MAX:g} s)", None
         sim = d[k + 4:]
         state, (rudder, rpm, GM), loads, warned, Fn_lin = list(sim[:10]), sim[10:13], sim[13:17], sim[17], sim[18]
         env, applied, has_applied = sim[19:23], sim[23:25], sim[25]
@@ -543,6 +556,9 @@ class Ship(Fmi2Slave):
                 or has_applied not in (0.0, 1.0):
             return "the integrator state is not finite", None
         phase = int(phase)
+        if (phase >= STEPPING) != (self.phase >= STEPPING):
+            return (f"an FMU state taken {'after' if phase >= STEPPING else 'during'} initialisation cannot be "
+                    f"restored {'after' if self.phase >= STEPPING else 'before the end of'} it"), None
         errs = parameter_errors(values)
         failed_msg = ("; ".join(errs) or "initialisation was refused (restored from an FMU state)") if failed else None
         if errs:
@@ -555,11 +571,18 @@ class Ship(Fmi2Slave):
             return bad, None
         if not (Fn_lin == -1.0 or (values["free_surface"] and 0.0 <= Fn_lin <= 1.0)):
             return f"free-surface Froude number {Fn_lin!r} out of range", None
-        held = dict(zip(("current_speed", "current_direction", "wind_speed", "wind_direction"), env))
-        bad = value_errors(held, tuple(held)) or [f"current applied {a!r} m/s beyond 10 m/s" for a in applied
-                                                 if not abs(a) <= 10.0]
+        # the inputs held over the last step must be ones the inputs may hold: the outputs are computed
+        # from them (a held GM of 1e308 gave K_wind = -inf)
+        held = dict(values, rudder=rudder, rpm=rpm, GM=GM, **dict(zip(_LOADS, loads)),
+                    **dict(zip(("current_speed", "current_direction", "wind_speed", "wind_direction"), env)))
+        bad = value_errors(held, INPUTS) or [f"current applied {a!r} m/s beyond 10 m/s" for a in applied
+                                             if not abs(a) <= 10.0]
         if bad:
-            return "held environment: " + "; ".join(bad), None
+            return "held inputs: " + "; ".join(bad), None
+        if phase >= STEPPING and not failed:  # a state no step could leave (U beyond Fn_max, capsized)
+            bad = self.sim.state_error(state)
+            if bad:
+                return bad, None
         snap = {"state": state, "rudder": rudder, "rpm": rpm, "GM": GM, "loads": list(loads),
                 "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1], "Fn_lin": Fn_lin,
                 "env": list(env), "current_applied": list(applied) if has_applied else None}

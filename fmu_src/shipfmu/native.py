@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import __version__
-from .variables import ENUMERATIONS, GM_MAX, VARIABLES
+from .variables import ENUMERATIONS, GM_MAX, TIME_MAX, VARIABLES
 
 PKG = Path(__file__).resolve().parent
 MODEL_IDENTIFIER = "ShipNative"
@@ -114,6 +114,7 @@ def variables_header(guid: str) -> str:
          f"#define SHIP_VERSION {_cstr(__version__)}",
          f"#define N_VARIABLES {len(VARIABLES)}",
          f"#define GM_MAX {_c(GM_MAX)}",
+         f"#define TIME_MAX {_c(TIME_MAX)}",
          f"#define VR_DER0 {len(VARIABLES)} /* der(state i) has value reference VR_DER0 + i */", "",
          "enum {"]
     L += [f"    VR_{v.name} = {i}," for i, v in enumerate(VARIABLES)]

@@ -140,26 +140,12 @@ class Simulator:
                                   f"h_max = {h_max!r} s, more than the {MAX_SUBSTEPS} allowed per doStep; "
                                   "use shorter communication steps")
         n, h = substeps(H, h_max)
-        x = self.state
+        x = self.current_jump(self.state)
         fs = self.model.scale_linear
         f = self.rhs
         cap = self.model.lim.phi_capsize
         U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
         c_now = (self.env[0], self.env[1])
-        applied = self.current_applied
-        if applied is not None and c_now != applied:
-            du, dv, dr, dp = current_offset(self.model, x, c_now[0] - applied[0], c_now[1] - applied[1])
-            x = list(x)
-            x[0] += du
-            x[1] += dv
-            x[2] += dr
-            x[6] += dp
-            lim, P = self.model.lim, self.model.P
-            if not x[0] * x[0] + x[1] * x[1] <= U2_max:
-                raise SimulationError(
-                    f"the current's change by ({c_now[0] - applied[0]:.3g}, {c_now[1] - applied[1]:.3g}) m/s "
-                    f"(North, East) makes the speed through the water U = {math.hypot(x[0], x[1]):.3g} m/s, beyond "
-                    f"Fn {lim.Fn_max:g} ({lim.Fn_max * math.sqrt(P.g * P.L):.3g} m/s); state kept")
         if fs is None:
             for _ in range(n):
                 x = rk_step(f, x, h, RK4)
@@ -183,17 +169,50 @@ class Simulator:
         self.current_applied = c_now
         return self._check_validity()
 
-    def _refuse_invalid(self, x: Sequence[float]) -> None:
+    def current_jump(self, x: Sequence[float]) -> Sequence[float]:
+        """x after the current changed suddenly since the last step (dynamics.current_offset): the
+        velocity through the water jumps. Raises SimulationError when that speed is beyond Fn_max
+        (the state is kept). Also the Model Exchange event of the native FMU (fmi2.c)."""
+        c_now, applied = (self.env[0], self.env[1]), self.current_applied
+        if applied is None or c_now == applied:
+            return x
+        du, dv, dr, dp = current_offset(self.model, x, c_now[0] - applied[0], c_now[1] - applied[1])
+        x = list(x)
+        x[0] += du
+        x[1] += dv
+        x[2] += dr
+        x[6] += dp
+        lim, P = self.model.lim, self.model.P
+        if not x[0] * x[0] + x[1] * x[1] <= (lim.Fn_max * P.g) * P.L * lim.Fn_max:
+            raise SimulationError(
+                f"the current's change by ({c_now[0] - applied[0]:.3g}, {c_now[1] - applied[1]:.3g}) m/s "
+                f"(North, East) makes the speed through the water U = {math.hypot(x[0], x[1]):.3g} m/s, beyond "
+                f"Fn {lim.Fn_max:g} ({lim.Fn_max * math.sqrt(P.g * P.L):.3g} m/s); state kept")
+        return x
+
+    def state_error(self, x: Sequence[float]) -> Optional[str]:
+        """Why no step can start from state x (not finite, capsized or U beyond Fn_max), or None: a
+        restored or host-set state is held to what advance() refuses to end in."""
+        lim, P = self.model.lim, self.model.P
+        if not all(math.isfinite(xi) for xi in x):
+            return "the state is not finite"
+        if abs(x[7]) <= lim.phi_capsize and x[0] * x[0] + x[1] * x[1] <= (lim.Fn_max * P.g) * P.L * lim.Fn_max:
+            return None
+        return self._invalid_reason(x)
+
+    def _invalid_reason(self, x: Sequence[float]) -> str:
         if not (math.isfinite(x[7]) and math.isfinite(x[0]) and math.isfinite(x[1])):
-            raise SimulationError("the state became non-finite; state kept")
+            return "the state became non-finite; state kept"
         lim, P = self.model.lim, self.model.P
         U = math.hypot(x[0], x[1])
         if U > lim.Fn_max * math.sqrt(P.g * P.L):
-            raise SimulationError(f"speed U = {U:.3g} m/s (Fn {U / math.sqrt(P.g * P.L):.3g}) beyond Fn "
-                                  f"{lim.Fn_max:g}, far outside the model's data; state kept")
-        raise SimulationError(f"roll |phi| = {math.degrees(abs(x[7])):.1f} deg: the ship capsizes (beyond "
-                              f"{math.degrees(self.model.lim.phi_capsize):.0f} deg the model has no meaning); "
-                              "state kept")
+            return (f"speed U = {U:.3g} m/s (Fn {U / math.sqrt(P.g * P.L):.3g}) beyond Fn "
+                    f"{lim.Fn_max:g}, far outside the model's data; state kept")
+        return (f"roll |phi| = {math.degrees(abs(x[7])):.1f} deg: the ship capsizes (beyond "
+                f"{math.degrees(self.model.lim.phi_capsize):.0f} deg the model has no meaning); state kept")
+
+    def _refuse_invalid(self, x: Sequence[float]) -> None:
+        raise SimulationError(self._invalid_reason(x))
 
     def _check_validity(self) -> list[str]:
         u, v, _, _, _, _, _, phi, _, n = self.state

@@ -177,6 +177,9 @@ def value_reference(name: str) -> int:
     return VARIABLES.index(BY_NAME[name])
 
 GM_MAX = 10.0  #: [m] largest metacentric height with roll (roll at 1.2 rad/s; SR-108 sails at 0.3-1 m)
+#: [s] largest |time| of a run (start time, an FMU state's clock): at 1e10 s (317 years; Unix time is
+#: 1.8e9 s) a double still resolves 2e-6 s, so 1e-4 s steps advance the clock; at 1e300 s they would not
+TIME_MAX = 1e10
 #: the ranges of the roll-coupled models' GM and of rudder0 depend on other variables: see value_errors
 
 
