@@ -204,7 +204,7 @@ def case_setstate_null():
     """pythonfmu passes the NULL as a Python object: Py_BuildValue fails before the slave is called,
     so pythonfmu's handler logs and returns fmi2Fatal after releasing the slave (cleanPyObject)."""
     return (Ran(calls=(("fmi2SetFMUstate", FATAL),), logs=((FATAL, "NULL object passed to Py_BuildValue"),)),
-            refused("fmi2SetFMUstate", "fmi2SetFMUstate: the FMU state is NULL"))
+            refused("fmi2SetFMUstate", "fmi2SetFMUstate: NULL is not an FMU state of this instance"))
 
 
 def case_setstate_null_then_step():
@@ -213,7 +213,7 @@ def case_setstate_null_then_step():
     collector runs (next case). The native FMU refused the call and the instance is as before."""
     steps = tuple(("fmi2DoStep", OK) for _ in range(5))
     return (Ran(calls=(("fmi2SetFMUstate", FATAL),) + steps),
-            Ran(calls=(("fmi2SetFMUstate", ERROR),) + steps, logs=((ERROR, "the FMU state is NULL"),)))
+            Ran(calls=(("fmi2SetFMUstate", ERROR),) + steps, logs=((ERROR, "NULL is not an FMU state of this instance"),)))
 
 
 def case_setstate_null_then_gc():
@@ -240,7 +240,7 @@ def case_setstate_null_then_free():
 def case_setstate_foreign():
     """A handle to a zeroed host buffer: pythonfmu hands it to Python as an object (type pointer NULL)."""
     return (Crash(SEGV, INIT_DONE),
-            refused("fmi2SetFMUstate", "fmi2SetFMUstate: not an FMU state of ShipNative (no SHIPFMUN header)"))
+            refused("fmi2SetFMUstate", "fmi2SetFMUstate: the handle is not an FMU state of this instance"))
 
 
 def case_freestate_pointer_null():
@@ -263,7 +263,7 @@ def case_setstate_after_free():
     """So a host that restores from its (freed) handle passes pythonfmu freed memory as a Python object;
     the native FMU gets NULL and refuses it."""
     return (Crash(SEGV, "handle same"),
-            Ran(calls=(("fmi2SetFMUstate", ERROR), ("fmi2DoStep", OK)), logs=((ERROR, "the FMU state is NULL"),)))
+            Ran(calls=(("fmi2SetFMUstate", ERROR), ("fmi2DoStep", OK)), logs=((ERROR, "NULL is not an FMU state of this instance"),)))
 
 
 def case_freestate_twice():
@@ -278,26 +278,26 @@ def case_statesize_state_null():
     """As fmi2SetFMUstate(NULL): Py_BuildValue fails before the slave's _fmu_state_to_bytes: fmi2Fatal."""
     return (Ran(calls=(("fmi2SerializedFMUstateSize", FATAL),),
                 logs=((FATAL, "[SerializedFMUstateSize] PyObject_CallMethod 'NULL object passed to Py_BuildValue'"),)),
-            refused("fmi2SerializedFMUstateSize", "fmi2SerializedFMUstateSize: FMUstate or size is NULL"))
+            refused("fmi2SerializedFMUstateSize", "fmi2SerializedFMUstateSize: NULL is not an FMU state of this instance"))
 
 
 def case_statesize_size_null():
     """pythonfmu writes the size through the NULL pointer after the slave answered."""
     return (Crash(SEGV, "call fmi2GetFMUstate 0"),
-            refused("fmi2SerializedFMUstateSize", "fmi2SerializedFMUstateSize: FMUstate or size is NULL"))
+            refused("fmi2SerializedFMUstateSize", "fmi2SerializedFMUstateSize: size is NULL"))
 
 
 def case_serialize_state_null():
     """As fmi2SetFMUstate(NULL): fmi2Fatal before the slave is called."""
     return (Ran(calls=(("fmi2SerializeFMUstate", FATAL),),
                 logs=((FATAL, "[SerializeFMUstate] PyObject_CallMethod 'NULL object passed to Py_BuildValue'"),)),
-            refused("fmi2SerializeFMUstate", "fmi2SerializeFMUstate: FMUstate or buffer is NULL"))
+            refused("fmi2SerializeFMUstate", "fmi2SerializeFMUstate: NULL is not an FMU state of this instance"))
 
 
 def case_serialize_buffer_null():
     """pythonfmu copies the slave's bytes into the NULL buffer."""
     return (Crash(SEGV, "call fmi2SerializedFMUstateSize 0"),
-            refused("fmi2SerializeFMUstate", "fmi2SerializeFMUstate: FMUstate or buffer is NULL"))
+            refused("fmi2SerializeFMUstate", "fmi2SerializeFMUstate: the buffer is NULL"))
 
 
 def case_deserialize_bytes_null():
