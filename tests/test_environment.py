@@ -1,5 +1,5 @@
-"""Current and wind (docs/MODEL.md §13) through both built FMUs: the exact current check, the sudden
-current change through the added mass, the wind loads against Blendermann's formula, the signs of
+"""Current and wind (docs/MODEL.md §13) through both built FMUs: the exact current check, a changing
+current that carries the ship (step and ramp), the wind loads against Blendermann's formula, the signs of
 the wind's effects, the mirror symmetry and the force balance of a steady state with wind."""
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import pytest
 
 from fmihost import Host
-from shipfmu.data import CONTAINER_SHIP, RHO_AIR, SR108, SR108_COEFFICIENTS as C, SR108_WINDAGE as WG
+from shipfmu.data import CONTAINER_SHIP, RHO_AIR, SR108, SR108_WINDAGE as WG
 from shipfmu.dynamics import derivatives, steady_state, steady_straight_speed
 from shipfmu.simulator import Setup, Simulator
 from shipfmu.wind import blendermann_coefficients, environment, wind_loads
@@ -66,49 +66,63 @@ def test_uniform_current_adds_Vc_t_to_the_still_water_track(any_fmu, manoeuvre):
         assert math.hypot(moved[-1]["x"] - still[-1]["x"], moved[-1]["y"] - still[-1]["y"]) == pytest.approx(900.0)
 
 
-def test_a_sudden_current_reaches_the_ship_through_its_added_mass(any_fmu):
-    """A current from ahead switched on after the first step: the velocity through the water jumps by
-    -m/(m + m_x) of the change (the ship over the ground keeps all but the added-mass share), then the
-    ship regains its still-water speed through the water, and over the ground it drifts with the water."""
-    host = Host(any_fmu)
+def _cross_current_run(fmu, shape, rudder=0.0, T=1200.0, h=1.0, c=1.0):
+    """GM 0.3 m, heading North at the start; a current towards East of c m/s switched on as a step
+    after 10 s, or ramped from 10 s over 600 s (the host sets it at every step, as a master interpolating
+    a current would). Returns the rows and the integral of the current [m]."""
+    host = Host(fmu, params=dict(GM=0.3, rudder=rudder))
+    rows, drift = [host.out()], 0.0
     try:
-        host.step(1.0)
-        u_before = host.out()["u"]
-        host.set("current_speed", 2.0)
-        host.set("current_direction", math.pi)  # towards South: against a ship heading North
-        host.step(1e-3)
-        o = host.out()
-        jump = o["u"] - u_before
-        assert jump == pytest.approx(2.0 * C.m / (C.m + C.m_x), rel=1e-3)  # +1.94 m/s through the water
-        assert o["sog"] == pytest.approx(u_before - 2.0 * C.m_x / (C.m + C.m_x), rel=1e-3)
-        assert abs(o["r"]) < 1e-15 and abs(o["v"]) < 1e-13  # straight ahead: no sway impulse
-        for _ in range(1500):
-            host.step(1.0)
-        o = host.out()
-        assert o["u"] == pytest.approx(u_before, rel=1e-4)  # the still-water speed through the water again
-        assert o["sog"] == pytest.approx(u_before - 2.0, rel=1e-4)
+        for k in range(int(round(T / h))):
+            t = k * h
+            cur = 0.0 if t < 10.0 else c if shape == "step" else c * min(1.0, (t - 10.0) / 600.0)
+            host.set("current_speed", cur)
+            host.set("current_direction", math.pi / 2)
+            host.step(h)
+            drift += cur * h  # held over the step
+            rows.append(host.out())
         assert not host.errors()
     finally:
         host.close()
+    return rows, drift
 
 
-def test_a_sudden_beam_current_turns_and_heels_the_ship(any_fmu):
-    """Sway: M dnu_r = -M_RB dnu_c couples into yaw and roll (the added mass acts off G)."""
-    setup = Setup()
-    model = setup.model()
+def test_the_hull_floats_the_premise_of_the_kinematic_current():
+    """The current carries the ship because the rigid body's mass equals the displaced water's (m = rho
+    Vol): then the Froude-Krylov force and the added-mass reaction cancel its inertia (docs/MODEL.md §13)."""
+    from shipfmu.data import SR108_COEFFICIENTS as C
+    assert C.m * 0.5 * SR108.rho * SR108.L ** 3 == pytest.approx(SR108.rho * SR108.nabla, rel=1e-4)
+
+
+@pytest.mark.parametrize("shape, rudder", [("step", 0.0), ("ramp", 0.0), ("ramp", 35 * DEG)])
+def test_a_changing_uniform_current_carries_the_ship_and_does_not_turn_it(any_fmu, shape, rudder):
+    """In a spatially uniform current that accelerates, the pressure gradient of the water (Froude-Krylov,
+    rho Vol c_dot) and the added-mass reaction cancel the rigid body's inertia for a floating hull: the
+    motion through the water does not depend on the current's history (docs/MODEL.md §13), also in a
+    turn. The old rule (an added-mass impulse at every change) turned this ship +24 to +26 deg per m/s by
+    1200 s, step or 600 s ramp alike."""
+    calm = run(any_fmu, 1200, GM=0.3, rudder=rudder)
+    rows, drift = _cross_current_run(any_fmu, shape, rudder)
+    for a, b in zip(calm, rows):
+        assert abs(b["psi"] - a["psi"]) < 0.5 * DEG and abs(b["phi"] - a["phi"]) < 0.5 * DEG
+        assert (b["u"], b["v"], b["r"], b["p"]) == (a["u"], a["v"], a["r"], a["p"])  # through the water: calm
+    assert drift == pytest.approx(1190.0 if shape == "step" else 890.0, abs=1.0)
+    assert rows[-1]["y"] - calm[-1]["y"] == pytest.approx(drift, abs=1.0)  # carried by the water, to the metre
+    assert rows[-1]["x"] == pytest.approx(calm[-1]["x"], abs=1.0)
+
+
+def test_a_sudden_head_current_leaves_the_speed_through_the_water_continuous(any_fmu):
+    """2 m/s from ahead at once: u, v, r, p are continuous; the speed over the ground drops by 2 m/s."""
     host = Host(any_fmu)
     try:
         host.step(1.0)
         before = host.out()
-        host.set("current_speed", 1.0)
-        host.set("current_direction", math.pi / 2)  # towards East: from port for a ship heading North
-        host.step(1e-4)
+        host.set("current_speed", 2.0)
+        host.set("current_direction", math.pi)  # towards South: against a ship heading North
+        host.step(1e-3)
         o = host.out()
-        Mi = model.M_inv
-        assert o["v"] - before["v"] == pytest.approx(-Mi[0][0] * C.m * 1.0, rel=1e-3)
-        assert o["r"] - before["r"] == pytest.approx(-Mi[2][0] * C.m / SR108.L, rel=1e-2)
-        assert o["p"] - before["p"] == pytest.approx(-Mi[1][0] * C.m / SR108.L, rel=1e-2)
-        assert 0.0 < -(o["v"] - before["v"]) < 1.0  # part of the current passes to the ship at once
+        assert o["u"] == pytest.approx(before["u"], abs=1e-5) and abs(o["v"]) < 1e-13 and abs(o["r"]) < 1e-15
+        assert o["sog"] == pytest.approx(before["u"] - 2.0, abs=1e-5)
     finally:
         host.close()
 
@@ -244,15 +258,15 @@ def test_both_fmus_agree_to_the_bit_in_wind_and_current(fmu, tmp_path_factory):
     assert a == b
 
 
-def test_simulator_keeps_the_applied_current_across_a_refused_step():
-    """A step refused after the current changed keeps the state and the current the state is relative to."""
+def test_simulator_keeps_its_state_and_environment_across_a_refused_step():
+    """A step refused after the current changed keeps the state (the slave restores the held inputs)."""
     sim = Simulator(Setup(h_max=0.5))
     sim.advance(1.0)
     state = list(sim.state)
     sim.set_environment(2.0, 0.0, 0.0, 0.0)
     with pytest.raises(Exception):
         sim.advance(1e9)  # too many substeps: refused
-    assert sim.state == state and sim.current_applied == (0.0, 0.0)
+    assert sim.state == state
 
 
 def _native_or_skip(tmp_path_factory):
@@ -264,9 +278,9 @@ def _native_or_skip(tmp_path_factory):
 
 @pytest.mark.parametrize("shape", ["step", "ramp"])
 def test_model_exchange_follows_a_changing_current_like_co_simulation(tmp_path_factory, shape):
-    """ME (fmpy + CVode): a step of the current at an input event, or a ramp the host interpolates (the
-    FMU asks for a step event when it sees the current changed), gives the CS response: the jump through
-    the added mass is the same physics, only the time it is applied differs by an integrator step."""
+    """ME (fmpy + CVode): a step of the current at an input event, or a ramp the host interpolates, gives
+    the CS response: the current enters the kinematics only, so ME integrates it continuously and CS
+    holds it over each step."""
     import numpy as np
     from fmpy import simulate_fmu
     native = _native_or_skip(tmp_path_factory)
@@ -294,12 +308,11 @@ def test_model_exchange_follows_a_changing_current_like_co_simulation(tmp_path_f
     tol = 0.5 if shape == "step" else 2.0
     for name in ("x", "y"):
         assert np.max(np.abs(at(me, name) - at(cs, name))) < tol, name
-    assert np.max(np.abs(at(me, "u") - at(cs, "u"))[grid != 100.0]) < 0.02
-    if shape == "step":  # at the event: through the water +1.94 m/s cos(psi) (the added-mass share)
+    assert np.max(np.abs(at(me, "u") - at(still, "u"))) < 1e-5  # through the water: the calm run
+    if shape == "step":  # at the event: no jump through the water
         ev = np.flatnonzero(me["time"] == 100.0)
         before, after = me[ev[0]], me[ev[-1]]
-        assert after["u"] - before["u"] == pytest.approx(2.0 * C.m / (C.m + C.m_x) * math.cos(before["psi"]),
-                                                          rel=1e-9)
+        assert after["u"] == before["u"] and after["r"] == before["r"]
 
 
 def test_frozen_roll_reports_the_heeling_moment_about_the_waterline(any_fmu):
@@ -311,26 +324,26 @@ def test_frozen_roll_reports_the_heeling_moment_about_the_waterline(any_fmu):
             CONTAINER_SHIP.kappa * WG.s_H * o["Y_wind"], rel=1e-12)
 
 
-def test_a_current_jump_beyond_the_models_speed_is_refused_and_named(any_fmu):
-    """Reversing a 10 m/s current at once would throw the ship through the water at 26 m/s: refused, the
-    message names the current's change, and the state is kept."""
+def test_reversing_a_strong_current_at_once_carries_the_ship_and_is_accepted(any_fmu):
+    """Reversing a 10 m/s current at once was an impulse that threw the ship through the water at 26 m/s
+    (refused); the water carries the ship: through the water nothing changes, over the ground 20 m/s."""
     host = Host(any_fmu, params=dict(current_speed=10.0, current_direction=0.0))
     try:
         host.step(1.0)
         before = host.out()
         host.set("current_direction", math.pi)
-        with pytest.raises(Exception):
-            host.step(1.0)
-        msg = host.errors()[-1]
-        assert "the current's change by (-20, " in msg and "beyond Fn 0.6" in msg and "state kept" in msg, msg
-        assert host.out() == before
+        host.step(1e-3)
+        o = host.out()
+        assert o["u"] == pytest.approx(before["u"], abs=1e-5) and o["v"] == pytest.approx(before["v"], abs=1e-9)
+        assert o["sog"] == pytest.approx(10.0 - before["u"], abs=1e-4)  # carried South at 10 - u m/s
+        assert not host.errors()
     finally:
         host.close()
 
 
-def test_model_exchange_takes_the_current_of_the_first_event_as_the_initial_condition(tmp_path_factory):
-    """As in CS (the first doStep): a current set after fmi2ExitInitializationMode and before the initial
-    event iteration gives no jump; one set at a later event does."""
+def test_model_exchange_never_changes_the_states_at_a_current_event(tmp_path_factory):
+    """A current set at the initial event iteration or at a later event: the states stay (the current
+    enters the kinematics only), valuesOfContinuousStatesChanged is false."""
     native = _native_or_skip(tmp_path_factory)
     from shipfmu.variables import value_reference as vr
     host = Host(native, me=True)
@@ -339,14 +352,13 @@ def test_model_exchange_takes_the_current_of_the_first_event_as_the_initial_cond
         u0 = host.out()["u"]
         s.setReal([vr("current_speed")], [1.0])
         info = s.newDiscreteStates()
-        assert info[3] is False or info[3] == 0  # valuesOfContinuousStatesChanged
-        assert host.out()["u"] == u0
+        assert not info[3]  # valuesOfContinuousStatesChanged
         s.enterContinuousTimeMode()
         s.enterEventMode()
         s.setReal([vr("current_speed")], [2.0])
         info = s.newDiscreteStates()
-        assert info[3]
-        # 1 m/s more towards North, from astern: through the water the ship loses 97 % of it
-        assert host.out()["u"] == pytest.approx(u0 - C.m / (C.m + C.m_x), rel=1e-12)
+        assert not info[3]
+        o = host.out()
+        assert o["u"] == u0 and o["sog"] == pytest.approx(u0 + 2.0, rel=1e-12)
     finally:
         host.close()

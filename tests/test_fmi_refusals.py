@@ -132,23 +132,22 @@ def me_host(f, **start):
     return h
 
 
-def test_model_exchange_refuses_a_current_change_that_leaves_the_speed_range(native_fmu):
-    """10 m/s of current reversed at an event gave 36 m/s through the water under fmi2OK."""
+def test_model_exchange_reversing_a_strong_current_at_an_event_changes_no_state(native_fmu):
+    """10 m/s of current reversed at an event gave 36 m/s through the water under fmi2OK (an added-mass
+    impulse); the water now carries the ship: no state changes at the event, and the run goes on."""
     h = me_host(native_fmu, current_speed=10.0, current_direction=0.0)
     try:
-        x0 = h.s.getContinuousStates(10) if False else None  # noqa: F841 (fmpy's API needs a buffer, below)
         buf = (ctypes.c_double * 10)()
         h.s.fmi2GetContinuousStates(h.s.component, buf, 10)
         before = list(buf)
         h.s.enterEventMode()
         h.set("current_direction", math.pi)
         info = h.s.newDiscreteStates()
-        terminate = info[1]
-        assert terminate, info
+        assert not info[1] and not info[3], info  # no termination, valuesOfContinuousStatesChanged false
         h.s.fmi2GetContinuousStates(h.s.component, buf, 10)
-        assert list(buf) == before  # not applied
-        assert math.hypot(buf[0], buf[1]) < 24.9
-        assert any("beyond Fn 0.6" in m and "simulation terminated" in m for m in h.errors()), h.errors()
+        assert list(buf) == before
+        assert h.out()["sog"] == pytest.approx(10.0 - before[0], rel=1e-12)
+        assert not h.errors()
     finally:
         h.s.terminate()
         h.s.freeInstance()
@@ -166,17 +165,30 @@ def test_model_exchange_refuses_an_out_of_range_input_at_an_event(native_fmu):
         h.s.freeInstance()
 
 
-def test_model_exchange_refuses_a_state_no_step_could_leave(native_fmu):
+def test_model_exchange_ends_a_run_that_leaves_the_models_domain(native_fmu):
+    """An integrator's trial state may pass Fn 0.6 or capsize; the completed step then ends the run with
+    terminateSimulation and one line (fmi2SetContinuousStates refused the state with fmi2Error before,
+    so every ME host died with an error instead)."""
     h = me_host(native_fmu)
     try:
         x = (ctypes.c_double * 10)(24.0, 24.0, 0, 0, 0, 0, 0, 0, 0, 70.0)  # each in range, U = 34 m/s
-        assert h.s.dll.fmi2SetContinuousStates(h.s.component, x, 10) == 2  # fmi2Discard
-        assert "beyond Fn 0.6" in h.errors()[-1]
-        buf = (ctypes.c_double * 10)()
-        h.s.fmi2GetContinuousStates(h.s.component, buf, 10)
-        assert buf[0] < 10.0  # kept
+        assert h.s.dll.fmi2SetContinuousStates(h.s.component, x, 10) == 0
+        enter, term = ctypes.c_int(), ctypes.c_int()
+        assert h.s.dll.fmi2CompletedIntegratorStep(h.s.component, 1, ctypes.byref(enter), ctypes.byref(term)) == 0
+        assert term.value and "beyond Fn 0.6" in h.errors()[-1] and "simulation terminated" in h.errors()[-1]
+        assert h.s.dll.fmi2SetContinuousStates(h.s.component, (ctypes.c_double * 10)(math.nan), 10) == 3
     finally:
         h.s.freeInstance()
+
+
+@pytest.mark.parametrize("solver", ["CVode", "Euler"])
+def test_fmpy_model_exchange_ends_a_capsizing_run(native_fmu, solver):
+    from fmpy import simulate_fmu
+    msgs = []
+    res = simulate_fmu(str(native_fmu), fmi_type="ModelExchange", solver=solver, stop_time=60.0,
+                       start_values={"K_ext": 2e8}, logger=lambda *a: msgs.append(a[-1]), validate=False)
+    assert 4.0 < res["time"][-1] < 60.0
+    assert abs(res["phi"][-1]) < 1.7
 
 
 # ------------------------------------------------------------------------------ 3. state handles
@@ -291,7 +303,7 @@ def _python_blob(blob: bytes, **put) -> bytes:
     from shipfmu import fmu_slave as fs
     d = list(fs._BODY.unpack_from(blob, fs._HEAD.size))
     k = len(fs._SETTABLE)
-    where = {"time": k, "stop": k + 1, "phase": k + 2, "u": k + 4, "v": k + 5, "GM": k + 4 + 12}
+    where = {"time": k, "stop": k + 1, "phase": k + 2, "failed": k + 3, "u": k + 4, "v": k + 5, "GM": k + 4 + 12}
     for name, x in put.items():
         d[where[name]] = x
     body = blob[:fs._HEAD.size] + fs._BODY.pack(*d)
@@ -302,6 +314,10 @@ def _native_blob(blob: bytes, **put) -> bytes:
     o, b = _native_offsets(), bytearray(blob)
     at = {"time": o["time"], "stop": o["stop"], "u": o["state"], "v": o["state"] + 8, "GM": o["GM"]}
     for name, x in put.items():
+        if name == "failed":  # i32 failed, then its message (a failed state needs a reason)
+            b[o["stop"] + 12:o["stop"] + 16] = struct.pack("<i", 1)
+            b[o["stop"] + 16:o["stop"] + 18] = b"x\0"
+            continue
         b[at[name]:at[name] + 8] = struct.pack("<d", x)
     return _native_blob_fix(b)
 
@@ -310,6 +326,7 @@ def _native_blob(blob: bytes, **put) -> bytes:
     ({"GM": 1e308}, "GM = 1e+308 m must be in (0, 10]"),  # gave K_wind = -inf under fmi2OK
     ({"u": 24.0, "v": 24.0}, "beyond Fn 0.6"),             # each in range, U = 34 m/s: no step could leave it
     ({"time": 1e300, "stop": math.inf}, "time = 1e+300 s"),  # froze the clock (1e300 + 0.1 == 1e300)
+    ({"failed": 1.0, "u": 24.99, "v": 24.99}, "beyond Fn 0.6"),  # a failed initialisation skipped the checks
 ])
 def test_crafted_states_are_refused_by_both_fmus(any_fmu, native_fmu, put, needle):
     h = Host(any_fmu)
@@ -342,6 +359,19 @@ def test_pythonfmu_refuses_an_initialisation_state_in_a_stepping_instance(fmu):
         h.s.setFMUstate(early)
         assert "cannot be restored after it" in h.errors()[-1]
         h.step(1.0)  # still stepping
+    finally:
+        h.close()
+
+
+def test_a_step_below_the_clocks_resolution_is_refused(any_fmu):
+    """At t = 1e10 s a 1e-7 s step did not move the clock (fmi2OK, time unchanged)."""
+    h = Host(any_fmu, start=1e10)
+    try:
+        with pytest.raises(FMICallException):
+            h.s.doStep(1e10, 1e-7)
+        assert "communicationStepSize = 1e-07 s is below the clock's resolution at t = 10000000000.0 s" \
+            in h.errors()[-1]
+        h.step(0.1)  # a step the clock resolves
     finally:
         h.close()
 

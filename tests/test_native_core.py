@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from shipfmu import native
-from shipfmu.dynamics import current_offset, derivatives, steady_straight_speed
+from shipfmu.dynamics import derivatives, steady_straight_speed
 from shipfmu.integrator import RK4, rk_step, substeps
 from shipfmu.simulator import Setup
 from shipfmu.wind import environment, heeling_arm, wind_loads
@@ -31,7 +31,6 @@ def core(tmp_path_factory):
     lib.ship_test_derivatives.argtypes = [P, P, D, D, D, P, P, P, P, P]
     lib.ship_test_environment.argtypes = [D, D, D, D, P]
     lib.ship_test_wind_loads.argtypes = [D, D, D, D, D, ctypes.c_int, P, P, P]
-    lib.ship_test_current_offset.argtypes = [P, P, D, D, P]
     lib.ship_test_mod.argtypes, lib.ship_test_mod.restype = [D, D], D
     lib.ship_test_linear.argtypes = [P, D, P]
     lib.ship_test_steady_speed.argtypes = [P, D]
@@ -124,11 +123,11 @@ def test_rhs_agrees_to_the_last_bit(core, setup):
 
 @pytest.mark.parametrize("setup", [SETUPS[0], SETUPS[4], SETUPS[5], SETUPS[-1]],
                          ids=lambda s: f"rm{s.roll_model}-fs{int(s.free_surface)}")
-def test_environment_wind_and_current_jump_agree(core, setup):
-    """environment(), the wind loads (all angles, at rest too) and the current's jump, bit for bit."""
-    model, p, W = setup.model(), params(setup), windage(setup)
+def test_environment_and_wind_agree(core, setup):
+    """environment() and the wind loads (all angles, at rest too), bit for bit."""
+    model, W = setup.model(), windage(setup)
     rng = np.random.default_rng(99 + setup.roll_model)
-    env_c, loads_c, jump_c = (D * 4)(), (D * 4)(), (D * 4)()
+    env_c, loads_c = (D * 4)(), (D * 4)()
     for k in range(3000):
         cs, cd, ws, wd = rng.uniform(0, 10), rng.uniform(-13, 13), rng.uniform(0, 70), rng.uniform(-13, 13)
         if k % 7 == 0:
@@ -142,8 +141,6 @@ def test_environment_wind_and_current_jump_agree(core, setup):
         core.ship_test_wind_loads(u, v, x[5], x[7], GM, int(frozen), arr(env), W, loads_c)
         arm = heeling_arm(model.P, GM, frozen)
         assert_same(loads_c, wind_loads(u, v, x[5], x[7], arm, env, model.W), f"wind loads case {k}")
-        core.ship_test_current_offset(p, arr(x), env[0], env[1], jump_c)
-        assert_same(jump_c, current_offset(model, x, env[0], env[1]), f"current jump case {k}")
     for a, b in [(7.0, 2 * math.pi), (-1e-17, 2 * math.pi), (-7.0, 2 * math.pi), (0.0, 2 * math.pi), (-0.0, 3.0)]:
         assert_same([core.ship_test_mod(a, b)], [a % b], f"{a!r} % {b!r}")
 

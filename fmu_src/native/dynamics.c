@@ -141,27 +141,6 @@ void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, d
     dx[9] = 60.0 * n_dot(n, n_c_rpm / 60.0, lim);
 }
 
-/* current_offset of dynamics.py: M dnu_r = -M_RB dnu_c, the current's impulse reaches the ship through its
-   added mass (the sway impulse also turns and heels it: the added mass acts at l_y, alpha_y from G) */
-void current_offset(const ShipModel *m, const double x[N_STATES], double c_N, double c_E, double out[4]) {
-    const Coefficients *c = &m->c;
-    double psi = x[5], phi = x[7];
-    double cpsi = cos(psi), spsi = sin(psi);
-    double du_c = c_N * cpsi + c_E * spsi;
-    double dv_c = (c_E * cpsi - c_N * spsi) * cos(phi);
-    double L = m->P.L;
-    const double (*Mi)[3] = m->M_inv;
-    out[0] = -(c->m / (c->m + c->m_x)) * du_c;
-    out[1] = -(Mi[0][0] * c->m) * dv_c;
-    if (m->roll_model == FROZEN_ROLL) {
-        out[2] = -(Mi[1][0] * c->m) * dv_c / L;
-        out[3] = 0.0;
-    } else {
-        out[2] = -(Mi[2][0] * c->m) * dv_c / L;
-        out[3] = -(Mi[1][0] * c->m) * dv_c / L;
-    }
-}
-
 static double surge_accel(const ShipModel *m, double u, double n_rpm) {
     static const double no_loads[N_LOADS] = {0.0, 0.0, 0.0, 0.0};
     static const double no_env[N_ENV] = {0.0, 0.0, 0.0, 0.0};

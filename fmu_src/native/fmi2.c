@@ -456,8 +456,6 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
     make_simulator(inst->values, &inst->sim);
-    /* Model Exchange: the current held at the first fmi2NewDiscreteStates (the initial event iteration) is the
-       initial condition, as the first doStep's in CS; later changes are the sudden change of simulator_advance */
     return fmi2OK;
 }
 
@@ -624,15 +622,16 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ------------------------------------------------------------------------------ FMU state */
 
-/* Layout (version 3, little-endian): magic "SHIPFMUN", u32 version, u32 total size, char guid[40],
+/* Layout (version 4, little-endian): magic "SHIPFMUN", u32 version, u32 total size, char guid[40],
    u32 N_VARIABLES, f64 values[N_VARIABLES], f64 time, f64 stop time, i32 machine state, i32 failed,
    char msg[1024], f64 state[10], rudder, rpm, GM, loads[4], i32 warned, f64 Fn_lin, env_inputs[4],
-   i32 has_applied, f64 current_applied[2], u64 FNV-1a of all before. The free-surface factors are recomputed from Fn_lin (as the Python slave), never read. */
+   u64 FNV-1a of all before. The free-surface factors are recomputed from Fn_lin (as the Python slave), never
+   read. (Version 3 also held the current the state was relative to: gone with the current's impulse.) */
 #define BLOB_MAGIC "SHIPFMUN"
-#define BLOB_VERSION 3u
+#define BLOB_VERSION 4u
 #define BLOB_GUID 40
 #define BLOB_SIZE (8 + 4 + 4 + BLOB_GUID + 4 + 8 * N_VARIABLES + 8 + 8 + 4 + 4 + 1024 \
-                   + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 + 8 * 4 + 4 + 8 * 2 + 8)
+                   + 8 * (N_STATES + 3 + N_LOADS) + 4 + 8 + 8 * 4 + 8)
 
 
 typedef struct { unsigned char *p; size_t o; } Cursor;
@@ -670,9 +669,6 @@ static void serialize(const Instance *inst, unsigned char *buf) {
     put_u32(&c, (uint32_t)s->warned);
     put_f64(&c, s->Fn_lin);
     for (int i = 0; i < 4; i++) put_f64(&c, s->env_inputs[i]);
-    put_u32(&c, (uint32_t)s->has_applied);
-    put_f64(&c, s->current_applied[0]);
-    put_f64(&c, s->current_applied[1]);
     put_u64(&c, fnv1a(buf, c.o));
 }
 
@@ -726,11 +722,8 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     for (int i = 0; i < N_LOADS; i++) s->loads[i] = get_f64(&c);
     s->warned = (int)get_u32(&c);
     s->Fn_lin = get_f64(&c);
-    double env_in[4], applied[2];
+    double env_in[4];
     for (int i = 0; i < 4; i++) env_in[i] = get_f64(&c);
-    int has_applied = (int)get_u32(&c);
-    applied[0] = get_f64(&c);
-    applied[1] = get_f64(&c);
 
     /* validated like any input: a crafted blob with a good checksum is still checked */
     for (int i = 0; i < N_VARIABLES; i++) {
@@ -760,7 +753,6 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
     int finite = isfinite(s->rudder) && isfinite(s->rpm) && isfinite(s->GM) && isfinite(s->Fn_lin);
     for (int i = 0; i < N_STATES; i++) finite = finite && isfinite(s->state[i]);
     for (int i = 0; i < N_LOADS; i++) finite = finite && isfinite(s->loads[i]);
-    for (int i = 0; i < 2; i++) finite = finite && isfinite(applied[i]);
     for (int i = 0; i < 4; i++) finite = finite && isfinite(env_in[i]);
     if (!finite) append(why, sizeof why, "non-finite simulator state");
     else {
@@ -776,8 +768,6 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
         held[VR_wind_speed] = env_in[2]; held[VR_wind_direction] = env_in[3];
         input_errors(held, herr, sizeof herr);
         if (herr[0]) { append(why, sizeof why, "held inputs: "); append(why, sizeof why, herr); }
-        if (has_applied != 0 && has_applied != 1) append(why, sizeof why, "bad current-applied flag");
-        if (!(fabs(applied[0]) <= 10.0 && fabs(applied[1]) <= 10.0)) append(why, sizeof why, "current applied beyond 10 m/s");
     }
     if (finite && *mstate != S_INIT) {
         for (int i = 0; i < N_STATES; i++) {
@@ -792,6 +782,9 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
         }
         if (!(s->Fn_lin == -1.0 || (out->values[VR_free_surface] != 0.0 && s->Fn_lin >= 0.0 && s->Fn_lin <= 1.0)))
             append(why, sizeof why, "free-surface Froude number out of range");
+        /* a state no step could leave, also under a failed initialisation (its outputs are still read) */
+        char m[SIM_MSG];
+        if (!why[0] && simulator_state_error(s, s->state, m, sizeof m) != SIM_OK) append(why, sizeof why, m);
     }
     if (s->warned & ~(WARN_U_MIN | WARN_PHI | WARN_REVERSE | WARN_RPM_MAX)) append(why, sizeof why, "bad warning flags");
     if (why[0]) {
@@ -819,15 +812,6 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
         fresh.warned = warned;
         fresh.setup = setup_of(out->values);
         simulator_set_environment(&fresh, env_in[0], env_in[1], env_in[2], env_in[3]);
-        fresh.has_applied = has_applied;
-        fresh.current_applied[0] = applied[0];
-        fresh.current_applied[1] = applied[1];
-        /* a state no step could leave (U beyond Fn_max with each component in range, capsized) */
-        char m[SIM_MSG];
-        if (simulator_state_error(&fresh, fresh.state, m, sizeof m) != SIM_OK) {
-            logf_(inst, fmi2Error, "%s: FMU state refused, current state kept: %s", fn, m);
-            return -1;
-        }
         *s = fresh;
     }
     return 0;
@@ -1023,6 +1007,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (!(H > 0.0) || !isfinite(H)) {
         snprintf(m, sizeof m, "communicationStepSize = %s s must be finite and > 0", py_repr(H, a, sizeof a));
         append(errs, sizeof errs, m);
+    } else if (!(fabs((inst->time + H) - inst->time - H) <= 1e-3 * H)) { /* the clock would not move by H */
+        snprintf(m, sizeof m, "communicationStepSize = %s s is below the clock's resolution at t = %s s",
+                 py_repr(H, a, sizeof a), py_repr(inst->time, b, sizeof b));
+        append(errs, sizeof errs, m);
     } else if (!(inst->time + H <= inst->stop_time + 1e-9 * py_max(1.0, fabs(inst->stop_time)))) {
         snprintf(m, sizeof m, "the step to %s s goes past stopTime = %s s", py_repr(inst->time + H, a, sizeof a),
                  py_repr(inst->stop_time, b, sizeof b));
@@ -1125,40 +1113,21 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     BEGIN_ME("fmi2NewDiscreteStates", S_EVENT);
     NEED(info != NULL, "fmi2NewDiscreteStates", "fmi2EventInfo is NULL");
-    /* no discrete states and no events: the saturations and the rate limiter are inside the rhs. A current
-       changed at this event changed suddenly: the velocity through the water jumps (as in a doStep), with the
-       checks of a doStep: inputs in range, and a jump that leaves the model's domain ends the run */
-    int jumped = 0, end = 0;
-    char m[MSG], a[40];
-    if (!inst->failed) {
-        if (!inputs_ok(inst->values)) {
-            m[0] = '\0';
-            input_errors(inst->values, m, sizeof m);
-            logf_(inst, fmi2Error, "fmi2NewDiscreteStates: event at t = %s s refused, state kept: %s",
-                  py_repr(inst->time, a, sizeof a), m);
-            return fmi2Error;
-        }
-        Simulator trial = inst->sim;
-        double x[N_STATES];
-        hold_inputs_into(inst, &trial);
-        memcpy(x, trial.state, sizeof x);
-        if (simulator_current_jump(&trial, x, m, sizeof m) != SIM_OK ||
-            simulator_state_error(&trial, x, m, sizeof m) != SIM_OK) {
-            logf_(inst, fmi2Error, "t = %s s: %s: simulation terminated", py_repr(inst->time, a, sizeof a), m);
-            end = 1;
-        } else {
-            jumped = memcmp(x, trial.state, sizeof x) != 0;
-            memcpy(trial.state, x, sizeof x);
-            trial.current_applied[0] = trial.env[0];
-            trial.current_applied[1] = trial.env[1];
-            trial.has_applied = 1;
-            inst->sim = trial;
-        }
+    /* no discrete states and no events: the saturations and the rate limiter are inside the rhs, and the
+       states never jump (a changed current enters the kinematics only: docs/MODEL.md §13). The inputs set at
+       this event are checked as a doStep checks them. */
+    if (!inst->failed && !inputs_ok(inst->values)) {
+        char m[MSG] = "", a[40];
+        input_errors(inst->values, m, sizeof m);
+        logf_(inst, fmi2Error, "fmi2NewDiscreteStates: event at t = %s s refused, state kept: %s",
+              py_repr(inst->time, a, sizeof a), m);
+        return fmi2Error;
     }
+    if (!inst->failed) hold_inputs(inst);
     info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = end ? fmi2True : fmi2False;
+    info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = jumped ? fmi2True : fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
     info->nextEventTimeDefined = fmi2False;
     info->nextEventTime = 0.0;
     return fmi2OK;
@@ -1195,11 +1164,6 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
         return fmi2OK;
     }
     hold_inputs(inst);
-    /* a current that the host changed in continuous-time mode (an interpolated input): a step event, so
-       that fmi2NewDiscreteStates applies the change through the added mass as a doStep would */
-    if (inst->sim.has_applied && (inst->sim.env[0] != inst->sim.current_applied[0] ||
-                                  inst->sim.env[1] != inst->sim.current_applied[1]))
-        *enterEventMode = fmi2True;
     int w = simulator_check_validity(&inst->sim);
     for (int k = WARN_U_MIN; k <= WARN_RPM_MAX; k <<= 1) {
         if (w & k) {
@@ -1229,19 +1193,18 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
         logf_(inst, fmi2Error, "fmi2SetContinuousStates: nx = %zu, this FMU has %d states", nx, N_STATES);
         return fmi2Error;
     }
+    /* An integrator's trial state may pass the model's domain (capsize, Fn 0.6) on the way to a step that
+       fmi2CompletedIntegratorStep then ends with terminateSimulation, as a doStep refuses it: so u, v and phi
+       are refused here only at ten times their bounds (no integrator gets there), the others (the rudder and
+       shaft, held by their saturations) at their bounds, and nothing that is not finite. */
     for (size_t i = 0; i < N_STATES; i++) {
-        double bound = state_bound((int)i, inst->values[VR_rudder_max]);
+        double bound = state_bound((int)i, inst->values[VR_rudder_max]) * (i == 0 || i == 1 || i == 7 ? 10.0 : 1.0);
         if (!(fabs(x[i]) <= bound)) { /* NaN fails too */
             char r[40], b[40];
             logf_(inst, fmi2Error, "fmi2SetContinuousStates: state %zu = %s beyond %s: refused, state kept", i,
                   py_repr(x[i], r, sizeof r), py_repr(bound, b, sizeof b));
             return fmi2Error;
         }
-    }
-    char m[SIM_MSG];
-    if (simulator_state_error(&inst->sim, x, m, sizeof m) != SIM_OK) { /* as a doStep refuses to end there */
-        logf_(inst, fmi2Discard, "fmi2SetContinuousStates: state refused, state kept: %s", m);
-        return fmi2Discard;
     }
     memcpy(inst->sim.state, x, sizeof inst->sim.state);
     return fmi2OK;

@@ -94,7 +94,6 @@ double speed(double u, double v, double U_min);
 void derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
                  const double loads[N_LOADS], const double *lin, const double env[N_ENV], double dx[N_STATES]);
 /* the jump (du, dv, dr, dp) of the velocity through the water at a sudden current change (c_N, c_E) */
-void current_offset(const ShipModel *m, const double x[N_STATES], double c_N, double c_E, double out[4]);
 double steady_straight_speed(const ShipModel *m, double n_rpm);
 
 /* integrator.py */
@@ -125,8 +124,6 @@ typedef struct {
     double loads[N_LOADS];
     double env_inputs[4]; /* current_speed, current_direction, wind_speed, wind_direction held */
     double env[N_ENV];    /* the same as velocities (simulator_set_environment) */
-    int has_applied;      /* current_applied is set (after the first step) */
-    double current_applied[2]; /* the current (c_N, c_E) the state is relative to */
     int warned;    /* WARN_* bits: each validity warning is issued once per run */
     double lin[4]; /* (Y_v, Y_r, N_v, N_r) of the current internal step */
     double Fn_lin; /* the Froude number lin was evaluated at (free surface on) */
@@ -143,8 +140,6 @@ void simulator_set_environment(Simulator *sim, double current_speed, double curr
 /* Integrate over H with the inputs held. Returns SIM_*; on failure the state is kept and msg says why.
    new_warnings gets the WARN_* bits raised by this step (texts: simulator_warning). */
 int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, size_t msg_size);
-/* x after a sudden change of the current since the last step; SIM_INVALID (msg) when U passes Fn_max */
-int simulator_current_jump(const Simulator *sim, double x[N_STATES], char *msg, size_t msg_size);
 /* SIM_OK when a step can start from x; else why not (not finite, capsized, U beyond Fn_max) in msg */
 int simulator_state_error(const Simulator *sim, const double x[N_STATES], char *msg, size_t msg_size);
 /* the validity warnings newly raised by the current state (WARN_* bits; each once per run) */

@@ -140,29 +140,6 @@ static int refuse_invalid(const Simulator *sim, const double x[N_STATES], char *
     return SIM_INVALID;
 }
 
-/* current_jump of simulator.py: x after the current changed suddenly since the last step (the velocity
-   through the water jumps, current_offset); SIM_INVALID with msg when that speed is beyond Fn_max */
-int simulator_current_jump(const Simulator *sim, double x[N_STATES], char *msg, size_t msg_size) {
-    const double c_now[2] = {sim->env[0], sim->env[1]};
-    if (!sim->has_applied || (c_now[0] == sim->current_applied[0] && c_now[1] == sim->current_applied[1]))
-        return SIM_OK;
-    const Limits *lim = &sim->model.lim;
-    const MainParticulars *P = &sim->model.P;
-    double d[4];
-    current_offset(&sim->model, x, c_now[0] - sim->current_applied[0], c_now[1] - sim->current_applied[1], d);
-    x[0] += d[0];
-    x[1] += d[1];
-    x[2] += d[2];
-    x[6] += d[3];
-    if (!(x[0] * x[0] + x[1] * x[1] <= (lim->Fn_max * P->g) * P->L * lim->Fn_max)) {
-        snprintf(msg, msg_size, "the current's change by (%.3g, %.3g) m/s (North, East) makes the speed through "
-                 "the water U = %.3g m/s, beyond Fn %g (%.3g m/s); state kept", c_now[0] - sim->current_applied[0],
-                 c_now[1] - sim->current_applied[1], py_hypot(x[0], x[1]), lim->Fn_max, lim->Fn_max * sqrt(P->g * P->L));
-        return SIM_INVALID;
-    }
-    return SIM_OK;
-}
-
 /* state_error of simulator.py: 0 when a step can start from x, else SIM_NONFINITE / SIM_INVALID with msg
    (a restored or host-set state is held to what simulator_advance refuses to end in) */
 int simulator_state_error(const Simulator *sim, const double x[N_STATES], char *msg, size_t msg_size) {
@@ -193,9 +170,6 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         return SIM_TOO_MANY_STEPS;
     }
     memcpy(x, sim->state, sizeof x);
-    int jump = simulator_current_jump(sim, x, msg, msg_size);
-    if (jump != SIM_OK) return jump;
-    double c_now[2] = {sim->env[0], sim->env[1]};
     if (!sim->model.free_surface) {
         for (i = 0; i < n; i++) {
             rk_step(simulator_rhs, sim, x, h, y);
@@ -224,9 +198,6 @@ int simulator_advance(Simulator *sim, double H, int *new_warnings, char *msg, si
         }
     }
     memcpy(sim->state, x, sizeof x);
-    sim->current_applied[0] = c_now[0];
-    sim->current_applied[1] = c_now[1];
-    sim->has_applied = 1;
     *new_warnings = simulator_check_validity(sim);
     return SIM_OK;
 }

@@ -29,7 +29,7 @@ HOOK int ship_test_derivatives(const double p[10], const double x[N_STATES], dou
     return 0;
 }
 
-/* environment(), wind_loads() and current_offset() */
+/* environment() and wind_loads() */
 HOOK void ship_test_environment(double cs, double cd, double ws, double wd, double env[N_ENV]) {
     environment(cs, cd, ws, wd, env);
 }
@@ -38,12 +38,6 @@ HOOK void ship_test_wind_loads(double u, double v, double psi, double phi, doubl
     const MainParticulars P = SR108;
     Windage W = {windage[0], windage[1], windage[2], windage[3], windage[4]};
     wind_loads(u, v, psi, phi, heeling_arm(&P, GM, frozen), env, &W, out);
-}
-HOOK int ship_test_current_offset(const double p[10], const double x[N_STATES], double c_N, double c_E, double out[4]) {
-    ShipModel m;
-    if (model_from(p, &m) != 0) return -1;
-    current_offset(&m, x, c_N, c_E, out);
-    return 0;
 }
 HOOK double ship_test_mod(double a, double b) { return py_mod(a, b); }
 

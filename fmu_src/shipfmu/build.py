@@ -61,8 +61,9 @@ N_r scaled by the ratios R(Fn)/R(Fn_ref) of Nonaka's slender-body wave-making th
 shipped in <code>resources/shipfmu_&lt;hash&gt;/nonaka_table.json</code>.</li>
 <li>Environment: a uniform current (<code>current_speed</code>, <code>current_direction</code>, the direction it
 flows towards): the hull, propeller and rudder see the velocity through the water (<code>u</code>, <code>v</code>,
-<code>U</code>), the track adds the current (<code>sog</code>, <code>cog</code>); a sudden change of the current reaches
-the ship through its added mass. Wind (<code>wind_speed</code> at 10 m, <code>wind_direction</code> it comes from):
+<code>U</code>), the track adds the current (<code>sog</code>, <code>cog</code>); a current that changes carries the ship
+with the water (the velocity through the water stays continuous: a uniform current's pressure gradient and
+the added-mass reaction cancel the rigid body's inertia). Wind (<code>wind_speed</code> at 10 m, <code>wind_direction</code> it comes from):
 Blendermann's (1994) container-ship loads on the windage (<code>A_F_wind</code>, <code>A_L_wind</code>,
 <code>s_L_wind</code>, <code>s_H_wind</code>, <code>L_oa</code>) from the relative wind, in excess of those of still air.</li>
 <li>Fixed-step classical RK4, steps of at most <code>h_max</code>, landing exactly on every communication point;

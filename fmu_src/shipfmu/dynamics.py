@@ -212,29 +212,6 @@ def steady_state(model: ShipModel, delta: float, n_rpm: float, GM: float, loads:
     raise RuntimeError(f"steady_state did not converge (residual {max(abs(v) for v in F(z)):.3g})")
 
 
-def current_offset(model: ShipModel, x: Sequence[float], c_N: float, c_E: float) -> tuple:
-    """(Δu, Δv, Δr, Δp) [m/s, m/s, rad/s, rad/s]: the jump of the velocity through the water when the
-    current changes suddenly by (c_N, c_E) [m/s] at state x (docs/MODEL.md §13).
-
-    The rigid body's inertia acts on the velocity over the ground, the hydrodynamic forces (added
-    mass among them) on the velocity through the water (Fossen 2021, §10.3). A sudden change Δc of
-    a uniform current is an impulse on the water, which reaches the ship only through its added mass:
-    M Δν_r = -M_RB Δν_c, with M_RB = diag(m, I_x, I_z) (the rigid body about G) and Δν_c the change in
-    body axes (surge; sway along the heeled y axis, × cos φ). The sway impulse also turns and heels
-    the ship, because the added mass acts at l_y and α_y from G."""
-    c = model.c
-    psi, phi = x[5], x[7]
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    du_c = c_N * cpsi + c_E * spsi
-    dv_c = (c_E * cpsi - c_N * spsi) * math.cos(phi)
-    L = model.P.L
-    Mi = model.M_inv
-    du = -(c.m / (c.m + c.m_x)) * du_c
-    if model.roll_model == FROZEN_ROLL:
-        return du, -(Mi[0][0] * c.m) * dv_c, -(Mi[1][0] * c.m) * dv_c / L, 0.0
-    return du, -(Mi[0][0] * c.m) * dv_c, -(Mi[2][0] * c.m) * dv_c / L, -(Mi[1][0] * c.m) * dv_c / L
-
-
 def _solve(A: list, b: list) -> list:
     """Gaussian elimination with partial pivoting (small dense systems)."""
     n = len(b)

@@ -87,10 +87,10 @@ _PHASE = ("instantiated", "initialization mode", "step mode", "terminated")
 # (inf: none), phase, init-failed flag, and the simulator's snapshot (its free-surface factors
 # are recomputed from the Froude number they were taken at, never read).
 _MAGIC = b"SR108FMU"
-_VERSION = 3
+_VERSION = 4  # 4: no current-applied fields (the velocity through the water is continuous)
 _HEAD = struct.Struct("<8sII")
-# state, rudder/rpm/GM, loads, warned mask, Fn_lin, environment held, current applied (N, E, flag)
-_N_SIM = 10 + 3 + 4 + 1 + 1 + 4 + 3
+# state, rudder/rpm/GM, loads, warned mask, Fn_lin, environment held
+_N_SIM = 10 + 3 + 4 + 1 + 1 + 4
 _BODY = struct.Struct(f"<{len(_SETTABLE) + 4 + _N_SIM}d")
 _CRC = struct.Struct("<I")
 STATE_SIZE = _HEAD.size + _BODY.size + _CRC.size
@@ -434,6 +434,8 @@ class Ship(Fmi2Slave):
         t = self.time
         if not (type(step_size) in (float, int) and 0.0 < step_size < math.inf):
             errs.append(f"communicationStepSize = {step_size!r} s must be finite and > 0")
+        elif not abs((t + step_size) - t - step_size) <= 1e-3 * step_size:  # the clock would not move by H
+            errs.append(f"communicationStepSize = {step_size!r} s is below the clock's resolution at t = {t!r} s")
         elif not t + step_size <= self.stop_time + 1e-9 * max(1.0, abs(self.stop_time)):
             errs.append(f"the step to {t + step_size!r} s goes past stopTime = {self.stop_time!r} s")
         if not (type(current_time) in (float, int) and abs(current_time - t) <= 1e-9 * max(1.0, abs(t))):
@@ -477,8 +479,7 @@ class Ship(Fmi2Slave):
         warned = sum(1 << i for i, k in enumerate(_WARN_KEYS) if k in s["warned"])
         body = _BODY.pack(*(float(self.values[n]) for n in _SETTABLE), self.time, self.stop_time,
                           float(self.phase), 1.0 if self.failed else 0.0, *s["state"], s["rudder"], s["rpm"],
-                          s["GM"], *s["loads"], float(warned), s["Fn_lin"], *s["env"],
-                          *(s["current_applied"] or (0.0, 0.0)), 0.0 if s["current_applied"] is None else 1.0)
+                          s["GM"], *s["loads"], float(warned), s["Fn_lin"], *s["env"])
         blob = _HEAD.pack(_MAGIC, _VERSION, _build_tag()) + body
         return blob + _CRC.pack(zlib.crc32(blob))
 
@@ -551,9 +552,8 @@ class Ship(Fmi2Slave):
             return f"time = {time!r} s, stop time = {stop_time!r} s (at most {TIME_MAX:g} s)", None
         sim = d[k + 4:]
         state, (rudder, rpm, GM), loads, warned, Fn_lin = list(sim[:10]), sim[10:13], sim[13:17], sim[17], sim[18]
-        env, applied, has_applied = sim[19:23], sim[23:25], sim[25]
-        if not all(math.isfinite(x) for x in sim) or warned not in tuple(float(i) for i in range(16)) \
-                or has_applied not in (0.0, 1.0):
+        env = sim[19:23]
+        if not all(math.isfinite(x) for x in sim) or warned not in tuple(float(i) for i in range(16)):
             return "the integrator state is not finite", None
         phase = int(phase)
         if (phase >= STEPPING) != (self.phase >= STEPPING):
@@ -575,15 +575,14 @@ class Ship(Fmi2Slave):
         # from them (a held GM of 1e308 gave K_wind = -inf)
         held = dict(values, rudder=rudder, rpm=rpm, GM=GM, **dict(zip(_LOADS, loads)),
                     **dict(zip(("current_speed", "current_direction", "wind_speed", "wind_direction"), env)))
-        bad = value_errors(held, INPUTS) or [f"current applied {a!r} m/s beyond 10 m/s" for a in applied
-                                             if not abs(a) <= 10.0]
+        bad = value_errors(held, INPUTS)
         if bad:
             return "held inputs: " + "; ".join(bad), None
-        if phase >= STEPPING and not failed:  # a state no step could leave (U beyond Fn_max, capsized)
+        if phase >= STEPPING:  # a state no step could leave (U beyond Fn_max, capsized), failed or not
             bad = self.sim.state_error(state)
             if bad:
                 return bad, None
         snap = {"state": state, "rudder": rudder, "rpm": rpm, "GM": GM, "loads": list(loads),
                 "warned": [key for i, key in enumerate(_WARN_KEYS) if int(warned) >> i & 1], "Fn_lin": Fn_lin,
-                "env": list(env), "current_applied": list(applied) if has_applied else None}
+                "env": list(env)}
         return None, (values, time, stop_time, phase, failed_msg, snap)

@@ -11,7 +11,7 @@ from typing import Optional, Sequence
 
 from .actuators import sat
 from .data import DEFAULT_GM, DEFAULT_LIMITS, SR108_COEFFICIENTS, SR108_WINDAGE, FROZEN_ROLL, Windage
-from .dynamics import NO_LOADS, ShipModel, current_offset, derivatives, froude, steady_straight_speed
+from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
 from .wind import NO_ENV, environment, heeling_arm, wind_loads
 
@@ -85,9 +85,6 @@ class Simulator:
         self.loads = NO_LOADS
         self.env_inputs = (0.0, 0.0, 0.0, 0.0)  #: current_speed, current_direction, wind_speed, wind_direction
         self.env = NO_ENV  #: the same as velocities (c_N, c_E, w_N, w_E), wind.environment
-        #: the current (c_N, c_E) the state is relative to; None until the first step, whose current is
-        #: the initial condition (the ship starts moving with the water)
-        self.current_applied: Optional[tuple] = None
         self.warned: set[str] = set()
         self._lin = self.model.base_linear  # (Y_v, Y_r, N_v, N_r) of the current internal step
         self._Fn_lin = -1.0  # the Froude number _lin was evaluated at (free surface on)
@@ -104,8 +101,7 @@ class Simulator:
         """Everything that evolves during a run, as plain JSON-able data (for FMU states)."""
         return {"state": list(self.state), "rudder": self.rudder, "rpm": self.rpm, "GM": self.GM,
                 "loads": list(self.loads), "warned": sorted(self.warned),
-                "Fn_lin": self._Fn_lin, "env": list(self.env_inputs),
-                "current_applied": None if self.current_applied is None else list(self.current_applied)}
+                "Fn_lin": self._Fn_lin, "env": list(self.env_inputs)}
 
     def restore(self, snap: dict) -> None:
         """Return to a snapshot() of a simulator with the same setup."""
@@ -113,8 +109,6 @@ class Simulator:
         self.rudder, self.rpm, self.GM = snap["rudder"], snap["rpm"], snap["GM"]
         self.loads = tuple(snap["loads"])
         self.set_environment(*snap.get("env", (0.0, 0.0, 0.0, 0.0)))
-        applied = snap.get("current_applied")
-        self.current_applied = None if applied is None else (float(applied[0]), float(applied[1]))
         self.warned = set(snap["warned"])
         # the factors are a function of the Froude number they were taken at: recompute, bit for bit
         self._Fn_lin = snap["Fn_lin"]
@@ -131,8 +125,8 @@ class Simulator:
         steps, if an internal step ends where the model has no meaning (capsized, |phi| >
         phi_capsize; or U beyond Fn_max) or if the new state is not finite.
 
-        A current that differs from the one of the previous step changed suddenly at the step's
-        start: the velocity through the water jumps first (dynamics.current_offset).
+        The states u, v are the velocity through the water, continuous whatever the current does:
+        a uniform current carries the ship (docs/MODEL.md §13), it enters only the kinematics.
         """
         h_max = self.setup.h_max
         if not H / h_max <= MAX_SUBSTEPS:
@@ -140,12 +134,11 @@ class Simulator:
                                   f"h_max = {h_max!r} s, more than the {MAX_SUBSTEPS} allowed per doStep; "
                                   "use shorter communication steps")
         n, h = substeps(H, h_max)
-        x = self.current_jump(self.state)
+        x = self.state
         fs = self.model.scale_linear
         f = self.rhs
         cap = self.model.lim.phi_capsize
         U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
-        c_now = (self.env[0], self.env[1])
         if fs is None:
             for _ in range(n):
                 x = rk_step(f, x, h, RK4)
@@ -166,29 +159,7 @@ class Simulator:
         if not all(math.isfinite(xi) for xi in x):
             raise SimulationError(f"the state became non-finite within the step of {H} s; state kept")
         self.state = x
-        self.current_applied = c_now
         return self._check_validity()
-
-    def current_jump(self, x: Sequence[float]) -> Sequence[float]:
-        """x after the current changed suddenly since the last step (dynamics.current_offset): the
-        velocity through the water jumps. Raises SimulationError when that speed is beyond Fn_max
-        (the state is kept). Also the Model Exchange event of the native FMU (fmi2.c)."""
-        c_now, applied = (self.env[0], self.env[1]), self.current_applied
-        if applied is None or c_now == applied:
-            return x
-        du, dv, dr, dp = current_offset(self.model, x, c_now[0] - applied[0], c_now[1] - applied[1])
-        x = list(x)
-        x[0] += du
-        x[1] += dv
-        x[2] += dr
-        x[6] += dp
-        lim, P = self.model.lim, self.model.P
-        if not x[0] * x[0] + x[1] * x[1] <= (lim.Fn_max * P.g) * P.L * lim.Fn_max:
-            raise SimulationError(
-                f"the current's change by ({c_now[0] - applied[0]:.3g}, {c_now[1] - applied[1]:.3g}) m/s "
-                f"(North, East) makes the speed through the water U = {math.hypot(x[0], x[1]):.3g} m/s, beyond "
-                f"Fn {lim.Fn_max:g} ({lim.Fn_max * math.sqrt(P.g * P.L):.3g} m/s); state kept")
-        return x
 
     def state_error(self, x: Sequence[float]) -> Optional[str]:
         """Why no step can start from state x (not finite, capsized or U beyond Fn_max), or None: a
