@@ -1,8 +1,8 @@
 """The bench's output files (--record, --record-dir, --stats-json) never destroy another file.
 
 A run writes a new file, or replaces an earlier output of the same kind (a CSV whose first line is
-the record header, a JSON summary of a run) or an empty file; anything else, the FMU, the scenario
-file, or the path of another output of the same run is refused in one line naming the option and
+the record header, a JSON summary of a run); anything else, an empty file, a symbolic link, the FMU,
+the scenario file, or the path of another output of the same run is refused in one line naming the option and
 the path, exit 2, before anything is built, run or written. No assertion depends on the machine's
 speed: the runs are --afap.
 """
@@ -14,7 +14,7 @@ import zipfile
 import pytest
 
 from shipfmu.bench import __main__ as bench_main
-from shipfmu.bench.runner import DEFAULT_NAME, RECORD_COLUMNS, Bench, BenchConfig, ConfigError, ShipConfig, check_outputs
+from shipfmu.bench.runner import DEFAULT_NAME, RECORD_COLUMNS, SUMMARY_KEYS, Bench, BenchConfig, ConfigError, ShipConfig, check_outputs
 
 RUN = ["--cmd-in", "off", "--afap", "--duration", "1"]
 
@@ -103,14 +103,43 @@ def test_the_scenario_file_is_never_overwritten(tmp_path):
         Bench(cfg).run()
 
 
-def test_new_empty_and_earlier_outputs_are_accepted(tmp_path):
+def test_new_and_earlier_outputs_are_accepted(tmp_path):
     header = ",".join(RECORD_COLUMNS)
     (tmp_path / "old.csv").write_text(header + "\r\n0,0\r\n")
     (tmp_path / "old_dir.csv").write_text(header + ",lat,lon\r\n")  # a --record-dir file given to --record
-    (tmp_path / "empty.json").write_text("")
-    for record, stats in (("old.csv", "empty.json"), ("old_dir.csv", "new.json"), ("new.csv", "empty.json")):
+    (tmp_path / "old.json").write_text(json.dumps({k: 0 for k in SUMMARY_KEYS}))
+    for record, stats in (("old.csv", "old.json"), ("old_dir.csv", "new.json"), ("new.csv", "old.json")):
         check_outputs(BenchConfig(fmu=tmp_path / "x.fmu", record=tmp_path / record, stats_json=tmp_path / stats))
     check_outputs(BenchConfig(fmu=tmp_path / "x.fmu", record="/dev/null", stats_json="/dev/null"))
+
+
+def test_an_empty_file_is_nobody_s_output_and_is_refused(tmp_path, capsys):
+    """Nothing the bench writes is ever empty (the header goes out first, flushed); an empty file may
+    mean something by being there (a flag, a lock), so it is left alone like any other file."""
+    fmu = fake_fmu(tmp_path)
+    for name, option in (("flag.json", "--stats-json"), ("flag.csv", "--record")):
+        empty = tmp_path / name
+        empty.write_text("")
+        refused(capsys, ["--fmu", str(fmu), option, str(empty), *RUN], option, empty,
+                f"exists and is empty, not a bench {'summary' if option == '--stats-json' else 'record'} (an "
+                "output of ours is never empty); refusing to overwrite it (remove it or choose another path)")
+        assert empty.exists() and empty.read_text() == ""
+
+
+def test_a_symbolic_link_at_an_output_path_is_refused_and_not_followed(tmp_path, capsys):
+    fmu = fake_fmu(tmp_path)
+    header = ",".join(RECORD_COLUMNS)
+    target = tmp_path / "old.csv"
+    target.write_text(header + "\n")  # an earlier record: the link, not the file, is what is refused
+    link, dangling = tmp_path / "link.csv", tmp_path / "dangling.json"
+    link.symlink_to(target)
+    dangling.symlink_to(tmp_path / "nowhere" / "x.json")
+    refused(capsys, ["--fmu", str(fmu), "--record", str(link), *RUN], "--record", link,
+            f"is a symbolic link (to {target}); an output is never written through one: give the real path")
+    refused(capsys, ["--fmu", str(fmu), "--stats-json", str(dangling), *RUN], "--stats-json", dangling,
+            f"is a symbolic link (to {tmp_path / 'nowhere' / 'x.json'}, dangling); an output is never written "
+            "through one: give the real path")
+    assert not (tmp_path / "nowhere").exists() and target.read_text() == header + "\n"
 
 
 def test_a_run_replaces_its_own_earlier_outputs(fmu, tmp_path, capsys):

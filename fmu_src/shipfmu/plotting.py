@@ -26,10 +26,12 @@ def pyplot():
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:
-    """Save and close a figure, creating the folder; return the path."""
+    """Save and close a figure, creating the folder; return the path. A PNG carries our signature
+    (shipfmu.files.png_metadata): what lets a later run replace it, and nothing else of that name."""
+    from .files import png_metadata
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, **({"metadata": png_metadata()} if path.suffix.lower() == ".png" else {}))
     pyplot().close(fig)
     return path
 

@@ -31,7 +31,6 @@ import re
 import select
 import signal
 import socket
-import stat
 import sys
 import threading
 import time
@@ -593,70 +592,50 @@ def _record_header(latlon: bool) -> str:
 
 def _is_record(path: Path) -> bool:
     """The file's first line is the bench's record header (with or without lat, lon)."""
+    from ..files import head
     want = {_record_header(False), _record_header(True)}
-    with open(path, "rb") as f:
-        first = f.read(max(map(len, want)) + 3).split(b"\n", 1)[0].rstrip(b"\r")
+    first = head(path, max(map(len, want)) + 3).split(b"\n", 1)[0].rstrip(b"\r")
     return first.decode("ascii", "replace") in want
 
 
 def _is_summary(path: Path) -> bool:
-    if path.stat().st_size > SUMMARY_MAX_BYTES:
-        return False
+    """A JSON object with every key of a --stats-json summary (read by the bounded reader)."""
+    from ..files import DataFileError, load_json
     try:
-        s = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, ValueError):
+        s = load_json(path, SUMMARY_MAX_BYTES)
+    except DataFileError:
         return False
     return isinstance(s, dict) and all(k in s for k in SUMMARY_KEYS)
 
 
 def _same(a: Path, b: Path) -> bool:
-    try:
-        return a.resolve() == b.resolve() or a.exists() and b.exists() and os.path.samefile(a, b)
-    except OSError:
-        return False
+    from ..files import same_file
+    return same_file(a, b)
 
 
 def check_outputs(cfg: "BenchConfig") -> None:
     """Refuse (ConfigError naming the option and the path) an output file the run would destroy: it may be
-    new, empty, or an earlier output of its kind (a CSV whose first line is the record header, a JSON
-    summary), never the FMU, the scenario file, another output of the run, or anything else. Called
-    before anything runs: a refused run writes nothing."""
+    new or an earlier output of its kind (a CSV whose first line is the record header, a JSON summary),
+    never an empty file, a symbolic link, the FMU, the scenario file, another output of the run, or anything
+    else (shipfmu.files.check_output). Called before anything runs: a refused run writes nothing."""
+    from ..files import Kind, OutputRefused, check_output
     ships = cfg.fleet()
-    outs = [(Path(sh.record), "--record", _is_record, "a bench record (its first line is not the record header)")
-            for sh in ships if sh.record is not None]
+    record = Kind("a bench record (its first line is not the record header)", _is_record)
+    outs = [(Path(sh.record), "--record", record) for sh in ships if sh.record is not None]
     if cfg.record_dir is not None:
-        outs += [(Path(cfg.record_dir) / f"{sh.name}.csv", "--record-dir", _is_record,
-                  "a bench record (its first line is not the record header)") for sh in ships]
+        outs += [(Path(cfg.record_dir) / f"{sh.name}.csv", "--record-dir", record) for sh in ships]
     if cfg.stats_json is not None:
-        outs.append((Path(cfg.stats_json), "--stats-json", _is_summary, "a bench summary (--stats-json JSON)"))
+        outs.append((Path(cfg.stats_json), "--stats-json", Kind("a bench summary (--stats-json JSON)", _is_summary)))
     inputs = [(Path(sh.fmu), "the FMU" + (f" of ship {sh.name!r}" if cfg.ships else "")) for sh in ships]
     if cfg.scenario is not None:
         inputs.append((Path(cfg.scenario), "the scenario file"))
     seen: list = []
-    for path, option, earlier, kind in outs:
+    for path, option, kind in outs:
         try:
-            st = path.stat()
-        except FileNotFoundError:
-            st = None  # a new file
-        except OSError as e:
-            raise ConfigError(f"{option} {path}: {e.strerror or e}") from None
-        if st is not None and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
-            continue  # /dev/null, a pipe: nothing is replaced (and several outputs may share it)
-        for other, what in inputs + seen:
-            if _same(path, other):
-                raise ConfigError(f"{option} {path}: is {what}; refusing to overwrite it")
+            check_output(path, option, kind, inputs=inputs, others=seen, devices=True)
+        except OutputRefused as e:
+            raise ConfigError(str(e)) from None
         seen.append((path, f"also the {option} file"))
-        if st is None:
-            continue
-        if stat.S_ISDIR(st.st_mode):
-            raise ConfigError(f"{option} {path}: is a directory, not a file")
-        try:
-            ok = stat.S_ISREG(st.st_mode) and (st.st_size == 0 or earlier(path))
-        except OSError as e:
-            raise ConfigError(f"{option} {path}: {e.strerror or e}") from None
-        if not ok:
-            raise ConfigError(f"{option} {path}: exists and is not {kind}; refusing to overwrite it "
-                              "(remove it or choose another path)")
 
 
 class Ship:
@@ -734,6 +713,7 @@ class Ship:
             self.files.append(f)
             w = csv.writer(f)
             w.writerow(_record_header(latlon).split(","))  # what check_outputs recognises as a record
+            f.flush()  # at once: a run killed before its first row leaves a record, not an empty file
             self.writers.append((w, latlon))
 
     def close(self) -> None:

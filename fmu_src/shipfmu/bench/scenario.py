@@ -36,16 +36,10 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-import sys
 from pathlib import Path
 
 from .runner import (COURSE_STEP_TIME, DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, LATITUDE, LONGITUDE, RANGES,
                      SENTENCE_RATE, ConfigError, Range, ShipConfig, parse_address)
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python < 3.11
-    import tomli as tomllib
 
 #: the FMUs a scenario can name instead of a path (built when missing, as for `shipfmu bench`)
 BUILT = {"python": Path("dist/ship.fmu"), "native": Path("dist/ship-native.fmu")}
@@ -275,26 +269,12 @@ def _ship(path, i: int, tab, base: Path, positions: dict) -> ShipConfig:
 
 def load(path) -> Scenario:
     """Read and check the scenario at `path`; raises ConfigError (one line: the file, ship, key, value)."""
-    import stat
+    from ..files import DataFileError, load_toml
     path = Path(path)
-    try:
-        if not stat.S_ISREG(path.stat().st_mode):  # a FIFO would hang the read, /dev/zero never end
-            _fail(path, "not a regular file")
-        with open(path, "rb") as f:
-            data = f.read(MAX_BYTES + 1)
-        if len(data) > MAX_BYTES:
-            _fail(path, f"larger than {MAX_BYTES // 1_000_000} MB (1000 ships take about 0.3 MB)")
-        text = data.decode("utf-8")
-    except OSError as e:
-        _fail(path, e.strerror or str(e))
-    except UnicodeDecodeError:
-        _fail(path, "not UTF-8 text")
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        _fail(path, f"not valid TOML: {e}")
-    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
-        _fail(path, "not valid TOML here: arrays or tables nested too deeply")
+    try:  # a regular file only (a FIFO would hang the read, /dev/zero never end), bounded, not too deep
+        doc = load_toml(path, MAX_BYTES)
+    except DataFileError as e:
+        _fail(path, f"{e} (1000 ships take about 0.3 MB)" if str(e).startswith("larger") else str(e))
     loop = _loop(path, doc)
     tabs = doc.get("ship")
     if not isinstance(tabs, list) or not tabs:
