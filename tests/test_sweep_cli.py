@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -184,6 +185,69 @@ def test_only_a_sweep_table_is_ever_overwritten(tmp_path, capsys, fmu):
     assert not [p.name for p in tmp_path.iterdir() if p.name.endswith((".tmp", ".lock"))]
 
 
+def test_every_file_the_sweep_writes_is_new_or_an_earlier_one_of_its_own_kind(tmp_path, capsys, fmu):
+    """The table, its Parquet twin and its lock: an empty file, a symbolic link (dangling too), a file of
+    another kind (a -o X.parquet table would be replaced by its own twin) are refused, one line, exit 2,
+    and left as they were; nothing is written."""
+    f = write(tmp_path / "s.toml", '[sweep]\ntrial = "turning"\nmetrics = ["u_steady_m_s"]\n'
+                                   '[fixed]\nstop_time = 20.0\n')
+    work = tmp_path / "work"
+    work.mkdir()
+
+    def refused(out, needle, *extra):
+        before = sorted(p.name for p in work.iterdir())
+        rc, _, err = sweep(capsys, f, "--serial", "--fmu", fmu, "-o", out, "--no-progress", *extra)
+        line = one_line(err)
+        assert rc == 2 and needle in line, line
+        assert sorted(p.name for p in work.iterdir()) == before
+    empty = write(work / "empty.csv", "")
+    refused(empty, f"-o {empty}: exists and is empty")
+    dangling = work / "dangling.csv"
+    dangling.symlink_to(tmp_path / "elsewhere.csv")
+    refused(dangling, f"-o {dangling}: is a symbolic link (to {tmp_path / 'elsewhere.csv'}, dangling)")
+    assert not (tmp_path / "elsewhere.csv").exists()
+    refused(work / "t.parquet", "the table is CSV, with its Parquet twin written beside it")
+    refused(work / "t.parquet", "give -o", "--no-parquet")
+    lock = write(work / "t.csv.lock", "my notes\n")
+    refused(work / "t.csv", f"-o's lock file {lock}: exists and is not a sweep lock", "--no-parquet")
+    write(lock, "")
+    refused(work / "t.csv", f"-o's lock file {lock}: exists and is empty", "--no-parquet")
+    assert lock.read_text() == ""
+    lock.unlink()
+    lock.symlink_to(tmp_path / "victim")
+    refused(work / "t.csv", f"-o's lock file {lock}: is a symbolic link", "--no-parquet")
+    assert not (tmp_path / "victim").exists()
+    lock.unlink()
+    pytest.importorskip("pyarrow")
+    twin = write(work / "t.parquet", "")
+    refused(work / "t.csv", f"-o's Parquet twin {twin}: exists and is empty")
+    twin.unlink()
+    twin.symlink_to(tmp_path / "victim.parquet")
+    refused(work / "t.csv", f"-o's Parquet twin {twin}: is a symbolic link")
+
+
+def test_a_spec_that_is_no_small_regular_file_is_one_line(tmp_path, capsys):
+    """A FIFO (the read would hang), /dev/zero (it would never end), a file over the size limit, deeply
+    nested arrays (tomllib recurses), bad UTF-8: one line naming the spec, exit 2."""
+    from shipfmu.files import MAX_BYTES
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    deep = write(tmp_path / "deep.toml", "a = " + "[" * 3000 + "]" * 3000 + "\n")
+    deepish = write(tmp_path / "deepish.toml", "[sweep]\ntrial = 'turning'\n[fixed]\nx = " + "[" * 40 + "]" * 40
+                    + "\n")
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"# " + b"x" * MAX_BYTES + b"\n")
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b"# caf\xe9\n")
+    for path, needle in ((fifo, "not a regular file (a FIFO)"), (Path("/dev/zero"), "not a regular file (a device)"),
+                         (tmp_path, "not a regular file (a directory)"), (big, "larger than 4 MB"),
+                         (deep, "nested too deeply"), (deepish, "nested too deeply (more than 32 levels)"),
+                         (latin, "not UTF-8 text")):
+        rc, _, err = sweep(capsys, path, "--dry-run")
+        line = one_line(err)
+        assert rc == 2 and line.startswith(f"shipfmu sweep: {path}: ") and needle in line, line
+
+
 @pytest.mark.parametrize("body, needle", [
     ('[grid]\nGM = {start = 0.1, stop = 3.0, num = 1000}\nrpm = {start = 60.0, stop = 80.0, num = 1000}\n'
      'h_max = {start = 0.01, stop = 0.05, num = 1000}\n',
@@ -257,12 +321,13 @@ def test_a_second_sweep_on_the_same_table_is_refused_while_the_first_runs(tmp_pa
         # run 0 is in the table: the first sweep is now in run 1, which waits for `go`
         wait_for(lambda: len(rows_of(out)) >= 1, "first row", first)
         link = tmp_path / "link.csv"
-        link.symlink_to(out)  # another name of the same table
+        link.symlink_to(out)  # another name of the same table: refused as a link, never followed
         for target, extra in ((out, []), (out, ["--fresh"]), (out, ["--retry-failed"]), (link, [])):
             rc, _, err = sweep(capsys, spec, "--trials-from", trials, "--serial", "--fmu", fmu, "-o", target,
                                "--no-progress", "--no-parquet", *extra)
             line = one_line(err)
-            assert rc == 2 and "is being written by another sweep" in line and f"pid {first.pid}" in line
+            assert rc == 2 and ("is a symbolic link" in line if target == link else
+                                "is being written by another sweep" in line and f"pid {first.pid}" in line), line
         assert len(rows_of(out)) == 1  # the refused sweep wrote nothing
         go.touch()
         o, e = first.communicate(timeout=DEADLINE_S)

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence
 
 from .spec import DEFAULT_MAX_RUNS, Run, Spec, SpecError
-from .table import TableLock, TableWriter, check_output, check_parquet_twin, columns, read_rows, to_python
+from .table import TableLock, TableWriter, check_lock, check_output, check_parquet_twin, columns, read_rows, to_python
 from .trials import get_trial
 
 # One run at a time per process: pythonfmu FMUs run in the host's Python interpreter, and a
@@ -326,19 +326,26 @@ def run_sweep(spec: Spec, fmu, output, *, serial: bool = False, client=None, sch
     if not fmu.is_file():
         raise SpecError(f"no FMU at {fmu} (build one with `shipfmu build`)")
     output = Path(output)
-    # a refused spec leaves no trace (not even the lock file's directory); the table is then
-    # read again under the lock, where no other sweep can be changing it
+    if parquet is None:
+        try:
+            import pyarrow  # noqa: F401
+            parquet = True
+        except ImportError:
+            parquet = False
+    # a refused spec or output leaves no trace (not even the lock file or its directory): every file the
+    # sweep writes (table, Parquet twin, lock) is checked first; the table is then read again under the
+    # lock, where no other sweep can be changing it
+    inputs = [(fmu, "the FMU")]
+    check_output(output, inputs)
     plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
-    with TableLock(output.resolve()):  # resolved: two names of one file (a symlink) share the lock
+    if parquet:
+        check_parquet_twin(output.with_suffix(".parquet"), inputs)
+    lock = TableLock(output.resolve())  # resolved: two names of one file (a hard link's dir) share the lock
+    check_lock(lock.path)
+    with lock:
         p = plan(spec, output, fresh=fresh, retry_failed=retry_failed, max_runs=max_runs)
-        if parquet is None:
-            try:
-                import pyarrow  # noqa: F401
-                parquet = True
-            except ImportError:
-                parquet = False
         if parquet:
-            check_parquet_twin(output.with_suffix(".parquet"))
+            check_parquet_twin(output.with_suffix(".parquet"), inputs)
         data = fmu.read_bytes()
         return _run(p, fmu, data, output, serial=serial, client=client, scheduler=scheduler,
                     scheduler_file=scheduler_file, n_workers=n_workers, progress=progress, parquet=parquet,

@@ -35,7 +35,6 @@ import itertools
 import json
 import math
 import re
-import sys
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,13 +78,10 @@ class Run:
 
 
 def load_toml(path) -> dict:
-    """A TOML file as a dict (tomllib, or tomli before Python 3.11)."""
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # the same parser, packaged for older Pythons
-        import tomli as tomllib
-    with open(path, "rb") as f:
-        return tomllib.load(f)
+    """A TOML file as a dict, read by shipfmu.files' bounded reader: a regular file of at most
+    shipfmu.files.MAX_BYTES, nested at most MAX_DEPTH deep (DataFileError, a ValueError, otherwise)."""
+    from ..files import load_toml as bounded
+    return bounded(path)
 
 
 def _is_number(x: Any) -> bool:
@@ -367,9 +363,9 @@ def default_name(stem: str) -> str:
 def load_spec(path, max_runs: int = DEFAULT_MAX_RUNS) -> Spec:
     """Read and validate a sweep TOML file; its name defaults to the file's stem."""
     path = Path(path)
-    try:
+    try:  # a FIFO, /dev/zero, a huge or deeply nested file: one line, not a hang or a traceback
         d = load_toml(path)
-    except (OSError, ValueError) as e:  # tomllib.TOMLDecodeError is a ValueError
-        raise SpecError(f"{path}: {e}") from e
+    except ValueError as e:  # shipfmu.files.DataFileError
+        raise SpecError(f"{path}: {e}") from None
     return Spec.from_dict(d, name=default_name(path.stem), max_runs=max_runs)
 

@@ -5,8 +5,9 @@ and, at the end, rewritten in run order and converted to Parquet when pyarrow is
 Cells are text: floats as Python's shortest round-trip repr, so a row read back and written
 again is byte-identical, and a resumed table equals one computed in a single go.
 
-A file is only ever replaced when it is a sweep table (its header says so): any other file at
-the output path, or at its .parquet twin, is refused. One sweep at a time writes a table: it
+A file is only ever replaced when it is an earlier file of the same kind (shipfmu.files.check_output):
+the table when its header says so, the .parquet twin when its columns do, the lock when it starts
+"shipfmu sweep"; any other file (an empty one, a symbolic link) at any of those paths is refused. One sweep at a time writes a table: it
 holds an exclusive lock on `<table>.lock` (fcntl.flock; the kernel drops it when the process
 ends, even killed), and a second writer is refused while the first runs.
 """
@@ -40,46 +41,63 @@ def is_sweep_header(header: Sequence[str]) -> bool:
     return list(header[:2]) == _HEAD and list(header[-4:]) == _TAIL and len(header) >= 6
 
 
-def check_output(path: Path) -> None:
+def _is_table(path: Path) -> bool:
+    """The file's first line is a sweep table's header (see `columns`)."""
+    from ..files import head
+    text = head(path, 1 << 16).split(b"\n", 1)[0].decode("utf-8")
+    return is_sweep_header(next(csv.reader([text]), []))
+
+
+def _is_table_parquet(path: Path) -> bool:
+    """A Parquet file whose columns are a sweep table's."""
+    from ..files import head
+    if head(path, 4) != b"PAR1":
+        return False
+    import pyarrow.parquet as pq
+    return is_sweep_header(pq.read_schema(path).names)
+
+
+def _is_lock(path: Path) -> bool:
+    from ..files import head
+    return head(path, len(LOCK_TEXT)) == LOCK_TEXT.encode()
+
+
+#: what a sweep writes, each recognised by its content (shipfmu.files.check_output): the table (CSV),
+#: its Parquet twin and its lock; a file of one kind never replaces a file of another
+TABLE_KIND = "a sweep table (its first line is not a sweep table's header)"
+PARQUET_KIND = "a sweep table's Parquet (pass --no-parquet to write the CSV only)"
+LOCK_KIND = "a sweep lock (it does not start 'shipfmu sweep')"
+LOCK_TEXT = "shipfmu sweep"
+
+
+def _refuse(path: Path, option: str, name: str, earlier, inputs=()) -> None:
+    from ..files import Kind, OutputRefused, check_output as check
+    try:
+        check(path, option, Kind(name, earlier), inputs=inputs)
+    except OutputRefused as e:
+        raise SpecError(str(e)) from None
+
+
+def check_output(path: Path, inputs=()) -> None:
     """Refuse (SpecError) an output path that holds something other than a sweep table: a
-    directory, an unreadable file, a CSV of other columns, any other file. Missing or empty: fine."""
+    directory, a symbolic link, an empty file, a CSV of other columns, any other file (or one of
+    `inputs`: (path, "the FMU")). A .parquet path is refused too: the table is CSV and its Parquet
+    twin is written beside it, at that very name. Missing: fine."""
     path = Path(path)
-    if not os.path.lexists(path):
-        return
-    if path.is_dir():
-        raise SpecError(f"output {path} is a directory; give a file name (-o DIR/NAME.csv)")
-    if not path.is_file():
-        raise SpecError(f"output {path} is not a regular file; refusing to replace it")
-    if path.stat().st_size == 0:
-        return
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            header = next(csv.reader([f.readline(1 << 16)]), [])
-    except (OSError, UnicodeDecodeError, csv.Error) as e:
-        raise SpecError(f"output {path} exists and cannot be read as a sweep table ({e}); "
-                        "refusing to overwrite it: choose another output (-o)") from e
-    if not is_sweep_header(header):
-        shown = ",".join(header)[:80]
-        raise SpecError(f"output {path} exists and is not a sweep table (first line {shown!r}); "
-                        "refusing to overwrite it: choose another output (-o) or move the file")
+    if path.suffix.lower() == ".parquet":
+        raise SpecError(f"-o {path}: the table is CSV, with its Parquet twin written beside it as "
+                        f"{path.with_suffix('.parquet').name}; give -o {path.with_suffix('.csv')}")
+    _refuse(path, "-o", TABLE_KIND, _is_table, inputs)
 
 
-def check_parquet_twin(path: Path) -> None:
+def check_parquet_twin(path: Path, inputs=()) -> None:
     """Refuse a .parquet twin path that holds something other than a sweep table's Parquet."""
-    path = Path(path)
-    if not os.path.lexists(path):
-        return
-    if not path.is_file():
-        raise SpecError(f"{path} exists and is not a regular file; refusing to replace it (or pass --no-parquet)")
-    try:
-        import pyarrow.parquet as pq
-        names = pq.read_schema(path).names
-    except Exception as e:  # not Parquet at all, or unreadable
-        raise SpecError(f"{path} exists and is not a sweep table's Parquet ({type(e).__name__}); refusing to "
-                        "overwrite it: choose another output (-o), move the file or pass --no-parquet") from e
-    if not is_sweep_header(names):
-        raise SpecError(f"{path} exists and holds another table (columns {names[:4]}...); refusing to overwrite "
-                        "it: choose another output (-o), move the file or pass --no-parquet")
+    _refuse(Path(path), "-o's Parquet twin", PARQUET_KIND, _is_table_parquet, inputs)
+
+
+def check_lock(path: Path) -> None:
+    """Refuse a lock path that holds something other than a sweep's lock (an empty file too)."""
+    _refuse(Path(path), "-o's lock file", LOCK_KIND, _is_lock)
 
 
 class TableLock:
@@ -92,6 +110,7 @@ class TableLock:
         self._fd: Optional[int] = None
 
     def acquire(self) -> "TableLock":
+        check_lock(self.path)  # a file of ours, or none: a symlink or anyone else's file is never used
         self.path.parent.mkdir(parents=True, exist_ok=True)
         flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
         while True:
@@ -115,12 +134,14 @@ class TableLock:
                 os.close(fd)
                 continue
             text = os.read(fd, 200).decode("utf-8", "replace")
-            if text and not text.startswith("shipfmu sweep"):
+            # (empty: just created, here or by a sweep that has not locked it yet; check_lock refused
+            # an empty file that was there before)
+            if text and not text.startswith(LOCK_TEXT):
                 os.close(fd)
                 raise SpecError(f"{self.path} exists and is not a sweep lock; refusing to use it (move it)")
             os.lseek(fd, 0, os.SEEK_SET)
             os.ftruncate(fd, 0)
-            os.write(fd, f"shipfmu sweep, pid {os.getpid()} on {socket.gethostname()}".encode())
+            os.write(fd, f"{LOCK_TEXT}, pid {os.getpid()} on {socket.gethostname()}".encode())
             self._fd = fd
             return self
 

@@ -119,11 +119,12 @@ def load_trials_file(path) -> list:
     """Run the Python file `path` (given on the command line, never named by a spec) so that it
     registers its trials; returns their names. Raises SpecError when it cannot be read, fails,
     or registers none."""
+    from ..files import DataFileError, read_text
     path = Path(path)
-    try:
-        source = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise SpecError(f"--trials-from {path}: {e}") from e
+    try:  # a regular file of bounded size: a FIFO or /dev/zero would hang the sweep before it starts
+        source = read_text(path)
+    except DataFileError as e:
+        raise SpecError(f"--trials-from {path}: {e}") from None
     return load_trials_source(str(path), source)
 
 
