@@ -95,3 +95,26 @@ def test_hostile_c_host_survives(fmu, tmp_path):
                        timeout=600)
     assert r.returncode == 0, (r.returncode, r.stderr[-3000:])
     assert "failures 0" in r.stdout and "errors logged 0" not in r.stdout, r.stdout
+
+
+def test_c_host_steps_longer_than_20_s_and_refuses_a_bad_step(fmu, host_exe, tmp_path):
+    """A row every 10 s rounded to whole steps was 0 steps for STEP > 20 s: k % 0, SIGFPE. Now a row after every
+    step; a step or stop that is no number (atof made it 0: a division by zero) is one line, exit 2."""
+    unz = tmp_path / "ship"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unz)
+    for stop, step, says in (("60", "0", "STEP 0: must be a finite number > 0 [s]"),
+                             ("60", "abc", "STEP abc: must be a finite number > 0 [s]"),
+                             ("60", "nan", "STEP nan: must be a finite number > 0 [s]"),
+                             ("60", "1e-300", "STEP 1e-300: must be at most 1e9 steps in STOP"),
+                             ("-1", "0.1", "STOP -1: must be a finite number >= 0 [s]")):
+        r = subprocess.run([str(host_exe), str(unz), guid(), stop, step, "0", "0.1", "7"], capture_output=True,
+                           text=True, timeout=60)
+        assert (r.returncode, r.stderr, r.stdout) == (2, f"host: {says}\n", ""), r
+    env = dict(os.environ, LD_PRELOAD=str(libpython()), PYTHONHOME=sys.base_prefix)
+    env.pop("PYTHONPATH", None)
+    r = subprocess.run([str(host_exe), str(unz), guid(), "90", "30", str(vr("rudder")), "0.1",
+                        *[str(vr(n)) for n in OUTS]], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    first = r.stdout.split("# second instance\n")[0]
+    assert np.loadtxt(first.splitlines(), delimiter=",")[:, 0].tolist() == [0.0, 30.0, 60.0, 90.0]

@@ -9,13 +9,17 @@
  * for Windows (e.g. zig cc -target x86_64-windows-gnu), binaries/win64/<modelIdentifier>.dll with LoadLibrary,
  * instantiates twice in a row (instantiate, run, free, instantiate again: the second run must
  * equal the first), steps at a fixed communication step and
- * prints time and the requested outputs as CSV every 10 s. The FMI 2.0 types are declared here
+ * prints time and the requested outputs as CSV every 10 s (every step when STEP is longer). STOP must be a
+ * finite number >= 0 and STEP one > 0, at most 1e9 steps of it in STOP: anything else is one line, exit 2.
+ * The FMI 2.0 types are declared here
  * from the standard's definitions; a pythonfmu FMU needs libpython in the process (see README),
  * the native FMU (dist/ship-native.fmu) needs nothing.
  */
 #ifndef _WIN32
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #endif
+#include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -125,6 +129,7 @@ static int run(lib_t lib, const char *dir, const char *guid, double stop, double
     CHECK(setReal(c, &rvr, 1, &rudder));
     fmi2Real *v = malloc(nout * sizeof *v);
     long n = (long)(stop / h + 0.5), every = (long)(10.0 / h + 0.5);
+    if (every < 1) every = 1; /* a step over 20 s: a row after every step (10 / h rounds to 0) */
     if (timed_every >= 0) { /* the timing loop: nothing but doStep and getReal */
         double t0 = now_s();
         for (long k = 0; k < n; k++) {
@@ -155,6 +160,22 @@ static int run(lib_t lib, const char *dir, const char *guid, double stop, double
     return 0;
 }
 
+/* the most communication steps a run may take (STOP / STEP) */
+#define MAX_STEPS 1e9
+
+/* `text` as a finite double in *v: the whole text a number (atof made "abc" 0, and a 0 step divided by zero) */
+static int real_arg(const char *text, double *v) {
+    char *end;
+    errno = 0;
+    *v = strtod(text, &end);
+    return end != text && *end == '\0' && errno == 0 && isfinite(*v);
+}
+
+static int bad_arg(const char *name, const char *text, const char *what) {
+    fprintf(stderr, "host: %s %s: must be %s\n", name, text, what);
+    return 2;
+}
+
 int main(int argc, char **argv) {
     long timed_every = -1;
     if (argc > 2 && strcmp(argv[1], "-t") == 0) {
@@ -167,7 +188,11 @@ int main(int argc, char **argv) {
         return 2;
     }
     const char *dir = argv[1], *guid = argv[2];
-    double stop = atof(argv[3]), h = atof(argv[4]), rudder = atof(argv[6]);
+    double stop, h, rudder;
+    if (!real_arg(argv[3], &stop) || stop < 0.0) return bad_arg("STOP", argv[3], "a finite number >= 0 [s]");
+    if (!real_arg(argv[4], &h) || !(h > 0.0)) return bad_arg("STEP", argv[4], "a finite number > 0 [s]");
+    if (stop / h > MAX_STEPS) return bad_arg("STEP", argv[4], "at most 1e9 steps in STOP");
+    if (!real_arg(argv[6], &rudder)) return bad_arg("RUDDER_RAD", argv[6], "a finite number [rad]");
     fmi2ValueReference rvr = (fmi2ValueReference)atoi(argv[5]);
     size_t nout = (size_t)(argc - 7);
     fmi2ValueReference *ovr = malloc(nout * sizeof *ovr);
