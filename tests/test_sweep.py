@@ -442,6 +442,20 @@ def test_rerun_skips_computed_rows_and_resumes_an_interrupted_table(fmu, tmp_pat
     assert (fresh.n_ran, fresh.n_reused) == (4, 0) and len(read_table(out)) == 4
 
 
+def test_a_trial_input_that_shipfmu_trial_refuses_is_a_failed_row_naming_it(fmu, tmp_path):
+    """rpm = 1e200 ran at the FMU's 160 rpm saturation and was recorded ok with those results; the sweep
+    checks the inputs as `shipfmu trial` does (TrialSetup's ranges): a failed row naming parameter and value."""
+    s = spec(metrics=["u_steady_m_s"], fixed={"stop_time": 120.0, "step": 0.5}, grid={"rpm": [70.0, 1e200, 0.0]})
+    res = run_sweep(s, fmu, tmp_path / "rpm.csv", serial=True, parquet=False, **QUIET)
+    rows = read_table(tmp_path / "rpm.csv")
+    assert (res.n_ok, res.n_failed) == (1, 2) and [r["status"] for r in rows] == ["ok", "failed", "failed"]
+    assert rows[1]["error"] == ("TrialError: rpm = 1e+200 rpm must be in (0, 160]: the approach runs ahead and the "
+                                "FMU saturates the order at 160 rpm") and rows[1]["u_steady_m_s"] is None
+    assert rows[2]["error"].startswith("TrialError: rpm = 0 rpm must be in (0, 160]")
+    with pytest.raises(Exception, match=r"h_max = -1 s must be > 0"):
+        turning(str(fmu), {"h_max": -1.0})
+
+
 # --- command line and the example --------------------------------------------------------------
 
 def test_cli_sweep(fmu, tmp_path, capsys):

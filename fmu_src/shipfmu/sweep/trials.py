@@ -412,6 +412,24 @@ def _steps_checker(stop_time: float, step: float):
     return check
 
 
+#: FMU start values that are trial-setup fields too (shipfmu.trials.TrialSetup): checked as `shipfmu trial`
+#: checks them, by TrialSetup itself, so that rpm = 1e200 is a failed run naming it, not a run at the FMU's
+#: 160 rpm saturation recorded as ok (roll_model is left to the FMU: a sweep may give its raw number)
+SETUP_CHECKED = ("GM", "rpm", "rudder_max_deg", "h_max", "U_min")
+
+
+def check_setup_values(params: Mapping[str, Any]) -> None:
+    """TrialError naming the parameter and its value when TrialSetup (what `shipfmu trial` runs with) refuses
+    one of `params`' SETUP_CHECKED values; the other keys are not looked at."""
+    from ..trials.common import TrialSetup
+    given = {k: params[k] for k in SETUP_CHECKED if k in params}
+    if given:
+        try:
+            TrialSetup(**given)
+        except ValueError as e:
+            raise TrialError(str(e)) from None
+
+
 def fmu_start_values(params: Mapping[str, Any]) -> dict:
     """FMU arguments of shipfmu.fmi.start_values, typed by the FMU variable.
 
@@ -421,6 +439,7 @@ def fmu_start_values(params: Mapping[str, Any]) -> dict:
     """
     kinds = _fmu_kinds()
     out = {}
+    check_setup_values({k: v for k, v in params.items() if _is_number(v)})  # (types: the loop below says)
     for k, v in params.items():
         kind = kinds.get(k)
         if kind is None:
