@@ -369,10 +369,13 @@ def test_serial_sweep_records_failed_runs_and_goes_on(fmu, tmp_path, reference_m
     assert ok["error"] is None and ok["wall_time_s"] > 0 and ok["worker"].endswith(f":{os.getpid()}")
     for r in rows[1:]:
         assert all(r[m] is None for m in s.metrics), r
-        assert "discard" in r["error"].lower() and r["error"].startswith("TrialError")
-    assert "h_max = 0.0" in rows[1]["error"] and "roll_model" not in rows[1]["error"]
+        if r["h_max"] == 0.0:  # refused as `shipfmu trial` refuses it, before the FMU runs
+            assert r["error"] == "TrialError: h_max = 0 s must be > 0", r
+        else:
+            assert "discard" in r["error"].lower() and r["error"].startswith("TrialError")
+    assert "h_max = 0 s" in rows[1]["error"] and "roll_model" not in rows[1]["error"]
     assert "roll_model = 7" in rows[2]["error"] and "h_max" not in rows[2]["error"]
-    assert "roll_model = 7" in rows[3]["error"] and "h_max = 0.0" in rows[3]["error"]
+    assert "h_max = 0 s" in rows[3]["error"]  # refused before the FMU, which would judge roll_model
 
 
 def test_zigzag_trial_and_its_failures(fmu, tmp_path, reference_metrics):
