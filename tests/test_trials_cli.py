@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from shipfmu.cli import main
+from shipfmu.files import is_our_png
 import shipfmu.trials.cli  # noqa: F401  (before a test replaces run_imo_trials: the CLI reads its defaults at import)
 from shipfmu.trials import L, TrialSetup, run_imo_trials, write_report
 from shipfmu.trials.imo import evaluate, report_json
@@ -141,6 +142,11 @@ def test_cli_report_prints_and_writes(fmu, imo, tmp_path, capsys, monkeypatch):
     rc = main(["report", "--fmu", str(fmu), "--h-max", "0.1", "-o", str(tmp_path / "md")])
     text = capsys.readouterr().out
     assert rc == 0 and text.count("PASS") == 13 and (tmp_path / "md" / "report.md").is_file()
+    # an earlier report of ours is recognised by its content and replaced (a README.md is not: test_trials_errors)
+    for out in (tmp_path / "rep.html", tmp_path / "md"):
+        assert main(["report", "--fmu", str(fmu), "--h-max", "0.1", "-o", str(out)]) == 0, capsys.readouterr().err
+    assert imo_mod.is_report(tmp_path / "md" / "report.md", "md") and imo_mod.is_report(tmp_path / "rep.html", "html")
+    assert all(is_our_png(r.plot) for k, r in results.items() if k != "interrupted")  # signed by save_figure
 
 
 def test_gm_study_example(fmu, tmp_path):
@@ -189,6 +195,8 @@ def test_gm_study_compares_the_models_from_its_numbers():
 def test_report_pdf_is_a_multi_page_pdf(imo, tmp_path):
     setup, results, _ = imo
     pdf = write_report(results, setup, tmp_path / "report.pdf")
+    import shipfmu.trials.imo as imo_mod
+    assert imo_mod.is_report(pdf, "pdf") and not imo_mod.is_report(pdf, "md")
     data = pdf.read_bytes()
     assert data.startswith(b"%PDF")
     pages = len(re.findall(rb"/Type\s*/Page\b", data))

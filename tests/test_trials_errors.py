@@ -185,6 +185,73 @@ def test_bad_option_values_are_one_line_usage_errors(args, says, capsys, tmp_pat
     assert not (tmp_path / "never_built.fmu").exists()
 
 
+def _refused(capsys, args, says):
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    line, = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and line.endswith(says), line
+
+
+def test_trial_and_report_outputs_are_new_or_earlier_outputs_of_their_own_kind(fmu, tmp_path, capsys):
+    """Only a new file or an earlier output of ours is replaced (a PNG we signed, a report with our title);
+    the FMU, README.md, another program's PNG beside a report, an empty file, a symbolic link (dangling
+    too) are refused in one line naming the option and the path, exit 2, before anything runs."""
+    before = fmu.read_bytes()
+    trial = ["trial", "turning", "--fmu", str(fmu), "--out"]
+    _refused(capsys, [*trial, str(fmu)], f"--out {fmu}: the plot is a PNG: give a file name ending .png")
+    png = tmp_path / "ship.png"
+    png.write_bytes(fmu.read_bytes())
+    _refused(capsys, ["trial", "turning", "--fmu", str(png), "--out", str(png)],
+             f"--out {png}: is the FMU; refusing to overwrite it")  # (an FMU named .png: still the FMU)
+    photo = tmp_path / "photo.png"
+    photo.write_bytes(b"\x89PNG\r\n\x1a\n" + b"\x00" * 40)  # a PNG, not ours: no tEXt Software "shipfmu ..."
+    _refused(capsys, [*trial, str(photo)], f"--out {photo}: exists and is not a PNG written by shipfmu (no tEXt "
+             "Software \"shipfmu ...\" in it); refusing to overwrite it (remove it or choose another path)")
+    empty = tmp_path / "empty.png"
+    empty.write_bytes(b"")
+    _refused(capsys, [*trial, str(empty)], "exists and is empty, not a PNG written by shipfmu (an output of ours is "
+             "never empty); refusing to overwrite it (remove it or choose another path)")
+    link, dangling = tmp_path / "link.png", tmp_path / "dangling.png"
+    link.symlink_to(photo)
+    dangling.symlink_to(tmp_path / "nowhere.png")
+    _refused(capsys, [*trial, str(link)], f"--out {link}: is a symbolic link (to {photo}); an output is never "
+             "written through one: give the real path")
+    _refused(capsys, [*trial, str(dangling)], f"--out {dangling}: is a symbolic link (to {tmp_path / 'nowhere.png'}, "
+             "dangling); an output is never written through one: give the real path")
+    readme = tmp_path / "README.md"
+    readme.write_text("# the project\n")
+    _refused(capsys, ["report", "--fmu", str(fmu), "-o", str(readme)], f"--output {readme}: exists and is not a "
+             "Markdown report of shipfmu report (its first line is not the report's title); refusing to overwrite "
+             "it (remove it or choose another path)")
+    html = tmp_path / "page.html"
+    html.write_text("<!DOCTYPE html><html><head><title>mine</title></head></html>")
+    _refused(capsys, ["report", "--fmu", str(fmu), "-o", str(html)], f"--output {html}: exists and is not an HTML "
+             "report of shipfmu report (its <title> is not the report's); refusing to overwrite it (remove it or "
+             "choose another path)")
+    d = tmp_path / "rep"
+    d.mkdir()
+    (d / "stopping.png").write_bytes(photo.read_bytes())  # a fixed name the Markdown report writes beside it
+    _refused(capsys, ["report", "--fmu", str(fmu), "-o", str(d)], f"--output's figure {d / 'stopping.png'}: exists "
+             "and is not a PNG written by shipfmu (no tEXt Software \"shipfmu ...\" in it); refusing to overwrite "
+             "it (remove it or choose another path)")
+    (d / "stopping.png").unlink()
+    (d / "turning_port.png").symlink_to(tmp_path / "nowhere.png")
+    _refused(capsys, ["report", "--fmu", str(fmu), "-o", str(d / "report.md")], f"--output's figure "
+             f"{d / 'turning_port.png'}: is a symbolic link (to {tmp_path / 'nowhere.png'}, dangling); an output is "
+             "never written through one: give the real path")
+    assert fmu.read_bytes() == before and readme.read_text() == "# the project\n" and empty.read_bytes() == b""
+    assert not (tmp_path / "nowhere.png").exists() and sorted(p.name for p in d.iterdir()) == ["turning_port.png"]
+
+
+def test_a_trial_replaces_its_own_png(fmu, tmp_path, capsys):
+    out = tmp_path / "t.png"
+    for _ in range(2):
+        assert main(["trial", "turning", "--fmu", str(fmu), "--duration", "120", "--step", "0.5", "--out", str(out),
+                     "--json"]) == 0, capsys.readouterr().err
+    from shipfmu.files import png_text
+    assert png_text(out)["Software"].startswith("shipfmu ")
+
+
 def test_a_path_that_is_not_an_fmu_is_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.fmu"
     bad.write_text("not a zip")

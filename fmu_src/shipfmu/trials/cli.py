@@ -198,6 +198,39 @@ def _validate(a) -> None:
         fmu_kind(a.fmu)
     except FMUPathError as e:
         raise UsageError(f"--fmu {e}") from None
+    _check_outputs(a, name)
+
+
+def _outputs(a, name: str) -> list:
+    """(path, option, Kind) of every file the command writes: a trial's PNG; a report, and beside a
+    Markdown one its figures (imo.FIGURES: fixed names, each checked like the report)."""
+    from ..files import PNG, Kind
+    if name != "report":
+        return [(Path(a.out) if a.out else Path("out") / "trials" / f"{name}.png", "--out", PNG)]
+    out, fmt = _report_path(a)
+    what = {"md": "a Markdown report of shipfmu report (its first line is not the report's title)",
+            "html": "an HTML report of shipfmu report (its <title> is not the report's)",
+            "pdf": "a PDF report of shipfmu report (its Creator is not shipfmu report)"}[fmt]
+    files = [(out, "--output", Kind(what, lambda p: imo.is_report(p, fmt)))]
+    if fmt == "md":
+        files += [(out.parent / f, "--output's figure", PNG) for f in imo.FIGURES.values()]
+    return files
+
+
+def _check_outputs(a, name: str) -> None:
+    """Each output is new or an earlier one of its own kind (shipfmu.files.check_output): never the FMU,
+    README.md, a symbolic link, an empty file or another program's PNG (UsageError, before anything runs)."""
+    from ..files import OutputRefused, check_output
+    files = _outputs(a, name)
+    if name != "report" and files[0][0].suffix.lower() != ".png":
+        raise UsageError(f"--out {files[0][0]}: the plot is a PNG: give a file name ending .png")
+    seen: list = []
+    for path, option, kind in files:
+        try:
+            check_output(path, option, kind, inputs=[(Path(a.fmu), "the FMU")], others=seen)
+        except OutputRefused as e:
+            raise UsageError(str(e)) from None
+        seen.append((path, f"also the {option} file"))
 
 
 def _fail(a, text: str) -> int:

@@ -100,6 +100,15 @@ class Criterion:
         return d
 
 
+#: the PNG each trial of run_imo_trials writes in its out_dir (trial key -> file name): a Markdown report's
+#: figures, beside it (the CLI checks each before anything runs)
+FIGURES = {**{f"turning_{s}": f"turning_{s}.png" for s in ("starboard", "port")},
+           **{f"initial_turning_{s}": f"initial_turning_{s}.png" for s in ("starboard", "port")},
+           **{f"zigzag_{A:g}_{s}": f"zigzag_{A:g}_{A:g}_{s}_first.png" for A, _ in IMO_ZIGZAGS
+              for s in ("starboard", "port")},
+           "stopping": "stopping.png"}
+
+
 def run_imo_trials(fmu, setup: Optional[TrialSetup] = None, out_dir="out/report", zigzag_step: float = 0.01,
                    astern_rpm: Optional[float] = None, progress: bool = True,
                    stop: Optional[StopToken] = None, allow_environment: bool = False) -> dict:
@@ -124,20 +133,21 @@ def run_imo_trials(fmu, setup: Optional[TrialSetup] = None, out_dir="out/report"
               why=f"a full-astern order (the FMU saturates at -{RPM_MAX:g} rpm)")
     check_span(max(d for _, d in IMO_ZIGZAGS), zigzag_step)
     out = Path(out_dir)
+    png = {k: out / name for k, name in FIGURES.items()}
     d_turn = min(35.0, setup.rudder_max_deg)  # "35° or the maximum rudder angle permissible"
     plan = []  # (key, job(stop token) -> TrialResult)
     for side in ("starboard", "port"):
         plan.append((f"turning_{side}", lambda tok, side=side: turning_trial(
-            fmu, setup, d_turn, side=side, out=out / f"turning_{side}.png")))
+            fmu, setup, d_turn, side=side, out=png[f"turning_{side}"])))
     for side in ("starboard", "port"):
         plan.append((f"initial_turning_{side}", lambda tok, side=side: initial_turning_trial(
-            fmu, setup, 10.0, side=side, out=out / f"initial_turning_{side}.png")))
+            fmu, setup, 10.0, side=side, out=png[f"initial_turning_{side}"])))
     for A, dur in IMO_ZIGZAGS:
         for side in ("starboard", "port"):
             plan.append((f"zigzag_{A:g}_{side}", lambda tok, A=A, dur=dur, side=side: zigzag_trial(
                 fmu, setup, A, A, first=side, duration=dur, step=zigzag_step,
-                out=out / f"zigzag_{A:g}_{A:g}_{side}_first.png", stop=tok)))
-    plan.append(("stopping", lambda tok: stopping_trial(fmu, setup, stop_rpm=astern_rpm, out=out / "stopping.png")))
+                out=png[f"zigzag_{A:g}_{side}"], stop=tok)))
+    plan.append(("stopping", lambda tok: stopping_trial(fmu, setup, stop_rpm=astern_rpm, out=png["stopping"])))
     results: dict = {}
     bar = Progress(len(plan), "IMO trials " + setup.label(), unit="trials", enable=progress)
     try:
@@ -303,6 +313,25 @@ def _form_rows(results: dict, crit: list) -> list:
 
 #: report formats by file suffix
 FORMATS = {".md": "md", ".html": "html", ".htm": "html", ".pdf": "pdf"}
+#: every report's title starts so (after NOT_IMO's mark in an environment): what tells an earlier report
+REPORT_TITLE = "SR-108 manoeuvrability against IMO MSC.137(76)"
+#: the PDF report's Creator (its info dictionary), what tells an earlier PDF report
+PDF_CREATOR = "shipfmu report"
+_HTML_HEAD = "<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+
+
+def is_report(path, fmt: str) -> bool:
+    """Whether the file at `path` is an earlier report of format `fmt` written by write_report: its title
+    line (Markdown), its <title> (HTML), its Creator (PDF). Read by shipfmu.files' bounded reader."""
+    from ..files import first_line, head, read_bytes
+    if fmt == "md":
+        line = first_line(path)
+        return line.startswith("# ") and REPORT_TITLE in line
+    if fmt == "html":
+        text = head(path, 4096).decode("utf-8", "replace")
+        return text.startswith(_HTML_HEAD) and REPORT_TITLE in text[len(_HTML_HEAD):].split("</title>")[0]
+    data = read_bytes(path, 1 << 26)
+    return data.startswith(b"%PDF") and f"/Creator ({PDF_CREATOR})".encode() in data
 
 
 def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = None, fmu=None) -> Path:
@@ -341,7 +370,7 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
         "Port and starboard differ here only through the current or wind: the model itself is symmetric (SR-108's "
         "single-propeller asymmetry is not in Son & Nomoto's data).")
     limits = _limitations(setup, info, trials)
-    title = f"SR-108 manoeuvrability against IMO MSC.137(76): {setup.label()}"
+    title = f"{REPORT_TITLE}: {setup.label()}"
     if not setup.environment.calm:
         title = f"{NOT_IMO.upper()}: {title}"
         summary = [f"This is {NOT_IMO}: the trials ran in {setup.environment.describe()}, the criteria are for "
@@ -386,7 +415,7 @@ def write_report(results: dict, setup: TrialSetup, path, fmt: Optional[str] = No
     css = ("body{font-family:sans-serif;max-width:1300px;margin:auto;padding:1em}table{border-collapse:collapse;"
            "margin:0.5em 0}th,td{padding:3px 8px;text-align:left}table.grid td,table.grid th{border:1px solid #bbb}"
            ".pass{background:#d8f0d8;font-weight:bold}.fail{background:#f6d0d0;font-weight:bold}img{max-width:100%}")
-    path.write_text(f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(title)}</title><style>{css}"
+    path.write_text(f"{_HTML_HEAD}{e(title)}</title><style>{css}"
                     f"</style></head><body>{''.join(body)}</body></html>", encoding="utf-8")
     return path
 
@@ -414,6 +443,7 @@ def _write_pdf(path: Path, title, head, summary, rows, form, sym, limits, figs) 
     with PdfPages(path) as pdf:
         md = pdf.infodict()
         md["Title"] = title
+        md["Creator"] = PDF_CREATOR  # what is_report recognises
         per_page = 62
         for start in range(0, len(wrapped), per_page):
             fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait
