@@ -75,7 +75,8 @@ def split(datagrams: list) -> tuple[list, list]:
     return sentences, ais
 
 
-def write_scenario(path, fmu_a, fmu_b, ports, extra_a="", extra_b="", head=""):
+def write_scenario(path, ports, extra_a="", extra_b="", head=""):
+    """ALPHA runs the "python" FMU, BRAVO the "native" one: the files come from --fmu and --native-fmu."""
     path.write_text(f"""
 step = 0.1
 duration = 40
@@ -87,7 +88,7 @@ name = "ALPHA"
 mmsi = 265000001
 call_sign = "SALPH"
 destination = "GOTEBORG"
-fmu = "{fmu_a}"
+fmu = "python"
 x0 = 0.0
 y0 = -3000.0
 psi0 = 90.0
@@ -98,7 +99,7 @@ cmd_in = "off"
 name = "BRAVO"
 mmsi = 265000002
 call_sign = "SBRAV"
-fmu = "{fmu_b}"
+fmu = "native"
 position = [57.47, 11.5]
 psi0 = 0.0
 rpm = 60
@@ -114,10 +115,10 @@ def test_a_two_ship_scenario_end_to_end(fmu, native_fmu, tmp_path):
     each ship's NMEA reaches its port only, AIS goes where it should, and decodes to the record's values."""
     rx = {k: receiver() for k in ("a", "b", "ais")}
     ports = {k: s.getsockname()[1] for k, s in rx.items()}
-    toml = write_scenario(tmp_path / "two.toml", fmu, native_fmu, ports)
+    toml = write_scenario(tmp_path / "two.toml", ports)
     rec, js = tmp_path / "rec", tmp_path / "two.json"
     try:
-        assert bench_main.main(["--scenario", str(toml), "--afap", "--start-utc", START, "--sentences",
+        assert bench_main.main(["--scenario", str(toml), "--fmu", str(fmu), "--native-fmu", str(native_fmu), "--afap", "--start-utc", START, "--sentences",
                                 "RMC:1,HDT:1", "--record-dir", str(rec), "--stats-json", str(js)]) == 0
         got = {k: drain(s) for k, s in rx.items()}
     finally:
@@ -271,10 +272,10 @@ def test_heading_orders_and_htd_per_ship(fmu, native_fmu, tmp_path):
     assert htd and htd[-1].split(",")[4] == "S" and float(htd[-1].split(",")[10]) == pytest.approx(90.0)
 
 
-def bad(tmp_path, body: str, capsys):
+def bad(tmp_path, body: str, capsys, *extra):
     p = tmp_path / "bad.toml"
     p.write_text(body)
-    assert bench_main.main(["--scenario", str(p), "--afap", "--duration", "1"]) == 2
+    assert bench_main.main(["--scenario", str(p), "--afap", "--duration", "1", *map(str, extra)]) == 2
     out, err = capsys.readouterr()
     assert err.count("\n") == 1 and err.startswith(f"shipfmu bench: error: scenario {p}: ") and out == "", err
     return err
@@ -317,7 +318,9 @@ SHIP_B = SHIP.replace("ALPHA", "BRAVO").replace("265000001", "265000002").replac
      "ship 'BRAVO': nmea_out 127.0.0.1:10210 is also ship 'ALPHA''s nmea_out (each ship needs its own ports)"),
     (SHIP + "cmd_in = \"127.0.0.1:10230\"\n" + SHIP_B + "cmd_in = \"127.0.0.1:10230\"\n",
      "ship 'BRAVO': cmd_in 127.0.0.1:10230 is also ship 'ALPHA''s cmd_in"),
-    (SHIP + "fmu = \"absent.fmu\"\n", "ship 'ALPHA': fmu "),
+    (SHIP + "fmu = \"absent.fmu\"\n", "ship 'ALPHA': fmu = 'absent.fmu': a path, and fmu names the FMU kind, "
+                                     "\"python\" or \"native\" (the files come from --fmu and --native-fmu; "
+                                     "--allow-scenario-fmu runs an FMU from the scenario's own folder)"),
     ("current = 1.0\n" + SHIP, "current = 1.0 is not a string"),
     (SHIP + "dimensions = [88, 87, 13]\n", "ship 'ALPHA': dimensions = [88, 87, 13] is not [A, B, C, D]"),
     (SHIP + "dimensions = [88, 87, 13, 12.5]\n", "ship 'ALPHA': dimensions = [88, 87, 13, 12.5] is not [A, B, C, D]"),
@@ -349,7 +352,7 @@ def test_a_bad_scenario_is_one_line_naming_it(tmp_path, capsys, body, message):
 
 def test_a_scenario_fmu_that_is_no_fmu_names_the_file_the_ship_and_the_key(tmp_path, capsys):
     (tmp_path / "junk.fmu").write_bytes(b"not a zip")
-    err = bad(tmp_path, SHIP + "fmu = \"junk.fmu\"\ncmd_in = \"off\"\n", capsys)
+    err = bad(tmp_path, SHIP + "fmu = \"junk.fmu\"\ncmd_in = \"off\"\n", capsys, "--allow-scenario-fmu")
     assert f"scenario {tmp_path / 'bad.toml'}: ship 'ALPHA': fmu {tmp_path / 'junk.fmu'}: cannot load it: " in err, err
     assert "--fmu" not in err
 
@@ -358,7 +361,7 @@ def test_a_scenario_command_port_in_use_names_the_ships_cmd_in(fmu, tmp_path, ca
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
         busy.bind((LOCAL, 0))
         port = busy.getsockname()[1]
-        err = bad(tmp_path, SHIP + f"fmu = \"{fmu}\"\ncmd_in = \"127.0.0.1:{port}\"\n", capsys)
+        err = bad(tmp_path, SHIP + f"cmd_in = \"127.0.0.1:{port}\"\n", capsys, "--fmu", fmu)
     assert (f"ship 'ALPHA': cmd_in: cannot listen on 127.0.0.1:{port}: address already in use (another bench? its "
             "cmd_in sets the address, off for none)") in err and "--cmd-in" not in err, err
 
@@ -374,8 +377,39 @@ def test_rudder_max_alone_limits_the_autopilot_to_it(tmp_path):
 
 def test_a_scenario_path_is_relative_to_its_file(tmp_path, capsys):
     (tmp_path / "sub").mkdir()
-    err = bad(tmp_path, SHIP + "fmu = \"sub/none.fmu\"\n", capsys)
+    err = bad(tmp_path, SHIP + "fmu = \"sub/none.fmu\"\n", capsys, "--allow-scenario-fmu")
     assert f"fmu {tmp_path / 'sub' / 'none.fmu'}: no such file" in err
+
+
+def test_a_scenario_does_not_choose_the_code_that_runs(fmu, tmp_path, capsys):
+    """fmu names a kind; the files come from the command line. A path (an FMU copied anywhere, whose slave runs
+    as the bench's user) is refused without --allow-scenario-fmu, and outside the scenario's folder with it."""
+    import shutil
+    copy = tmp_path / "copy.fmu"
+    shutil.copy(fmu, copy)
+    err = bad(tmp_path, SHIP + f"fmu = \"{copy}\"\n", capsys, "--fmu", fmu)
+    assert f"ship 'ALPHA': fmu = '{copy}': a path, and fmu names the FMU kind" in err, err
+    (tmp_path / "sc").mkdir()
+    for value in (str(copy), "../copy.fmu"):
+        p = tmp_path / "sc" / "s.toml"
+        p.write_text(SHIP + f"fmu = \"{value}\"\n")
+        assert bench_main.main(["--scenario", str(p), "--afap", "--duration", "1", "--allow-scenario-fmu"]) == 2
+        err = capsys.readouterr().err
+        assert err == (f"shipfmu bench: error: scenario {p}: ship 'ALPHA': fmu = '{value}' is {copy}, outside the "
+                       f"scenario's folder {tmp_path / 'sc'} (--allow-scenario-fmu allows an FMU from that folder "
+                       "only)\n"), err
+    p = tmp_path / "ok.toml"
+    p.write_text(SHIP + "fmu = \"copy.fmu\"\n")
+    assert scenario.load(p, allow_fmu_paths=True).ships[0].fmu == copy  # its own folder, allowed
+    p.write_text(SHIP + "fmu = \"native\"\n" + SHIP_B)
+    s = scenario.load(p, fmus={"python": fmu, "native": copy})
+    assert [sh.fmu for sh in s.ships] == [copy, fmu] and scenario.load(p).ships[1].fmu == scenario.BUILT["python"]
+    for args, says in ((["--native-fmu", str(copy)], "--native-fmu goes with --scenario"),
+                       (["--allow-scenario-fmu"], "--allow-scenario-fmu goes with --scenario")):
+        assert bench_main.main(["--fmu", str(fmu), "--afap", "--duration", "1", "--cmd-in", "off", *args]) == 2
+        assert says in capsys.readouterr().err
+    assert bench_main.main(["--scenario", str(p), "--native-fmu", str(tmp_path / "none.fmu")]) == 2
+    assert capsys.readouterr().err == f"shipfmu bench: error: --native-fmu {tmp_path / 'none.fmu'}: no such file\n"
 
 
 def test_per_ship_options_with_a_scenario_are_refused(tmp_path, capsys):

@@ -45,10 +45,11 @@ examples:
   while :; do echo "rudder=10" > /dev/udp/127.0.0.1/10111; sleep 1; done      ... renewed: held
   shipfmu bench --ais --ais-out 127.0.0.1:10112     own ship as !AIVDO on --nmea-out, as !AIVDM to 10112
   shipfmu bench --scenario examples/bench/crossing.toml --record-dir out/crossing     two ships, AIS
+  shipfmu bench --scenario S.toml --fmu my.fmu --native-fmu my-native.fmu   the files of the kinds S names
 """
 
 #: options that set one ship: with --scenario each ship's come from the file (dest: option)
-PER_SHIP = {"fmu": "--fmu", "rpm": "--rpm", "rudder": "--rudder", "gm": "--gm", "roll_model": "--roll-model",
+PER_SHIP = {"rpm": "--rpm", "rudder": "--rudder", "gm": "--gm", "roll_model": "--roll-model",
             "rudder_max": "--rudder-max", "psi0": "--psi0", "nmea_out": "--nmea-out", "cmd_in": "--cmd-in",
             "safe_rudder": "--safe-rudder", "safe_rpm": "--safe-rpm", "autopilot": "--autopilot", "course": "--course",
             "course_step": "--course-step", "kp": "--kp", "kd": "--kd", "ki": "--ki",
@@ -228,7 +229,13 @@ def register(subparsers) -> None:
     from ..trials.environment import dash_values
     dash_values(p, ("--current", "--wind", "--origin"))  # --current -1,90: the speed's own message
     g = p.add_argument_group("run")
-    g.add_argument("--fmu", help="FMU to run (default dist/ship.fmu, built when missing or stale)")
+    g.add_argument("--fmu", help="FMU to run (default dist/ship.fmu, built when missing or stale); with --scenario "
+                                 "the FMU of its ships with fmu = \"python\"")
+    g.add_argument("--native-fmu", metavar="FMU", help="with --scenario: the FMU of its ships with fmu = \"native\" "
+                                                       "(default dist/ship-native.fmu, built when missing)")
+    g.add_argument("--allow-scenario-fmu", action="store_true",
+                   help="with --scenario: a ship's fmu may also be an FMU file in the scenario's own folder (refused "
+                        "otherwise: a data file does not choose the code that runs)")
     g.add_argument("--step", type=r("step"), default=0.1, help="communication step [s], 0.001 to 10 (default 0.1)")
     speed = g.add_mutually_exclusive_group()
     speed.add_argument("--rtf", type=r("rtf"), default=1.0, help="real-time factor (default 1: real time)")
@@ -348,6 +355,9 @@ def config_from_args(args):
                          ConfigError)
     if getattr(args, "scenario", None) is not None:
         return _scenario_config(args)
+    for opt, dest in (("--native-fmu", "native_fmu"), ("--allow-scenario-fmu", "allow_scenario_fmu")):
+        if getattr(args, dest, None):
+            raise ConfigError(f"{opt} goes with --scenario (the single ship runs --fmu, native or not)")
     ap = None
     if args.autopilot:
         if "ap_rudder_limit" not in given(args):  # the default 20 deg, or the rudder's limit if that is less
@@ -391,7 +401,14 @@ def _scenario_config(args):
     if refused:
         raise ConfigError(f"{refused[0]} sets one ship: with --scenario {args.scenario} each ship's comes from the "
                           "scenario file")
-    s = sc.load(args.scenario)
+    fmus = {}
+    for kind, dest in (("python", "fmu"), ("native", "native_fmu")):
+        if getattr(args, dest, None):
+            f = Path(getattr(args, dest))
+            if not f.is_file():
+                raise ConfigError(f"{sc.FMU_OPTIONS[kind]} {f}: {'not a file' if f.exists() else 'no such file'}")
+            fmus[kind] = f
+    s = sc.load(args.scenario, fmus=fmus, allow_fmu_paths=bool(getattr(args, "allow_scenario_fmu", False)))
     loop = dict(s.loop)
     for dest, name in LOOP.items():  # what the command line gives wins (--step 0.1 over the file's 0.2)
         if dest in on_line:
@@ -421,7 +438,8 @@ def _scenario_config(args):
 
 def _resolve_fmus(cfg) -> None:
     """Each scenario ship's FMU: "python" / "native" built when missing (as the single-ship bench's default),
-    a path must be a file (raises runner.ConfigError naming the ship)."""
+    a file from --fmu / --native-fmu or (--allow-scenario-fmu) the scenario's folder must be one (raises
+    runner.ConfigError naming the ship)."""
     from ..build import ensure_fmu
     from .runner import ConfigError
     from .scenario import BUILT

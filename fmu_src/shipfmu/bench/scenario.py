@@ -10,7 +10,7 @@ ais_out = ["127.0.0.1:10112"]   # every ship as !AIVDM
 name = "ALPHA"                  # AIS name (<= 20 characters of the AIS alphabet), the record file's stem
 mmsi = 265000001
 call_sign = "SALPH"
-fmu = "native"                  # "native" (dist/ship-native.fmu), "python" (dist/ship.fmu) or a path
+fmu = "native"                  # the FMU kind, "native" or "python" (the default); never a file
 x0 = 0.0                        # m North of the origin (or position = [LAT, LON])
 y0 = -3000.0                    # m East
 psi0 = 90.0                     # deg
@@ -26,8 +26,13 @@ ship_type (AIS type, default 70 cargo), fmu, x0,
 y0 or position, psi0, rpm, rudder, safe_rudder, safe_rpm, GM, roll_model, rudder_max, nmea_out, cmd_in,
 autopilot, course, course_steps ([[T, DEG], ...]), kp, kd, ki, ap_rudder_limit (default 20, or rudder_max
 if less), track_lookahead (the command line's meanings and ranges; HTC, APB and RMB orders to a ship with an
-autopilot as to the single ship). A path is relative to the TOML file; "native" and "python" are the FMUs the
-project builds (relative to the working directory, built when missing, as `shipfmu bench` does).
+autopilot as to the single ship).
+
+A data file may not choose code: `fmu` names the kind, and the files come from the command line,
+--fmu for "python" and --native-fmu for "native" (by default dist/ship.fmu and dist/ship-native.fmu,
+built when missing, as `shipfmu bench` does). A path in `fmu` is refused (one line naming the file,
+the ship, the key and the value) unless the caller allows it (`shipfmu bench --allow-scenario-fmu`):
+then it is relative to the TOML file and must lie in the scenario's own folder.
 
 Unknown keys, values of the wrong type or out of range, and two ships with the same name, MMSI,
 command port or NMEA port are refused with one line naming the ship, the key and the value.
@@ -37,12 +42,16 @@ from __future__ import annotations
 import datetime as _dt
 import math
 from pathlib import Path
+from typing import Optional
 
 from .runner import (COURSE_STEP_TIME, DEFAULT_CMD_PORT, DEFAULT_NMEA_PORT, LATITUDE, LONGITUDE, RANGES,
                      SENTENCE_RATE, ConfigError, Range, ShipConfig, parse_address)
 
-#: the FMUs a scenario can name instead of a path (built when missing, as for `shipfmu bench`)
+#: the FMU kinds a scenario names, and their files unless the command line gives others (built when missing,
+#: as for `shipfmu bench`)
 BUILT = {"python": Path("dist/ship.fmu"), "native": Path("dist/ship-native.fmu")}
+#: the command-line option that gives each kind's file
+FMU_OPTIONS = {"python": "--fmu", "native": "--native-fmu"}
 LOOP_KEYS = ("step", "rtf", "afap", "duration", "origin", "start_utc", "sentences", "cmd_timeout", "max_age",
              "current", "wind", "ais", "ais_out")
 SHIP_KEYS = ("name", "mmsi", "call_sign", "destination", "fmu", "x0", "y0", "position", "psi0", "rpm", "rudder",
@@ -194,7 +203,25 @@ def _loop(path, doc: dict) -> dict:
     return out
 
 
-def _ship(path, i: int, tab, base: Path, positions: dict) -> ShipConfig:
+def _fmu(path, where: str, v, base: Path, fmus: dict, allow_paths: bool) -> Path:
+    """The file of a ship's `fmu`: its kind's (`fmus`, else BUILT), or with `allow_paths` a file in the
+    scenario's folder `base`; any other value is refused (a data file may not choose the code that runs)."""
+    text = _string(path, where, "fmu", v)
+    if text in BUILT:
+        return Path(fmus.get(text, BUILT[text]))
+    if not allow_paths:
+        _fail(path, f"{where}fmu = {text!r}: a path, and fmu names the FMU kind, \"python\" or \"native\" "
+                    "(the files come from --fmu and --native-fmu; --allow-scenario-fmu runs an FMU from the "
+                    "scenario's own folder)")
+    f = (base / text).resolve()
+    if base not in f.parents:
+        _fail(path, f"{where}fmu = {text!r} is {f}, outside the scenario's folder {base} (--allow-scenario-fmu "
+                    "allows an FMU from that folder only)")
+    return f
+
+
+def _ship(path, i: int, tab, base: Path, positions: dict, fmus: Optional[dict] = None,
+          allow_paths: bool = False) -> ShipConfig:
     from .autopilot import Autopilot
     if not isinstance(tab, dict):
         _fail(path, f"ship {i + 1} is not a table ([[ship]])")
@@ -215,8 +242,7 @@ def _ship(path, i: int, tab, base: Path, positions: dict) -> ShipConfig:
     if isinstance(mmsi, bool) or not isinstance(mmsi, int):
         _fail(path, f"{where}mmsi = {_show(mmsi)} is not an integer")
     kw["mmsi"] = mmsi
-    fmu = _string(path, where, "fmu", tab.get("fmu", "python"))
-    kw["fmu"] = BUILT[fmu] if fmu in BUILT else (base / fmu).resolve()
+    kw["fmu"] = _fmu(path, where, tab.get("fmu", "python"), base, fmus or {}, allow_paths)
     for key, fieldname in _SHIP_NUMBERS.items():
         if key in tab:
             kw[fieldname] = _number(path, where, key, tab[key])
@@ -267,8 +293,11 @@ def _ship(path, i: int, tab, base: Path, positions: dict) -> ShipConfig:
     return ShipConfig(**kw)
 
 
-def load(path) -> Scenario:
-    """Read and check the scenario at `path`; raises ConfigError (one line: the file, ship, key, value)."""
+def load(path, fmus: Optional[dict] = None, allow_fmu_paths: bool = False) -> Scenario:
+    """Read and check the scenario at `path`; raises ConfigError (one line: the file, ship, key, value).
+
+    `fmus`: the file of each FMU kind ("python", "native") the command line gave (default BUILT's);
+    `allow_fmu_paths`: a ship's fmu may be a file in the scenario's folder (--allow-scenario-fmu)."""
     from ..files import DataFileError, load_toml
     path = Path(path)
     try:  # a regular file only (a FIFO would hang the read, /dev/zero never end), bounded, not too deep
@@ -280,7 +309,8 @@ def load(path) -> Scenario:
     if not isinstance(tabs, list) or not tabs:
         _fail(path, "no ships ([[ship]] tables)")
     positions: dict = {}
-    ships = [_ship(path, i, tab, path.resolve().parent, positions) for i, tab in enumerate(tabs)]
+    ships = [_ship(path, i, tab, path.resolve().parent, positions, fmus, allow_fmu_paths)
+             for i, tab in enumerate(tabs)]
     scenario = Scenario(path, loop, ships, positions)
     scenario.place(loop.get("origin", (57.5, 11.5)))
     return scenario
