@@ -262,7 +262,7 @@ origin = [{origin[0]!r}, {origin[1]!r}]
 name = "ALPHA"
 mmsi = 257000001
 call_sign = "LAAA1"
-fmu = {json.dumps(str(fmu))}
+fmu = "python"
 x0 = 0.0
 y0 = 0.0
 psi0 = 0.0
@@ -272,7 +272,7 @@ cmd_in = "off"
 name = "BRAVO"
 mmsi = 257000002
 call_sign = "LBBB2"
-fmu = {json.dumps(str(fmu))}
+fmu = "python"
 x0 = 1500.0
 y0 = 300.0
 psi0 = 200.0
@@ -282,7 +282,8 @@ autopilot = true
 course = 150.0
 """)
         out = tmp_path / "records"
-        samples = run_sampling(sk, ["--scenario", str(scenario), "--record-dir", str(out), "--rtf", "5"])
+        samples = run_sampling(sk, ["--scenario", str(scenario), "--fmu", str(fmu), "--record-dir", str(out),
+                                    "--rtf", "5"])
         marker = [(m + "\r\n").encode() for m in encode_dict(
             {"type": 1, "mmsi": 999000001, "lat": origin[0], "lon": origin[1]}, talker_id="AI", sentence_type="VDM")]
 
