@@ -119,11 +119,12 @@ def load_trials_file(path) -> list:
     """Run the Python file `path` (given on the command line, never named by a spec) so that it
     registers its trials; returns their names. Raises SpecError when it cannot be read, fails,
     or registers none."""
+    from ..files import DataFileError, read_text
     path = Path(path)
-    try:
-        source = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise SpecError(f"--trials-from {path}: {e}") from e
+    try:  # a regular file of bounded size: a FIFO or /dev/zero would hang the sweep before it starts
+        source = read_text(path)
+    except DataFileError as e:
+        raise SpecError(f"--trials-from {path}: {e}") from None
     return load_trials_source(str(path), source)
 
 
@@ -411,6 +412,24 @@ def _steps_checker(stop_time: float, step: float):
     return check
 
 
+#: FMU start values that are trial-setup fields too (shipfmu.trials.TrialSetup): checked as `shipfmu trial`
+#: checks them, by TrialSetup itself, so that rpm = 1e200 is a failed run naming it, not a run at the FMU's
+#: 160 rpm saturation recorded as ok (roll_model is left to the FMU: a sweep may give its raw number)
+SETUP_CHECKED = ("GM", "rpm", "rudder_max_deg", "h_max", "U_min")
+
+
+def check_setup_values(params: Mapping[str, Any]) -> None:
+    """TrialError naming the parameter and its value when TrialSetup (what `shipfmu trial` runs with) refuses
+    one of `params`' SETUP_CHECKED values; the other keys are not looked at."""
+    from ..trials.common import TrialSetup
+    given = {k: params[k] for k in SETUP_CHECKED if k in params}
+    if given:
+        try:
+            TrialSetup(**given)
+        except ValueError as e:
+            raise TrialError(str(e)) from None
+
+
 def fmu_start_values(params: Mapping[str, Any]) -> dict:
     """FMU arguments of shipfmu.fmi.start_values, typed by the FMU variable.
 
@@ -420,6 +439,7 @@ def fmu_start_values(params: Mapping[str, Any]) -> dict:
     """
     kinds = _fmu_kinds()
     out = {}
+    check_setup_values({k: v for k, v in params.items() if _is_number(v)})  # (types: the loop below says)
     for k, v in params.items():
         kind = kinds.get(k)
         if kind is None:
