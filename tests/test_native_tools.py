@@ -62,11 +62,11 @@ def test_trial_cli_gives_the_pythonfmu_metrics(native_fmu, fmu, tmp_path):
 
 
 def test_sweep_cli_gives_the_pythonfmu_table(native_fmu, fmu, tmp_path):
-    """Two good runs and a refused one (h_max = 0): the same metrics, statuses and reasons."""
+    """Two good runs and a refused one (h_max = 0.6 s, beyond the FMU's 0.5 s): the same metrics, statuses and reasons."""
     spec = tmp_path / "check.toml"
     spec.write_text('[sweep]\nname = "check"\ntrial = "turning"\n'
                     'metrics = ["tactical_diameter_180_m", "steady_heel_deg", "advance_90_m"]\n'
-                    "[fixed]\nstop_time = 300.0\n[grid]\nrudder_deg = [20.0, 35.0]\nh_max = [0.05, 0.0]\n")
+                    "[fixed]\nstop_time = 300.0\n[grid]\nrudder_deg = [20.0, 35.0]\nh_max = [0.05, 0.6]\n")
     tables = {}
     for name, f in (("native", native_fmu), ("python", fmu)):
         out = tmp_path / f"{name}.csv"
@@ -77,7 +77,7 @@ def test_sweep_cli_gives_the_pythonfmu_table(native_fmu, fmu, tmp_path):
                             for row in csv.DictReader(fh)]
     n, p = tables["native"], tables["python"]
     assert [r["status"] for r in n] == ["ok", "failed", "ok", "failed"]
-    assert "h_max = 0.0 s must be in [0.0001, 0.5] s" in n[1]["error"]
+    assert "h_max = 0.6 s must be in [0.0001, 0.5] s" in n[1]["error"]
     for a, b in zip(n, p):
         for k in a:
             if k.endswith(("_m", "_deg")) and a[k]:
@@ -85,7 +85,7 @@ def test_sweep_cli_gives_the_pythonfmu_table(native_fmu, fmu, tmp_path):
             elif k != "error":
                 assert a[k] == b[k], k
     # the pythonfmu FMU refuses the first doStep, the native one fmi2ExitInitializationMode: the same reason
-    why = "initialisation refused, every doStep will be refused: parameter h_max = 0.0 s must be in [0.0001, 0.5] s"
+    why = "initialisation refused, every doStep will be refused: parameter h_max = 0.6 s must be in [0.0001, 0.5] s"
     for t in (n, p):
         assert [why in r["error"] for r in t] == [False, True, False, True]
     assert "the FMU refused its start values (fmi2ExitInitializationMode, fmi2Error)" in n[1]["error"]

@@ -292,7 +292,7 @@ def test_the_run_limit_can_be_raised(tmp_path, capsys):
 
 def test_exit_code_says_whether_runs_failed_and_the_error_column_why(tmp_path, capsys, fmu):
     f = write(tmp_path / "s.toml", '[sweep]\ntrial = "turning"\nmetrics = ["u_steady_m_s"]\n'
-                                   '[fixed]\nstop_time = 30.0\n[grid]\nh_max = [0.05, 0.0]\nroll_model = ["sohn_kim", 7]\n')
+                                   '[fixed]\nstop_time = 30.0\n[grid]\nh_max = [0.05, 0.6]\nroll_model = ["sohn_kim", 7]\n')
     out = tmp_path / "t.csv"
     rc, text, err = sweep(capsys, f, "--serial", "--fmu", fmu, "-o", out, "--no-progress", "--no-parquet")
     assert rc == 1 and "3 of 4 runs failed" in one_line(err) and "4 runs, 1 ok, 3 failed" in text
@@ -300,7 +300,7 @@ def test_exit_code_says_whether_runs_failed_and_the_error_column_why(tmp_path, c
     assert [r["status"] for r in rows] == ["ok", "failed", "failed", "failed"]
     for r in rows[1:]:  # the refusal, with the FMU's reason for it
         assert r["error"].startswith("TrialError: FMU refused the run") and "fmi2Discard" in r["error"]
-        assert ("h_max = 0.0" in r["error"]) == (r["h_max"] == 0.0)
+        assert ("h_max = 0.6" in r["error"]) == (r["h_max"] == 0.6)
         assert ("roll_model = 7" in r["error"]) == (r["roll_model"] == 7)
     rc, text, err = sweep(capsys, f, "--serial", "--fmu", fmu, "-o", out, "--no-progress", "--no-parquet")
     assert rc == 1 and "4 reused" in text  # the table still holds failures: still not a success

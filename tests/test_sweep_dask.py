@@ -36,7 +36,7 @@ def test_local_cluster_gives_the_serial_table(fmu, tmp_path, monkeypatch):
         "sweep": {"trial": "turning", "samples": 2, "seed": 11,
                   "metrics": ["tactical_diameter_180_m", "advance_90_m", "max_outward_heel_deg"]},
         "fixed": {"stop_time": 300.0, "step": 0.5},
-        "grid": {"roll_model": ["sohn_kim", "son_nomoto", 7], "h_max": [0.05, 0.0]},
+        "grid": {"roll_model": ["sohn_kim", "son_nomoto", 7], "h_max": [0.05, 0.6]},
         "random": {"GM": {"dist": "uniform", "low": 0.3, "high": 1.0}},
     })
     serial = run_sweep(spec, fmu, tmp_path / "serial.csv", serial=True, **QUIET)
@@ -53,7 +53,7 @@ def test_local_cluster_gives_the_serial_table(fmu, tmp_path, monkeypatch):
     assert all(r["wall_time_s"] > 0 for r in rows)
     assert [r["sample"] for r in rows] == [0, 1] * 6
     failed = [r for r in rows if r["status"] == "failed"]
-    assert all(r["roll_model"] == 7 or r["h_max"] == 0.0 for r in failed)
+    assert all(r["roll_model"] == 7 or r["h_max"] == 0.6 for r in failed)
     assert all(("roll_model = 7" in r["error"]) == (r["roll_model"] == 7) for r in failed)
     if dist.parquet is not None:
         import pyarrow.parquet as pq
