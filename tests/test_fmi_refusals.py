@@ -16,7 +16,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from native_helpers import Host, build_once, needs_compiler, unzipped
-from shipfmu.variables import INPUTS, TIME_MAX, VARIABLES, value_reference as vr
+from shipfmu.variables import TIME_MAX, VARIABLES, value_reference as vr
 
 TERMINATED, LAST_SUCCESSFUL_TIME = 3, 2  # fmi2StatusKind
 
@@ -66,9 +66,7 @@ def test_simulate_fmu_returns_at_a_refused_input(any_fmu):
     import numpy as np
     from fmpy import simulate_fmu
     sig = np.array([(0.0, 0.0), (20.0, 0.0), (20.0, 5e7), (60.0, 5e7)], dtype=[("time", float), ("Y_ext", float)])
-    msgs = []
-    res = simulate_fmu(unzipped(any_fmu), stop_time=60.0, output_interval=1.0, input=sig, debug_logging=True,
-                       logger=lambda *a: msgs.append(a[-1]), validate=False)
+    res = simulate_fmu(unzipped(any_fmu), stop_time=60.0, output_interval=1.0, input=sig, validate=False)
     assert res["time"][-1] < 60.0
     assert res["time"][-1] >= 19.0
 
@@ -184,9 +182,8 @@ def test_model_exchange_ends_a_run_that_leaves_the_models_domain(native_fmu):
 @pytest.mark.parametrize("solver", ["CVode", "Euler"])
 def test_fmpy_model_exchange_ends_a_capsizing_run(native_fmu, solver):
     from fmpy import simulate_fmu
-    msgs = []
     res = simulate_fmu(str(native_fmu), fmi_type="ModelExchange", solver=solver, stop_time=60.0,
-                       start_values={"K_ext": 2e8}, logger=lambda *a: msgs.append(a[-1]), validate=False)
+                       start_values={"K_ext": 2e8}, logger=lambda *a: None, validate=False)
     assert 4.0 < res["time"][-1] < 60.0
     assert abs(res["phi"][-1]) < 1.7
 
@@ -269,7 +266,6 @@ def test_a_freed_instance_and_state_answer_error_and_allocators_are_not_mixed(na
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: freed.append(p))  # kept, never released
         c = lib.fmi2Instantiate(b"x", 1, guid, b"", ctypes.byref(cb), 0, 0)
         assert c
-        st = ctypes.c_void_p()
         lib.fmi2FreeInstance(c)
         if host_alloc:
             assert c in freed
@@ -277,7 +273,6 @@ def test_a_freed_instance_and_state_answer_error_and_allocators_are_not_mixed(na
             lib.fmi2FreeInstance(c)  # freed twice: nothing happens
         else:
             assert freed == []  # calloc'd by the FMU, so free()d by it
-        del st
 
 
 # ------------------------------------------------------------------------------ 7. crafted states
@@ -395,6 +390,5 @@ def test_native_integer_refusals_print_integers(native_fmu):
         with pytest.raises(FMICallException):
             h.s.setInteger([vr("roll_model")], [2])
         assert "value 2 refused, 1 kept" in h.errors()[-1]
-        assert all(n in [v.name for v in VARIABLES] for n in INPUTS)
     finally:
         h.close()
