@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{bc724ac4-b21b-5235-8543-156d2997992e}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Ship" guid="{1d9d046e-68cb-5389-afbd-50552ddf227d}" description="SR-108 container ship, 4-DOF (surge, sway, yaw, roll) manoeuvring model: Sohn &amp; Kim's roll coupling on Son &amp; Nomoto's data, with steering gear and shaft dynamics" author="shipfmu developers" version="0.1.0" license="MIT" generationTool="shipfmu 0.1.0 (pythonfmu runtime)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Ship" needsExecutionTool="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -261,6 +261,78 @@
     <ScalarVariable name="restoring" valueReference="54" description="Restoring (righting arm GZ): 1 linear, 2 wall_sided, 3 cross_curves" causality="parameter" variability="fixed">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
+    <!-- index 56 -->
+    <ScalarVariable name="wave_spectrum" valueReference="55" description="Waves: 0 regular, 1 JONSWAP, 2 Pierson-Moskowitz/ITTC" causality="parameter" variability="fixed">
+      <Integer min="0" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="wave_Hs" valueReference="56" description="Significant wave height (regular waves: the wave height); 0 = calm water" causality="parameter" variability="fixed">
+      <Real unit="m" min="0.0" max="20.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="wave_Tp" valueReference="57" description="Spectral peak period (regular waves: the wave period)" causality="parameter" variability="fixed">
+      <Real unit="s" min="3.0" max="30.0" start="10.0"/>
+    </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="wave_gamma" valueReference="58" description="JONSWAP peak enhancement factor gamma" causality="parameter" variability="fixed">
+      <Real min="1.0" max="10.0" start="3.3"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="wave_direction" valueReference="59" description="Direction the waves come from, clockwise from North (as the wind)" causality="parameter" variability="fixed">
+      <Real unit="rad" displayUnit="deg" min="-12.566370614359172" max="12.566370614359172" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="wave_spreading" valueReference="60" description="Directional spreading s of cos^(2s)(theta/2); 0 = long-crested" causality="parameter" variability="fixed">
+      <Real min="0.0" max="100.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="wave_seed" valueReference="61" description="Seed of the irregular sea's frequencies, phases and directions" causality="parameter" variability="fixed">
+      <Integer min="0" max="2147483647" start="1"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="wave_components" valueReference="62" description="Number of wave components of an irregular sea" causality="parameter" variability="fixed">
+      <Integer min="1" max="256" start="200"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="wave_elevation" valueReference="63" description="Wave elevation at the ship (at G), positive up" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 65 -->
+    <ScalarVariable name="X_wave" valueReference="64" description="Wave load, surge (first order + mean drift)" causality="output" variability="continuous">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 66 -->
+    <ScalarVariable name="Y_wave" valueReference="65" description="Wave load, sway (first order + mean drift)" causality="output" variability="continuous">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 67 -->
+    <ScalarVariable name="K_wave" valueReference="66" description="Wave roll moment about G (first order), positive starboard side down" causality="output" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 68 -->
+    <ScalarVariable name="N_wave" valueReference="67" description="Wave yaw moment (first order + mean drift), positive bow to starboard" causality="output" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 69 -->
+    <ScalarVariable name="X_drift" valueReference="68" description="Mean wave drift force, surge (part of X_wave)" causality="output" variability="continuous">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="Y_drift" valueReference="69" description="Mean wave drift force, sway (part of Y_wave)" causality="output" variability="continuous">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="N_drift" valueReference="70" description="Mean wave drift moment, yaw (part of N_wave)" causality="output" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="heave" valueReference="71" description="Heave of G in waves from the motion RAOs, positive up (0 in calm water)" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="pitch" valueReference="72" description="Pitch in waves from the motion RAOs, positive bow up (0 in calm water)" causality="output" variability="continuous">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -285,6 +357,16 @@
       <Unknown index="52" dependencies=""/>
       <Unknown index="53" dependencies=""/>
       <Unknown index="54" dependencies=""/>
+      <Unknown index="64" dependencies=""/>
+      <Unknown index="65" dependencies=""/>
+      <Unknown index="66" dependencies=""/>
+      <Unknown index="67" dependencies=""/>
+      <Unknown index="68" dependencies=""/>
+      <Unknown index="69" dependencies=""/>
+      <Unknown index="70" dependencies=""/>
+      <Unknown index="71" dependencies=""/>
+      <Unknown index="72" dependencies=""/>
+      <Unknown index="73" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="8"/>
@@ -308,6 +390,16 @@
       <Unknown index="52"/>
       <Unknown index="53"/>
       <Unknown index="54"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -90,6 +90,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     memcpy(held + 3 + N_LOADS + 4, sim->env, sizeof sim->env);
     ship_hold_inputs(inst);
     int warnings;
+    sim->t = t; /* the waves' clock is the FMU's (equal but for a restored state) */
     if (ship_simulator_advance(sim, H, &warnings, m, sizeof m) != SIM_OK) {
         sim->rudder = held[0]; sim->rpm = held[1]; sim->GM = held[2];
         memcpy(sim->loads, held + 3, sizeof sim->loads);
@@ -105,6 +106,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         }
     }
     inst->time = t + H;
+    sim->t = inst->time;
     inst->terminated = 0;
     inst->repeats = 0;
     return fmi2OK;

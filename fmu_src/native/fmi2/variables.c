@@ -38,6 +38,14 @@ Setup ship_setup_of(const double *v) {
     s.s_H_wind = v[VR_s_H_wind];
     s.L_oa = v[VR_L_oa];
     s.restoring = (int)v[VR_restoring];
+    s.wave_spectrum = (int)v[VR_wave_spectrum];
+    s.wave_Hs = v[VR_wave_Hs];
+    s.wave_Tp = v[VR_wave_Tp];
+    s.wave_gamma = v[VR_wave_gamma];
+    s.wave_direction = v[VR_wave_direction];
+    s.wave_spreading = v[VR_wave_spreading];
+    s.wave_seed = (long)v[VR_wave_seed];
+    s.wave_components = (int)v[VR_wave_components];
     return s;
 }
 
@@ -80,6 +88,25 @@ void ship_value_errors(const double *v, int params, int inputs, char *errs, size
         snprintf(m, sizeof m, "input GM = %s m must be in (0, %g] m with roll (a lolling ship is outside the linear "
                  "restoring model; use roll_model 3 frozen_roll to ignore roll)", ship_py_repr(v[VR_GM], r, sizeof r), GM_MAX);
         ship_append(errs, size, m);
+    }
+    if (params) {
+        /* variables.steepness_error: steeper than linear waves can be */
+        int sp = (int)v[VR_wave_spectrum];
+        double Hs = v[VR_wave_Hs], Tp = v[VR_wave_Tp];
+        if (sp >= 0 && sp <= 2 && isfinite(Hs) && isfinite(Tp) && Hs > 0.0 && Hs <= 20.0 && Tp >= 3.0 && Tp <= 30.0) {
+            double S = 2.0 * SHIP_PI * Hs / (9.81 * Tp * Tp), lim;
+            if (sp == 0) lim = 1.0 / 7.0;
+            else if (Tp <= 8.0) lim = 1.0 / 15.0;
+            else if (Tp >= 15.0) lim = 1.0 / 25.0;
+            else lim = 1.0 / 15.0 + (Tp - 8.0) / 7.0 * (1.0 / 25.0 - 1.0 / 15.0);
+            if (!(S <= lim)) {
+                snprintf(m, sizeof m, "parameter wave_Hs = %s m with wave_Tp = %s s is steeper than waves can be: %s = %.3g "
+                         "above %.3g (%s)", ship_py_repr(Hs, r, sizeof r), ship_py_repr(Tp, a, sizeof a),
+                         sp == 0 ? "H/lambda" : "2 pi Hs/(g Tp^2)", S, lim,
+                         sp == 0 ? "regular waves break at 1/7" : "DNV-RP-C205 3.5.5.4");
+                ship_append(errs, size, m);
+            }
+        }
     }
 }
 
@@ -127,6 +154,7 @@ static void outputs(Instance *inst, double out[N_OUTPUTS]) {
     if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok(inst->values)) {
         Simulator now = inst->sim;
         hold_inputs_into(inst, &now);
+        now.t = inst->time;
         ship_simulator_outputs(&now, out);
         return;
     }
@@ -135,10 +163,12 @@ static void outputs(Instance *inst, double out[N_OUTPUTS]) {
         Simulator preview;
         ship_value_errors(inst->values, 1, 1, errs, sizeof errs);
         if (!errs[0] && ship_make_simulator(inst->values, &preview) == 0) {
+            preview.t = inst->time;
             ship_simulator_outputs(&preview, out);
             return;
         }
     }
+    inst->sim.t = inst->time;
     ship_simulator_outputs(&inst->sim, out);
 }
 
@@ -164,6 +194,10 @@ int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
     hold_inputs_into(inst, &s);
     /* Model Exchange: the free-surface factors at the current Fn (continuous in the state); the
        2e-5 dead band of the Co-Simulation stepping is a property of its fixed-step loop */
+    if (s.sea.n) { /* the wave loads at this time and state, exactly (Simulator.loads_now) */
+        s.t = inst->time;
+        ship_simulator_loads_now(&s, s.loads);
+    }
     ship_derivatives(&s.model, s.state, s.rudder, s.rpm, s.GM, s.loads, NULL, s.env, dx);
     for (int i = 0; i < N_STATES; i++) {
         if (!isfinite(dx[i])) {

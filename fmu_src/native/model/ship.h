@@ -16,6 +16,7 @@
 #define SHIP_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "data.h"
 
@@ -96,6 +97,27 @@ double ship_GZ_cross_curves(double phi, double GM);
 double ship_GZ(int restoring, double phi, double GM, double BM);
 double ship_restoring_phi_valid(int restoring, double phi_coefficients);
 
+/* waves.py: the database is compiled in (s175_waves.h, generated from s175_waves.json) */
+enum { SPECTRUM_REGULAR = 0, SPECTRUM_JONSWAP = 1, SPECTRUM_PM = 2 };
+#define WAVE_MAX_COMPONENTS 256 /* waves.MAX_COMPONENTS: held inline, so a Simulator copies with no allocation */
+#define WAVE_OMEGA_LO 0.5
+#define WAVE_OMEGA_HI 4.0
+#define WAVE_SPREAD_TRIES 10000
+#define WAVE_NQ 15 /* the quantities of a table row (waves.Q_NAMES) */
+typedef struct {
+    int n; /* 0: calm water */
+    double omega[WAVE_MAX_COMPONENTS], a[WAVE_MAX_COMPONENTS], kc[WAVE_MAX_COMPONENTS], ks[WAVE_MAX_COMPONENTS];
+    double chi[WAVE_MAX_COMPONENTS], eps[WAVE_MAX_COMPONENTS], ww[WAVE_MAX_COMPONENTS];
+    int iw[WAVE_MAX_COMPONENTS];
+} Sea;
+double ship_S_jonswap(double omega, double Hs, double Tp, double gamma);
+int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
+                        long seed, int n, double g);
+void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]);
+double ship_wave_elevation(const Sea *sea, double t, double x, double y);
+void ship_wave_sum(const Sea *sea, double t, double x, double y, double psi, double arm, int nrot,
+                   const double (*const *rots)[2], int motions, double *F, double D[3], double M[3]);
+
 /* dynamics.py */
 typedef struct {
     int roll_model;
@@ -138,6 +160,10 @@ typedef struct {
     double Fn_ref;
     double A_F_wind, A_L_wind, s_L_wind, s_H_wind, L_oa;
     int restoring;
+    int wave_spectrum;
+    double wave_Hs, wave_Tp, wave_gamma, wave_direction, wave_spreading;
+    long wave_seed;
+    int wave_components;
 } Setup;
 
 typedef struct {
@@ -151,6 +177,12 @@ typedef struct {
     int warned;    /* WARN_* bits: each validity warning is issued once per run */
     double lin[4]; /* (Y_v, Y_r, N_v, N_r) of the current internal step */
     double Fn_lin; /* the Froude number lin was evaluated at (free surface on) */
+    double t;      /* the time of state [s]: the waves' clock */
+    Sea sea;       /* sea.n = 0: calm water */
+    double rot_h;  /* the substep rot_half and rot_full are for (-1: none yet) */
+    double rot_half[WAVE_MAX_COMPONENTS][2], rot_full[WAVE_MAX_COMPONENTS][2];
+    double stage_loads[3][N_LOADS]; /* the loads at a substep's start, middle and end, waves included */
+    int stage;
 } Simulator;
 
 enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };
@@ -159,6 +191,8 @@ enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };
 void ship_setup_defaults(Setup *s);
 int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM);
 void ship_simulator_rhs(void *sim, const double x[N_STATES], double dx[N_STATES]);
+double ship_simulator_wave_arm(const Simulator *sim);
+void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]); /* external + waves at sim->t */
 void ship_simulator_set_environment(Simulator *sim, double current_speed, double current_direction, double wind_speed,
                                double wind_direction);
 /* Integrate over H with the inputs held. Returns SIM_*; on failure the state is kept and msg says why.
@@ -171,7 +205,8 @@ int ship_simulator_check_validity(Simulator *sim);
 void ship_simulator_warning(const Simulator *sim, int which, char *buf, size_t size);
 enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_angle, OUT_shaft_rpm,
        OUT_U, OUT_beta, OUT_Fn, OUT_sog, OUT_cog, OUT_X_wind, OUT_Y_wind, OUT_K_wind, OUT_N_wind,
-       OUT_wind_speed_rel, OUT_wind_angle_rel, N_OUTPUTS };
+       OUT_wind_speed_rel, OUT_wind_angle_rel, OUT_wave_elevation, OUT_X_wave, OUT_Y_wave, OUT_K_wave, OUT_N_wave,
+       OUT_X_drift, OUT_Y_drift, OUT_N_drift, OUT_heave, OUT_pitch, N_OUTPUTS };
 void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]);
 
 #if defined(__GNUC__) && !defined(_WIN32)

@@ -37,6 +37,14 @@ void ship_setup_defaults(Setup *s) {
         s->L_oa = W.L_oa;
     }
     s->restoring = RESTORING_LINEAR;
+    s->wave_spectrum = SPECTRUM_JONSWAP;
+    s->wave_Hs = 0.0;
+    s->wave_Tp = 10.0;
+    s->wave_gamma = 3.3;
+    s->wave_direction = 0.0;
+    s->wave_spreading = 0.0;
+    s->wave_seed = 1;
+    s->wave_components = 200;
 }
 
 /* Setup.model(): the coefficients and limits with the setup's values replaced */
@@ -77,12 +85,59 @@ int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double r
     sim->warned = 0;
     memcpy(sim->lin, sim->model.base_linear, sizeof sim->lin);
     sim->Fn_lin = -1.0;
+    sim->t = 0.0;
+    sim->rot_h = -1.0;
+    sim->sea.n = 0;
+    if (setup->wave_Hs != 0.0 &&
+        ship_sea_components(&sim->sea, setup->wave_spectrum, setup->wave_Hs, setup->wave_Tp, setup->wave_gamma,
+                            setup->wave_direction, setup->wave_spreading, setup->wave_seed, setup->wave_components,
+                            sim->model.P.g) != 0)
+        return -1;
     return 0;
 }
 
+/* the RK4 stages' nodes as indices into stage_loads: a substep's start, middle (twice), end */
+static const int STAGE_NODE[4] = {0, 1, 1, 2};
+
 void ship_simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]) {
-    const Simulator *sim = (const Simulator *)ctx;
-    ship_derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, sim->loads, sim->lin, sim->env, dx);
+    Simulator *sim = (Simulator *)ctx;
+    const double *loads = sim->loads;
+    if (sim->sea.n) loads = sim->stage_loads[STAGE_NODE[sim->stage++]]; /* this RK stage's, waves included */
+    ship_derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, loads, sim->lin, sim->env, dx);
+}
+
+double ship_simulator_wave_arm(const Simulator *sim) { return (sim->model.P.KM - sim->GM) - sim->model.P.d; }
+
+/* Simulator.loads_now: the external loads plus the wave loads at the state's time and place */
+void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
+    double F[4], D[3];
+    const double *s = sim->state;
+    ship_wave_sum(&sim->sea, sim->t, s[3], s[4], s[5], ship_simulator_wave_arm(sim), 0, NULL, 0, F, D, NULL);
+    loads[0] = sim->loads[0] + (F[0] + D[0]);
+    loads[1] = sim->loads[1] + (F[1] + D[1]);
+    loads[2] = sim->loads[2] + F[2];
+    loads[3] = sim->loads[3] + (F[3] + D[2]);
+}
+
+/* Simulator._wave_stages: the loads at t, t + h/2, t + h of a substep from x, position and heading held */
+static void wave_stages(Simulator *sim, double t, const double x[N_STATES], double h) {
+    double F[12], D[3];
+    const double (*rots[2])[2];
+    if (sim->rot_h != h) {
+        sim->rot_h = h;
+        ship_wave_rotations(&sim->sea, 0.5 * h, sim->rot_half);
+        ship_wave_rotations(&sim->sea, h, sim->rot_full);
+    }
+    rots[0] = (const double (*)[2])sim->rot_half;
+    rots[1] = (const double (*)[2])sim->rot_full;
+    ship_wave_sum(&sim->sea, t, x[3], x[4], x[5], ship_simulator_wave_arm(sim), 2, rots, 0, F, D, NULL);
+    for (int k = 0; k < 3; k++) {
+        sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + D[0]);
+        sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + D[1]);
+        sim->stage_loads[k][2] = sim->loads[2] + F[4 * k + 2];
+        sim->stage_loads[k][3] = sim->loads[3] + (F[4 * k + 3] + D[2]);
+    }
+    sim->stage = 0;
 }
 
 /* hold current [m/s, rad towards] and wind [m/s, rad from] for the next steps */
@@ -183,7 +238,22 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
         return SIM_TOO_MANY_STEPS;
     }
     memcpy(x, sim->state, sizeof x);
-    if (!sim->model.free_surface) {
+    const double t0 = sim->t;
+    if (sim->sea.n) {
+        for (i = 0; i < n; i++) {
+            if (sim->model.free_surface) {
+                double Fn = ship_froude(&sim->model, x);
+                if (fabs(Fn - sim->Fn_lin) > FN_DEADBAND) {
+                    ship_model_linear(&sim->model, Fn, sim->lin);
+                    sim->Fn_lin = Fn;
+                }
+            }
+            wave_stages(sim, t0 + (double)i * h, x, h);
+            ship_rk_step(ship_simulator_rhs, sim, x, h, y);
+            memcpy(x, y, sizeof x);
+            if (!(fabs(x[7]) <= cap && x[0] * x[0] + x[1] * x[1] <= U2_max)) return refuse_invalid(sim, x, msg, msg_size);
+        }
+    } else if (!sim->model.free_surface) {
         for (i = 0; i < n; i++) {
             ship_rk_step(ship_simulator_rhs, sim, x, h, y);
             memcpy(x, y, sizeof x);
@@ -211,6 +281,7 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
         }
     }
     memcpy(sim->state, x, sizeof x);
+    sim->t = t0 + H;
     *new_warnings = ship_simulator_check_validity(sim);
     return SIM_OK;
 }
@@ -256,4 +327,19 @@ void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
     out[OUT_N_wind] = Wl[3];
     out[OUT_wind_speed_rel] = ship_py_hypot(u_rw, v_rw);
     out[OUT_wind_angle_rel] = (u_rw != 0.0 || v_rw != 0.0) ? atan2(v_rw, u_rw) : 0.0;
+    for (int k = OUT_wave_elevation; k <= OUT_pitch; k++) out[k] = 0.0;
+    if (sim->sea.n) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
+        double F[4], D[3], M[3];
+        ship_wave_sum(&sim->sea, sim->t, s[3], s[4], psi, ship_simulator_wave_arm(sim), 0, NULL, 1, F, D, M);
+        out[OUT_wave_elevation] = M[0];
+        out[OUT_X_wave] = F[0] + D[0];
+        out[OUT_Y_wave] = F[1] + D[1];
+        out[OUT_K_wave] = F[2];
+        out[OUT_N_wave] = F[3] + D[2];
+        out[OUT_X_drift] = D[0];
+        out[OUT_Y_drift] = D[1];
+        out[OUT_N_drift] = D[2];
+        out[OUT_heave] = M[1];
+        out[OUT_pitch] = M[2];
+    }
 }

@@ -236,7 +236,7 @@ class Ship(Fmi2Slave):
 
     def _new_simulator(self) -> Simulator:
         p = self.values
-        sim = Simulator(self._setup(), rpm=p["rpm"], rudder=p["rudder"], GM=p["GM"])
+        sim = Simulator(self._setup(), rpm=p["rpm"], rudder=p["rudder"], GM=p["GM"], t=self.time)
         # the outputs at initialisation see the environment's start values (the wind loads, sog, cog)
         sim.set_environment(p["current_speed"], p["current_direction"], p["wind_speed"], p["wind_direction"])
         return sim
@@ -448,6 +448,7 @@ class Ship(Fmi2Slave):
         sim.loads = tuple(p[n] for n in _LOADS)
         sim.set_environment(p["current_speed"], p["current_direction"], p["wind_speed"], p["wind_direction"])
         try:
+            sim.t = t  # the waves' clock is the FMU's (equal but for a restored state)
             warnings = sim.advance(step_size)
         except SimulationError as e:
             # a refused step changes nothing: also the inputs held (the outputs and states depend on them)
@@ -457,6 +458,7 @@ class Ship(Fmi2Slave):
         for w in warnings:
             self.log(f"t = {current_time + step_size:.6g} s: {w}", Fmi2Status.warning)
         self.time = current_time + step_size
+        sim.t = self.time
         self.out = sim.outputs()
         self._refusal = None
         return True
@@ -511,6 +513,7 @@ class Ship(Fmi2Slave):
             if setup != sim.setup:
                 sim = Simulator(setup, state=snap["state"])
             sim.restore(snap)
+        sim.t = time  # the waves' clock is the FMU's
         self.values, self.time, self.stop_time, self.phase, self.sim = values, time, stop_time, phase, sim
         self.failed = failed
         self.out = sim.outputs()

@@ -172,6 +172,36 @@ VARIABLES: tuple[Var, ...] = (
     # restoring beyond small heel (docs/MODEL.md §3a): appended, so that the references above keep their values
     Var("restoring", "Integer", "parameter", "Restoring (righting arm GZ): 1 linear, 2 wall_sided, 3 cross_curves",
         start=1, min=1, max=3, why="1 linear, 2 wall_sided, 3 cross_curves"),
+    # the seaway (docs/MODEL.md §14): appended, so that the references above keep their values
+    Var("wave_spectrum", "Integer", "parameter", "Waves: 0 regular, 1 JONSWAP, 2 Pierson-Moskowitz/ITTC",
+        start=1, min=0, max=2, why="0 regular, 1 JONSWAP, 2 Pierson-Moskowitz/ITTC"),
+    Var("wave_Hs", "Real", "parameter", "Significant wave height (regular waves: the wave height); 0 = calm water",
+        "m", 0.0, min=0.0, max=20.0, why="the highest significant wave height measured is about 19 m"),
+    Var("wave_Tp", "Real", "parameter", "Spectral peak period (regular waves: the wave period)", "s", 10.0,
+        min=3.0, max=30.0, why="wind seas and swell of the open ocean"),
+    Var("wave_gamma", "Real", "parameter", "JONSWAP peak enhancement factor gamma", None, 3.3, min=1.0, max=10.0,
+        why="DNV-RP-C205 gives 1 to 7 for wind seas"),
+    Var("wave_direction", "Real", "parameter", "Direction the waves come from, clockwise from North (as the wind)",
+        "rad", 0.0, display_unit="deg", **_ANGLE),
+    Var("wave_spreading", "Real", "parameter", "Directional spreading s of cos^(2s)(theta/2); 0 = long-crested",
+        None, 0.0, min=0.0, max=100.0, why="wind seas about 1-10, swell 15-75 (Mitsuyasu, Goda)"),
+    Var("wave_seed", "Integer", "parameter", "Seed of the irregular sea's frequencies, phases and directions",
+        start=1, min=0, max=2147483647, why="a 31-bit seed"),
+    Var("wave_components", "Integer", "parameter", "Number of wave components of an irregular sea",
+        start=200, min=1, max=256, why="the native core holds 256 components inline"),
+    Var("wave_elevation", "Real", "output", "Wave elevation at the ship (at G), positive up", "m"),
+    Var("X_wave", "Real", "output", "Wave load, surge (first order + mean drift)", "N", display_unit="kN"),
+    Var("Y_wave", "Real", "output", "Wave load, sway (first order + mean drift)", "N", display_unit="kN"),
+    Var("K_wave", "Real", "output", "Wave roll moment about G (first order), positive starboard side down", "N.m",
+        display_unit="kN.m"),
+    Var("N_wave", "Real", "output", "Wave yaw moment (first order + mean drift), positive bow to starboard", "N.m",
+        display_unit="kN.m"),
+    Var("X_drift", "Real", "output", "Mean wave drift force, surge (part of X_wave)", "N", display_unit="kN"),
+    Var("Y_drift", "Real", "output", "Mean wave drift force, sway (part of Y_wave)", "N", display_unit="kN"),
+    Var("N_drift", "Real", "output", "Mean wave drift moment, yaw (part of N_wave)", "N.m", display_unit="kN.m"),
+    Var("heave", "Real", "output", "Heave of G in waves from the motion RAOs, positive up (0 in calm water)", "m"),
+    Var("pitch", "Real", "output", "Pitch in waves from the motion RAOs, positive bow up (0 in calm water)", "rad",
+        display_unit="deg"),
 )
 del c
 
@@ -193,6 +223,10 @@ TERMINALS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("environment", "uniform current and wind", ("current_speed", "current_direction", "wind_speed", "wind_direction")),
     ("wind_loads", "wind loads and the relative wind", ("X_wind", "Y_wind", "K_wind", "N_wind", "wind_speed_rel",
                                                         "wind_angle_rel")),
+    ("wave_loads", "wave loads, first order and mean drift", ("X_wave", "Y_wave", "K_wave", "N_wave", "X_drift",
+                                                              "Y_drift", "N_drift")),
+    ("seakeeping", "the wave elevation at the ship and the heave and pitch it causes", ("wave_elevation", "heave",
+                                                                                         "pitch")),
 )
 INPUTS = tuple(v.name for v in VARIABLES if v.causality == "input")
 OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
@@ -247,4 +281,35 @@ def value_errors(values: dict, names) -> list:
             and not 0.0 < values["GM"] <= GM_MAX:
         errs.append(f"input GM = {values['GM']!r} m must be in (0, {GM_MAX:g}] m with roll (a lolling ship is "
                     "outside the linear restoring model; use roll_model 3 frozen_roll to ignore roll)")
+    if "wave_Hs" in names:
+        e = steepness_error(values["wave_spectrum"], values["wave_Hs"], values["wave_Tp"])
+        if e:
+            errs.append(e)
     return errs
+
+
+def steepness_limit(spectrum: int, Tp: float) -> float:
+    """The steepest sea linear waves describe: regular H/λ = 1/7 (Michell's breaking limit); irregular
+    S_p = 2π Hs/(g Tp²) = 1/15 for Tp <= 8 s, 1/25 for Tp >= 15 s, linear between (DNV-RP-C205 (2021) §3.5.5.4)."""
+    if spectrum == 0:
+        return 1.0 / 7.0
+    if Tp <= 8.0:
+        return 1.0 / 15.0
+    if Tp >= 15.0:
+        return 1.0 / 25.0
+    return 1.0 / 15.0 + (Tp - 8.0) / 7.0 * (1.0 / 25.0 - 1.0 / 15.0)
+
+
+def steepness_error(spectrum, Hs, Tp) -> Optional[str]:
+    """Why the sea (wave_spectrum, wave_Hs, wave_Tp) is steeper than waves can be, or None (also for
+    values out of their own ranges: range_error words those)."""
+    if not (type(spectrum) is int and 0 <= spectrum <= 2 and math.isfinite(Hs) and math.isfinite(Tp)
+            and 0.0 < Hs <= 20.0 and 3.0 <= Tp <= 30.0):
+        return None
+    S = 2.0 * math.pi * Hs / (9.81 * Tp * Tp)
+    lim = steepness_limit(spectrum, Tp)
+    if S <= lim:
+        return None
+    what = "H/lambda" if spectrum == 0 else "2 pi Hs/(g Tp^2)"
+    return (f"parameter wave_Hs = {Hs!r} m with wave_Tp = {Tp!r} s is steeper than waves can be: {what} = {S:.3g} "
+            f"above {lim:.3g} ({'regular waves break at 1/7' if spectrum == 0 else 'DNV-RP-C205 3.5.5.4'})")

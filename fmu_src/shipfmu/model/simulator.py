@@ -10,11 +10,13 @@ from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 from .actuators import sat
+from .data import SR108 as _SR108
 from .data import (DEFAULT_GM, DEFAULT_LIMITS, FROZEN_ROLL, RESTORING_CROSS_CURVES, RESTORING_LINEAR,
                    RESTORING_WALL_SIDED, SR108_COEFFICIENTS, SR108_WINDAGE, Windage)
 from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
 from .restoring import phi_valid
+from .waves import SPECTRUM_JONSWAP, Sea, rotations, sea_components, wave_sum
 from .wind import NO_ENV, environment, heeling_arm, wind_loads
 
 
@@ -22,6 +24,11 @@ FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface f
 #: most internal RK4 steps in one communication step: about 1.5 s of CPU in Python, so that no single
 #: call can hang a host (600 s at h_max 0.05 s is 12 000 steps)
 MAX_SUBSTEPS = 50_000
+SR108_G = _SR108.g
+#: the RK4 stages' nodes as indices into the wave loads of a substep: at its start, middle (twice), end
+STAGE_NODE = (0, 1, 1, 2)
+WAVES_CALM = dict.fromkeys(("wave_elevation", "X_wave", "Y_wave", "K_wave", "N_wave", "X_drift", "Y_drift",
+                            "N_drift", "heave", "pitch"), 0.0)
 
 
 class SimulationError(RuntimeError):
@@ -55,6 +62,22 @@ class Setup:
     s_H_wind: float = SR108_WINDAGE.s_H  #: [m]
     L_oa: float = SR108_WINDAGE.L_oa  #: [m]
     restoring: int = RESTORING_LINEAR  #: the righting arm: 1 linear GM·φ, 2 wall_sided, 3 cross_curves (§3a)
+    # the seaway (docs/MODEL.md §14); wave_Hs = 0: calm water, today's runs to the bit
+    wave_spectrum: int = SPECTRUM_JONSWAP  #: 0 regular, 1 JONSWAP, 2 Pierson–Moskowitz/ITTC
+    wave_Hs: float = 0.0  #: significant wave height (regular: the height) [m]
+    wave_Tp: float = 10.0  #: peak period (regular: the period) [s]
+    wave_gamma: float = 3.3  #: JONSWAP peak enhancement [-]
+    wave_direction: float = 0.0  #: where the waves come from, clockwise from North [rad]
+    wave_spreading: float = 0.0  #: s of cos^{2s}(θ/2) spreading; 0 long-crested [-]
+    wave_seed: int = 1
+    wave_components: int = 200
+
+    def sea(self) -> Optional[Sea]:
+        """The components of the seaway, or None in calm water (wave_Hs = 0)."""
+        if self.wave_Hs == 0.0:
+            return None
+        return sea_components(self.wave_spectrum, self.wave_Hs, self.wave_Tp, self.wave_gamma, self.wave_direction,
+                              self.wave_spreading, self.wave_seed, self.wave_components, SR108_G)
 
     def model(self) -> ShipModel:
         c = replace(SR108_COEFFICIENTS, Y_vphi=self.Y_vphi, Y_rphi=self.Y_rphi,
@@ -75,11 +98,16 @@ class Simulator:
 
     def __init__(self, setup: Setup = Setup(), rpm: float = 70.0, rudder: float = 0.0,
                  GM: float = DEFAULT_GM, model: Optional[ShipModel] = None,
-                 state: Optional[Sequence[float]] = None):
-        """Initial state from the setup (steady straight running at `rpm` when start_steady),
-        or `state` as given."""
+                 state: Optional[Sequence[float]] = None, t: float = 0.0):
+        """Initial state from the setup (steady straight running at `rpm` when start_steady, in calm
+        water), or `state` as given; t [s] the time of the state (the waves' clock)."""
         self.setup = setup
         self.model = model if model is not None else setup.model()
+        self.t = float(t)
+        self.sea = setup.sea()
+        self._rots = (None, (), ())  #: (h, the components' rotations over h/2 and h)
+        self._stage_loads: list = []
+        self._stage = 0
         if state is None:
             n0 = sat(rpm, self.model.lim.n_max_rpm)  # the shaft starts where the governor would hold it
             u0 = steady_straight_speed(self.model, n0) if setup.start_steady else setup.u0
@@ -119,7 +147,38 @@ class Simulator:
         self._lin = self.model.base_linear if self._Fn_lin == -1.0 else self.model.linear(self._Fn_lin)
 
     def rhs(self, x: Sequence[float]) -> list[float]:
-        return derivatives(self.model, x, self.rudder, self.rpm, self.GM, self.loads, lin=self._lin, env=self.env)
+        loads = self.loads
+        if self.sea is not None:  # the loads of this RK stage, waves included (advance)
+            loads = self._stage_loads[STAGE_NODE[self._stage]]
+            self._stage += 1
+        return derivatives(self.model, x, self.rudder, self.rpm, self.GM, loads, lin=self._lin, env=self.env)
+
+    def wave_arm(self) -> float:
+        """KG − d [m]: the wave roll moment's lever from the waterline to G (KG = KM − GM)."""
+        P = self.model.P
+        return (P.KM - self.GM) - P.d
+
+    def loads_now(self) -> tuple:
+        """The external loads plus the wave loads at the state's time and place (Model Exchange's right-hand
+        side: exact, nothing held)."""
+        if self.sea is None:
+            return tuple(self.loads)
+        x = self.state
+        F, D = wave_sum(self.sea, self.t, x[3], x[4], x[5], self.wave_arm(), ())
+        Xe, Ye, Ke, Ne = self.loads
+        return (Xe + (F[0] + D[0]), Ye + (F[1] + D[1]), Ke + F[2], Ne + (F[3] + D[2]))
+
+    def _wave_stages(self, t: float, x: Sequence[float], h: float) -> None:
+        """The external loads plus the wave loads at t, t + h/2 and t + h for the RK4 stages of a substep from
+        state x: the ship's position and heading held over the substep (it moves 0.4 m in 0.05 s against
+        waves of 15 m and more: the phase error ≤ 0.02 rad), the waves moving on."""
+        if self._rots[0] != h:
+            self._rots = (h, rotations(self.sea, 0.5 * h), rotations(self.sea, h))
+        w = wave_sum(self.sea, t, x[3], x[4], x[5], self.wave_arm(), self._rots[1:])
+        DX, DY, DN = w[3]
+        Xe, Ye, Ke, Ne = self.loads
+        self._stage_loads = [(Xe + (F[0] + DX), Ye + (F[1] + DY), Ke + F[2], Ne + (F[3] + DN)) for F in w[:3]]
+        self._stage = 0
 
     def advance(self, H: float) -> list[str]:
         """Integrate over a communication step H [s] with the inputs held.
@@ -143,7 +202,18 @@ class Simulator:
         f = self.rhs
         cap = self.model.lim.phi_capsize
         U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
-        if fs is None:
+        sea, t0 = self.sea, self.t
+        if sea is not None:
+            for i in range(n):
+                if fs is not None:
+                    Fn = froude(self.model, x)
+                    if abs(Fn - self._Fn_lin) > FN_DEADBAND:
+                        self._lin, self._Fn_lin = self.model.linear(Fn), Fn
+                self._wave_stages(t0 + i * h, x, h)
+                x = rk_step(f, x, h, RK4)
+                if not (abs(x[7]) <= cap and x[0] * x[0] + x[1] * x[1] <= U2_max):
+                    self._refuse_invalid(x)
+        elif fs is None:
             for _ in range(n):
                 x = rk_step(f, x, h, RK4)
                 if not (abs(x[7]) <= cap and x[0] * x[0] + x[1] * x[1] <= U2_max):
@@ -163,6 +233,7 @@ class Simulator:
         if not all(math.isfinite(xi) for xi in x):
             raise SimulationError(f"the state became non-finite within the step of {H} s; state kept")
         self.state = x
+        self.t = t0 + H
         return self._check_validity()
 
     def state_error(self, x: Sequence[float]) -> Optional[str]:
@@ -245,6 +316,12 @@ class Simulator:
         if w_N != 0.0 or w_E != 0.0:
             arm = heeling_arm(self.model.P, self.GM, self.model.roll_model == FROZEN_ROLL)
             X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
+        wave = WAVES_CALM
+        if self.sea is not None:  # at the state's time and place (heave, pitch: the RAOs over the calm 0)
+            F, D, M = wave_sum(self.sea, self.t, x, y, psi, self.wave_arm(), (), motions=True)
+            wave = {"wave_elevation": M[0], "X_wave": F[0] + D[0], "Y_wave": F[1] + D[1], "K_wave": F[2],
+                    "N_wave": F[3] + D[2], "X_drift": D[0], "Y_drift": D[1], "N_drift": D[2],
+                    "heave": M[1], "pitch": M[2]}
         return {"x": x, "y": y, "psi": psi, "phi": phi, "u": u, "v": v, "r": r, "p": p,
                 "rudder_angle": delta, "shaft_rpm": n, "U": U,
                 "beta": math.atan2(-v, u) if (u or v) else 0.0,
@@ -252,4 +329,4 @@ class Simulator:
                 "sog": math.hypot(dx_N, dy_E), "cog": cog if cog < 2.0 * math.pi else 0.0,
                 "X_wind": X_w, "Y_wind": Y_w, "K_wind": K_w, "N_wind": N_w,
                 "wind_speed_rel": math.hypot(u_rw, v_rw),
-                "wind_angle_rel": math.atan2(v_rw, u_rw) if (u_rw or v_rw) else 0.0}
+                "wind_angle_rel": math.atan2(v_rw, u_rw) if (u_rw or v_rw) else 0.0, **wave}

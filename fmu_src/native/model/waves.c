@@ -1,0 +1,188 @@
+/* The seaway: shipfmu/model/waves.py (docs/MODEL.md §14), the same operations in the same order.
+ *
+ * The components of a regular wave or an irregular sea (JONSWAP, Pierson-Moskowitz/ITTC; long- or
+ * short-crested) drawn with SplitMix64 from a seed, and the first-order and mean-drift wave loads and
+ * the heave and pitch of the ship from the database s175_waves.json (compiled in: s175_waves.h).
+ */
+#include <math.h>
+
+#include "ship.h"
+#include "s175_waves.h"
+
+#define TWO_PI (2.0 * SHIP_PI)
+
+/* waves.splitmix64: the next state and a double uniform in [0, 1) */
+static double splitmix64(uint64_t *state) {
+    uint64_t z;
+    *state += 0x9E3779B97F4A7C15ULL;
+    z = *state;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z = z ^ (z >> 31);
+    return (double)(z >> 11) * (1.0 / 9007199254740992.0);
+}
+
+double ship_S_jonswap(double omega, double Hs, double Tp, double gamma) {
+    double wp = TWO_PI / Tp;
+    double sigma = omega <= wp ? 0.07 : 0.09;
+    double r = (omega - wp) / (sigma * wp);
+    double q = wp / omega;
+    double q2 = q * q;
+    double w2 = omega * omega;
+    double wp2 = wp * wp;
+    double S_pm = 0.3125 * Hs * Hs * (wp2 * wp2) / (w2 * w2 * omega) * exp(-1.25 * (q2 * q2));
+    return (1.0 - 0.287 * log(gamma)) * S_pm * pow(gamma, exp(-0.5 * (r * r)));
+}
+
+/* waves._bracket over the table's frequencies */
+static void bracket(double w, int *iw, double *ww) {
+    const int n = SHIP_WAVE_NW;
+    int i = 0;
+    if (w >= SHIP_WAVE_OMEGA[n - 1]) {
+        *iw = n - 2;
+        *ww = 1.0;
+        return;
+    }
+    while (SHIP_WAVE_OMEGA[i + 1] < w) i++;
+    *iw = i;
+    *ww = (w - SHIP_WAVE_OMEGA[i]) / (SHIP_WAVE_OMEGA[i + 1] - SHIP_WAVE_OMEGA[i]);
+}
+
+/* waves._sea: component i travelling towards chi = direction + pi */
+static void put_component(Sea *sea, int i, double w, double a, double d, double eps, double g) {
+    double chi = ship_py_mod(d + SHIP_PI, TWO_PI);
+    double k = w * w / g;
+    sea->omega[i] = w;
+    sea->a[i] = a;
+    sea->kc[i] = k * cos(chi);
+    sea->ks[i] = k * sin(chi);
+    sea->chi[i] = chi;
+    sea->eps[i] = eps;
+    bracket(w, &sea->iw[i], &sea->ww[i]);
+}
+
+int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
+                        long seed, int n, double g) {
+    double wp, lo, dw, total = 0.0, scale, gam;
+    uint64_t state;
+    int i, tries;
+    if (spectrum == SPECTRUM_REGULAR) {
+        sea->n = 1;
+        put_component(sea, 0, TWO_PI / Tp, 0.5 * Hs, direction, 0.0, g);
+        return 0;
+    }
+    if (n < 1 || n > WAVE_MAX_COMPONENTS) return -1;
+    gam = spectrum == SPECTRUM_JONSWAP ? gamma : 1.0;
+    wp = TWO_PI / Tp;
+    lo = WAVE_OMEGA_LO * wp;
+    dw = (WAVE_OMEGA_HI * wp - lo) / (double)n;
+    state = (uint64_t)seed;
+    sea->n = n;
+    for (i = 0; i < n; i++) {
+        double u1 = splitmix64(&state), u2 = splitmix64(&state);
+        double w = lo + ((double)i + u1) * dw, d = direction, a2;
+        if (spreading > 0.0) {
+            for (tries = 0; tries < WAVE_SPREAD_TRIES; tries++) {
+                double u3 = splitmix64(&state), u4 = splitmix64(&state);
+                double th = (2.0 * u3 - 1.0) * SHIP_PI;
+                if (u4 <= pow(cos(0.5 * th), 2.0 * spreading)) {
+                    d = direction + th;
+                    break;
+                }
+            }
+        }
+        a2 = 2.0 * ship_S_jonswap(w, Hs, Tp, gam) * dw;
+        total += a2;
+        sea->a[i] = a2; /* the squared amplitude until scaled below */
+        sea->omega[i] = w;
+        sea->chi[i] = d;
+        sea->eps[i] = TWO_PI * u2;
+    }
+    scale = total > 0.0 ? (0.125 * Hs * Hs) / total : 0.0;
+    for (i = 0; i < n; i++) put_component(sea, i, sea->omega[i], sqrt(sea->a[i] * scale), sea->chi[i], sea->eps[i], g);
+    return 0;
+}
+
+void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]) {
+    for (int i = 0; i < sea->n; i++) {
+        rot[i][0] = cos(sea->omega[i] * dt);
+        rot[i][1] = sin(sea->omega[i] * dt);
+    }
+}
+
+double ship_wave_elevation(const Sea *sea, double t, double x, double y) {
+    double z = 0.0;
+    for (int i = 0; i < sea->n; i++)
+        z += sea->a[i] * cos(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i]);
+    return z;
+}
+
+/* waves.wave_sum: F[4 * (1 + nrot)] the first-order (X, Y, K about G, N) at t and at each rotation's time,
+   D[3] the drift (X, Y, N), and with motions M[3] = (elevation, heave, pitch) at t */
+void ship_wave_sum(const Sea *sea, double t, double x, double y, double psi, double arm, int nrot,
+                   const double (*const *rots)[2], int motions, double *F, double D[3], double M[3]) {
+    const int nbm = SHIP_WAVE_NB - 2, nq = motions ? WAVE_NQ : 11, nt = 1 + nrot;
+    const double psiw = ship_py_mod(psi, TWO_PI);
+    double DX = 0.0, DY = 0.0, DN = 0.0, zeta = 0.0, heave = 0.0, pitch = 0.0;
+    int i, n, q;
+    for (n = 0; n < 4 * nt; n++) F[n] = 0.0;
+    for (i = 0; i < sea->n; i++) {
+        double a = sea->a[i];
+        double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
+        double Ar = a * cos(th), Ai = a * sin(th);
+        double b = sea->chi[i] - psiw, sign = 1.0, jb, wb, ww = sea->ww[i], H[WAVE_NQ], Br, Bi, a2;
+        int j, iw = sea->iw[i];
+        const double *r00, *r01, *r10, *r11;
+        if (b < 0.0) b += TWO_PI;
+        if (b > SHIP_PI) {
+            b = TWO_PI - b;
+            sign = -1.0;
+        }
+        jb = b / SHIP_WAVE_DBETA;
+        j = (int)jb;
+        if (j > nbm) j = nbm;
+        wb = jb - (double)j;
+        r00 = SHIP_WAVE_ROWS[j][iw];
+        r01 = SHIP_WAVE_ROWS[j][iw + 1];
+        r10 = SHIP_WAVE_ROWS[j + 1][iw];
+        r11 = SHIP_WAVE_ROWS[j + 1][iw + 1];
+        for (q = 0; q < nq; q++) {
+            double lo = r00[q] + ww * (r01[q] - r00[q]);
+            double hi = r10[q] + ww * (r11[q] - r10[q]);
+            H[q] = lo + wb * (hi - lo);
+        }
+        H[2] = sign * H[2]; H[3] = sign * H[3]; H[4] = sign * H[4]; H[5] = sign * H[5];
+        H[6] = sign * H[6]; H[7] = sign * H[7]; H[9] = sign * H[9]; H[10] = sign * H[10];
+        Br = Ar;
+        Bi = Ai;
+        for (n = 0; n < nt; n++) {
+            if (n) {
+                double c = rots[n - 1][i][0], s = rots[n - 1][i][1];
+                Br = Ar * c - Ai * s;
+                Bi = Ar * s + Ai * c;
+            }
+            F[4 * n] += Br * H[0] - Bi * H[1];
+            F[4 * n + 1] += Br * H[2] - Bi * H[3];
+            F[4 * n + 2] += Br * H[4] - Bi * H[5];
+            F[4 * n + 3] += Br * H[6] - Bi * H[7];
+        }
+        a2 = a * a;
+        DX += a2 * H[8];
+        DY += a2 * H[9];
+        DN += a2 * H[10];
+        if (motions) {
+            zeta += Ar;
+            heave += Ar * H[11] - Ai * H[12];
+            pitch += Ar * H[13] - Ai * H[14];
+        }
+    }
+    for (n = 0; n < nt; n++) F[4 * n + 2] = F[4 * n + 2] - arm * F[4 * n + 1];
+    D[0] = DX;
+    D[1] = DY;
+    D[2] = DN;
+    if (motions) {
+        M[0] = zeta;
+        M[1] = heave;
+        M[2] = pitch;
+    }
+}

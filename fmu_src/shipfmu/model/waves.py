@@ -1,0 +1,291 @@
+"""The seaway (docs/MODEL.md §14): regular waves and irregular seas (JONSWAP, Pierson–Moskowitz/ITTC),
+long- or short-crested, as a sum of components drawn from a seed; the wave elevation at the ship and the
+first-order (Froude–Krylov + diffraction) and mean-drift wave loads on it from the hydrodynamic database
+s175_waves.json (computed by the project with Capytaine: shipfmu.tools.hydro).
+
+Conventions (those of the database, docs/MODEL.md §14):
+    the waves come from `direction` [rad, clockwise from North] and travel towards χ = direction + π;
+    a component's elevation at the earth point (x North, y East) is ζ = a cos θ,
+        θ = ω t − k (x cos χ + y sin χ) + ε,   k = ω²/g (deep water);
+    the relative heading β = χ − ψ is the direction of travel off the bow, towards starboard positive
+    (0 following, π head seas, π/2 waves travelling to starboard, i.e. from port);
+    a load per unit amplitude H (complex) acts as a·Re{H e^{iθ}} at the ship's origin (G horizontally, the
+    calm waterline vertically; the roll moment is moved to G here); drift D per unit amplitude squared acts as
+    a²·D. The table holds β in [0, π]; β in (π, 2π) is its mirror (Y, K, N change sign).
+
+Everything is plain float arithmetic in a fixed order: fmu_src/native/model/waves.c is the twin, bit for bit.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Sequence
+
+TABLE_FILE = Path(__file__).with_name("s175_waves.json")
+
+SPECTRUM_REGULAR, SPECTRUM_JONSWAP, SPECTRUM_PM = 0, 1, 2
+SPECTRA = {0: "regular", 1: "jonswap", 2: "pierson_moskowitz"}
+#: components span [OMEGA_LO, OMEGA_HI]·ω_p: below 0.5 ω_p a JONSWAP holds < 1e-6 of its energy, above 4 ω_p
+#: 0.5 % (the ω⁻⁵ tail), which the normalisation to Hs gives back to the others
+OMEGA_LO, OMEGA_HI = 0.5, 4.0
+MAX_COMPONENTS = 256  #: the C core holds the components inline (no allocation, copies stay small)
+SPREAD_TRIES = 10_000  #: rejection draws for one direction (acceptance ≥ 5 % up to s = 100)
+TWO_PI = 2.0 * math.pi
+MASK64 = (1 << 64) - 1
+
+# the quantities of a table row, in order (Y, K, N and their drift change sign in the mirror)
+Q_NAMES = ("X_re", "X_im", "Y_re", "Y_im", "K_re", "K_im", "N_re", "N_im", "DX", "DY", "DN",
+           "heave_re", "heave_im", "pitch_re", "pitch_im")
+NQ = len(Q_NAMES)
+
+
+# ------------------------------------------------------------------------------------------------ the sea
+def splitmix64(state: int) -> tuple[int, float]:
+    """One draw of SplitMix64 (Steele, Lea & Flood 2014): (new state, a double uniform in [0, 1))."""
+    state = (state + 0x9E3779B97F4A7C15) & MASK64
+    z = state
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+    z = z ^ (z >> 31)
+    return state, (z >> 11) * (1.0 / 9007199254740992.0)
+
+
+def S_jonswap(omega: float, Hs: float, Tp: float, gamma: float) -> float:
+    """JONSWAP spectral density [m²·s/rad] at ω [rad/s] (DNV-RP-C205 (2021) §3.5.5; Hasselmann et al. 1973):
+    S = A_γ · (5/16) Hs² ω_p⁴ ω⁻⁵ exp(−5/4 (ω_p/ω)⁴) · γ^exp(−(ω−ω_p)²/(2σ²ω_p²)),
+    σ 0.07 (ω ≤ ω_p) / 0.09, A_γ = 1 − 0.287 ln γ; γ = 1 is the Pierson–Moskowitz / ITTC spectrum."""
+    wp = TWO_PI / Tp
+    sigma = 0.07 if omega <= wp else 0.09
+    r = (omega - wp) / (sigma * wp)
+    q = wp / omega
+    q2 = q * q
+    w2 = omega * omega
+    wp2 = wp * wp
+    S_pm = 0.3125 * Hs * Hs * (wp2 * wp2) / (w2 * w2 * omega) * math.exp(-1.25 * (q2 * q2))
+    return (1.0 - 0.287 * math.log(gamma)) * S_pm * math.pow(gamma, math.exp(-0.5 * (r * r)))
+
+
+@dataclass(frozen=True)
+class Sea:
+    """The components of a seaway: frequency ω [rad/s], amplitude a [m], wave number k = ω²/g [rad/m]
+    resolved k cos χ, k sin χ, direction of travel χ in [0, 2π), phase ε [rad]; and where each ω sits in the
+    database (iw, ww: between the table's iw-th and iw+1-th frequency, weight ww)."""
+
+    omega: tuple
+    a: tuple
+    kc: tuple
+    ks: tuple
+    chi: tuple
+    eps: tuple
+    iw: tuple
+    ww: tuple
+
+
+def sea_components(spectrum: int, Hs: float, Tp: float, gamma: float, direction: float, spreading: float,
+                   seed: int, n: int, g: float) -> Sea:
+    """The components of the seaway (docs/MODEL.md §14).
+
+    Regular (0): one component, amplitude Hs/2, ω = 2π/Tp, from `direction`, phase 0 (a crest at the
+    origin at t = 0). Irregular (1 JONSWAP with γ, 2 Pierson–Moskowitz/ITTC): n components, the i-th at a
+    frequency drawn uniformly in the i-th of n equal bins of [0.5, 4] ω_p (random frequencies: the record has
+    no repeat period, unlike a grid's 2π/Δω), amplitude √(2 S(ω_i) Δω) scaled so that Σ a²/2 = Hs²/16
+    exactly (4√m₀ = Hs), a uniform random phase, and with spreading s > 0 one direction per component
+    drawn from D(θ) ∝ cos^{2s}(θ/2) about the mean (the single-summation method: every component its own
+    frequency, so the sea is ergodic). Draws: SplitMix64 from `seed`, in the order ω, ε, then the
+    direction's (θ, accept) pairs.
+    """
+    if spectrum == SPECTRUM_REGULAR:
+        w = TWO_PI / Tp
+        return _sea([w], [0.5 * Hs], [direction], [0.0], g)
+    gam = gamma if spectrum == SPECTRUM_JONSWAP else 1.0
+    wp = TWO_PI / Tp
+    lo = OMEGA_LO * wp
+    dw = (OMEGA_HI * wp - lo) / n
+    state = seed & MASK64
+    ws, a2s, dirs, eps = [], [], [], []
+    total = 0.0
+    for i in range(n):
+        state, u1 = splitmix64(state)
+        state, u2 = splitmix64(state)
+        w = lo + (i + u1) * dw
+        d = direction
+        if spreading > 0.0:
+            for _ in range(SPREAD_TRIES):
+                state, u3 = splitmix64(state)
+                state, u4 = splitmix64(state)
+                th = (2.0 * u3 - 1.0) * math.pi
+                if u4 <= math.pow(math.cos(0.5 * th), 2.0 * spreading):
+                    d = direction + th
+                    break
+        a2 = 2.0 * S_jonswap(w, Hs, Tp, gam) * dw
+        total += a2
+        ws.append(w)
+        a2s.append(a2)
+        dirs.append(d)
+        eps.append(TWO_PI * u2)
+    scale = (0.125 * Hs * Hs) / total if total > 0.0 else 0.0
+    return _sea(ws, [math.sqrt(a2 * scale) for a2 in a2s], dirs, eps, g)
+
+
+def _sea(ws: Sequence[float], amps: Sequence[float], dirs: Sequence[float], eps: Sequence[float], g: float) -> Sea:
+    tab = table()
+    omega_tab = tab.omega
+    iws, wws, kcs, kss, chis = [], [], [], [], []
+    for w, d in zip(ws, dirs):
+        chi = (d + math.pi) % TWO_PI  # travels towards
+        k = w * w / g
+        kcs.append(k * math.cos(chi))
+        kss.append(k * math.sin(chi))
+        chis.append(chi)
+        iw, ww = _bracket(omega_tab, w)
+        iws.append(iw)
+        wws.append(ww)
+    return Sea(tuple(ws), tuple(amps), tuple(kcs), tuple(kss), tuple(chis), tuple(eps), tuple(iws), tuple(wws))
+
+
+def _bracket(grid: Sequence[float], w: float) -> tuple[int, float]:
+    """(i, weight) with grid[i] <= w <= grid[i+1]; beyond the grid its last interval with weight 1 (the
+    table's last column: WaveTable)."""
+    n = len(grid)
+    if w >= grid[n - 1]:
+        return n - 2, 1.0
+    i = 0
+    while grid[i + 1] < w:
+        i += 1
+    return i, (w - grid[i]) / (grid[i + 1] - grid[i])
+
+
+def elevation(sea: Sea, t: float, x: float, y: float) -> float:
+    """Wave elevation ζ [m] (up) at the earth point (x North, y East) [m] at time t [s]."""
+    z = 0.0
+    for i in range(len(sea.omega)):
+        z += sea.a[i] * math.cos(sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i])
+    return z
+
+
+# -------------------------------------------------------------------------------------------- the database
+@dataclass(frozen=True)
+class WaveTable:
+    """The database as the cores use it: frequencies [rad/s] with ω = 0 prepended (the long-wave limit: no
+    first-order load, no drift, heave RAO 1, pitch RAO 0) and, above the database's last frequency, a column at
+    OMEGA_CUT·ω_max where the first-order loads and motions have fallen to 0 and the drift holds its last value
+    (the short-wave asymptote); rows[j][i] the NQ quantities at β_j = j·dbeta, ω_i."""
+
+    omega: tuple
+    dbeta: float
+    rows: tuple  #: [beta][omega][NQ]
+
+
+OMEGA_CUT = 1.5  #: the first-order loads and motions fall linearly to 0 from ω_max to 1.5 ω_max
+
+
+@lru_cache(maxsize=1)
+def table(path: Path = TABLE_FILE) -> WaveTable:
+    """The database s175_waves.json as a WaveTable (see its "conventions")."""
+    d = json.loads(path.read_text(encoding="utf-8"))
+    return table_of(d)
+
+
+def table_of(d: dict) -> WaveTable:
+    """A WaveTable from the database's JSON object."""
+    omega = [float(w) for w in d["omega"]]
+    betas = [float(b) for b in d["beta_deg"]]
+    nb = len(betas)
+    dbeta = math.radians(betas[1] - betas[0])
+    if betas[0] != 0.0 or betas[-1] != 180.0 or any(abs(b - i * (betas[1] - betas[0])) > 1e-9 for i, b in enumerate(betas)):
+        raise ValueError("s175_waves.json: beta_deg must be an even grid from 0 to 180")
+    ex, dr, mo = d["excitation"], d["drift"], d["motion"]
+    rows = []
+    for j in range(nb):
+        cols = [[0.0] * NQ]
+        cols[0][11] = 1.0  # heave RAO 1 in the longest waves
+        for i in range(len(omega)):
+            cols.append([ex["X"]["re"][j][i], ex["X"]["im"][j][i], ex["Y"]["re"][j][i], ex["Y"]["im"][j][i],
+                         ex["K"]["re"][j][i], ex["K"]["im"][j][i], ex["N"]["re"][j][i], ex["N"]["im"][j][i],
+                         dr["X"][j][i], dr["Y"][j][i], dr["N"][j][i],
+                         mo["heave"]["re"][j][i], mo["heave"]["im"][j][i], mo["pitch"]["re"][j][i],
+                         mo["pitch"]["im"][j][i]])
+        last = list(cols[-1])
+        cut = [0.0] * 8 + last[8:11] + [0.0] * 4
+        cols.append(cut)
+        rows.append(tuple(tuple(float(v) for v in c) for c in cols))
+    grid = (0.0,) + tuple(omega) + (OMEGA_CUT * omega[-1],)
+    return WaveTable(grid, dbeta, tuple(rows))
+
+
+# ------------------------------------------------------------------------------------------------ the loads
+def rotations(sea: Sea, dt: float) -> tuple:
+    """(cos ω_i dt, sin ω_i dt) of each component: the phase a component gains in dt [s] at a fixed point."""
+    return tuple((math.cos(w * dt), math.sin(w * dt)) for w in sea.omega)
+
+
+def wave_sum(sea: Sea, t: float, x: float, y: float, psi: float, arm: float, rots: Sequence,
+             motions: bool = False) -> list:
+    """The wave loads on the ship at (x, y) [m] heading ψ [rad] at time t [s] and at the times t + τ of
+    `rots` (rotations(sea, τ) for each τ; the ship's position and heading held from t, the waves moving on).
+
+    Returns [first-order (X, Y, K, N) at t, then at each τ of rots..., drift (X, Y, N)] and with
+    `motions` also (ζ, heave, pitch) at t. X, Y [N], K, N [N·m] in body axes; K about G, moved from the
+    waterline with arm = KG − d [m] (K_G = K_O − arm·Y); heave [m] up, pitch [rad] bow up.
+    """
+    tab = table()
+    rows, dbeta, nbm = tab.rows, tab.dbeta, len(tab.rows) - 2
+    psiw = psi % TWO_PI
+    nt = 1 + len(rots)
+    F = [0.0] * (4 * nt)
+    DX = DY = DN = 0.0
+    zeta = heave = pitch = 0.0
+    for i in range(len(sea.omega)):
+        a = sea.a[i]
+        th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
+        Ar, Ai = a * math.cos(th), a * math.sin(th)
+        b = sea.chi[i] - psiw
+        if b < 0.0:
+            b += TWO_PI
+        sign = 1.0
+        if b > math.pi:
+            b = TWO_PI - b
+            sign = -1.0
+        jb = b / dbeta
+        j = int(jb)
+        if j > nbm:
+            j = nbm
+        wb = jb - j
+        iw, ww = sea.iw[i], sea.ww[i]
+        r00, r01, r10, r11 = rows[j][iw], rows[j][iw + 1], rows[j + 1][iw], rows[j + 1][iw + 1]
+        nq = 15 if motions else 11
+        H = [0.0] * nq
+        for q in range(nq):
+            lo = r00[q] + ww * (r01[q] - r00[q])
+            hi = r10[q] + ww * (r11[q] - r10[q])
+            H[q] = lo + wb * (hi - lo)
+        for q in (2, 3, 4, 5, 6, 7, 9, 10):
+            H[q] = sign * H[q]
+        Br, Bi = Ar, Ai
+        for n in range(nt):
+            if n:
+                c, s = rots[n - 1][i]
+                Br, Bi = Ar * c - Ai * s, Ar * s + Ai * c
+            F[4 * n] += Br * H[0] - Bi * H[1]
+            F[4 * n + 1] += Br * H[2] - Bi * H[3]
+            F[4 * n + 2] += Br * H[4] - Bi * H[5]
+            F[4 * n + 3] += Br * H[6] - Bi * H[7]
+        a2 = a * a
+        DX += a2 * H[8]
+        DY += a2 * H[9]
+        DN += a2 * H[10]
+        if motions:
+            zeta += Ar
+            heave += Ar * H[11] - Ai * H[12]
+            pitch += Ar * H[13] - Ai * H[14]
+    out = []
+    for n in range(nt):
+        Y1 = F[4 * n + 1]
+        out.append((F[4 * n], Y1, F[4 * n + 2] - arm * Y1, F[4 * n + 3]))
+    out.append((DX, DY, DN))
+    if motions:
+        out.append((zeta, heave, pitch))
+    return out
