@@ -2,7 +2,8 @@
  * simulator_advance of 0.1 s and 0.01 s, in a steady 35° turn (sohn_kim, GM 0.3 m, 70 rpm).
  * Compiled by benchmarks/bench_native.py with the FMU's flags and sources:
  *
- *   rhs_timing N_RHS N_STEPS   ->   "rhs <µs>", "advance 0.1 <µs>", "advance 0.01 <µs>" (best of 5)
+ *   rhs_timing N_RHS N_STEPS   ->   "rhs <µs>", "advance 0.1 <µs>", "advance 0.01 <µs>", and in a sea of 200
+ *                                  components "waves200 0.1 <µs>" (advance + outputs) (best of 5)
  */
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #include <stdio.h>
@@ -54,6 +55,29 @@ int main(int argc, char **argv) {
         us = advance_us(&sim, 0.01, n_steps);
         if (us < best001) best001 = us;
     }
-    printf("rhs %.5f\nadvance 0.1 %.5f\nadvance 0.01 %.5f\n", best_rhs, best01, best001);
+    /* the same turn in a JONSWAP sea of 200 components (Hs 4 m, Tp 10 s, short-crested): a 0.1 s advance and
+       the outputs after it (those of bench_native's getReal: no wave output), as a host's doStep + getReal */
+    Simulator wsim;
+    double best_w = 1e300, out[N_OUTPUTS];
+    setup.wave_Hs = 4.0;
+    setup.wave_spreading = 4.0;
+    setup.wave_components = 200;
+    if (ship_simulator_init(&wsim, &setup, 70.0, 0.6109, 0.3) != 0) return 1;
+    for (int rep = 0; rep < 5; rep++) {
+        char msg[SIM_MSG];
+        int warnings;
+        double t0 = now_s();
+        for (long k = 0; k < n_steps / 4; k++) {
+            if (ship_simulator_advance(&wsim, 0.1, &warnings, msg, sizeof msg) != SIM_OK) {
+                fprintf(stderr, "step refused in waves: %s\n", msg);
+                return 1;
+            }
+            ship_simulator_outputs(&wsim, out, 0);
+            sink += out[OUT_heave];
+        }
+        double us = (now_s() - t0) / (double)(n_steps / 4) * 1e6;
+        if (us < best_w) best_w = us;
+    }
+    printf("rhs %.5f\nadvance 0.1 %.5f\nadvance 0.01 %.5f\nwaves200 0.1 %.5f\n", best_rhs, best01, best001, best_w);
     return sink == 12345.678 ? 2 : 0; /* keeps sink alive */
 }

@@ -150,12 +150,12 @@ void ship_hold_inputs(Instance *inst) { hold_inputs_into(inst, &inst->sim); }
    integrator step shows at the next fmi2GetReal: the wind and current outputs depend on the inputs directly, as
    the ModelStructure declares); while an input is out of range, of the inputs last accepted. Co-Simulation: of
    the state at the communication point and the inputs held over the step that led there. */
-static void outputs(Instance *inst, double out[N_OUTPUTS]) {
+static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
     if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok(inst->values)) {
         Simulator now = inst->sim;
         hold_inputs_into(inst, &now);
         now.t = inst->time;
-        ship_simulator_outputs(&now, out);
+        ship_simulator_outputs(&now, out, waves);
         return;
     }
     if (inst->state & (S_INSTANTIATED | S_INIT)) {
@@ -164,12 +164,12 @@ static void outputs(Instance *inst, double out[N_OUTPUTS]) {
         ship_value_errors(inst->values, 1, 1, errs, sizeof errs);
         if (!errs[0] && ship_make_simulator(inst->values, &preview) == 0) {
             preview.t = inst->time;
-            ship_simulator_outputs(&preview, out);
+            ship_simulator_outputs(&preview, out, waves);
             return;
         }
     }
     inst->sim.t = inst->time;
-    ship_simulator_outputs(&inst->sim, out);
+    ship_simulator_outputs(&inst->sim, out, waves);
 }
 
 /* the state derivatives at the current state and inputs (during initialisation: of the values set so
@@ -255,6 +255,15 @@ static int check_vr(Instance *inst, const char *fn, fmi2ValueReference vr, int w
     return 0;
 }
 
+/* whether vr[] asks for a wave output (wave_elevation ... pitch): only then are they computed */
+static int wants_waves(const fmi2ValueReference vr[], size_t nvr) {
+    for (size_t i = 0; i < nvr; i++) {
+        int o = vr[i] < N_VARIABLES ? VARIABLES[vr[i]].output : 0;
+        if (o - 1 >= OUT_wave_elevation && o - 1 <= OUT_pitch) return 1;
+    }
+    return 0;
+}
+
 static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueReference vr[], size_t nvr, int type,
                              double *out) {
     double o[N_OUTPUTS], dx[N_STATES];
@@ -269,7 +278,7 @@ static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueRefe
             }
             out[i] = dx[vr[i] - VR_DER0];
         } else if (VARIABLES[vr[i]].output) {
-            if (!have_o) { outputs(inst, o); have_o = 1; }
+            if (!have_o) { outputs(inst, o, wants_waves(vr, nvr)); have_o = 1; }
             out[i] = o[VARIABLES[vr[i]].output - 1];
         } else {
             out[i] = inst->values[vr[i]];

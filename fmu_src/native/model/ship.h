@@ -104,19 +104,25 @@ enum { SPECTRUM_REGULAR = 0, SPECTRUM_JONSWAP = 1, SPECTRUM_PM = 2 };
 #define WAVE_OMEGA_HI 4.0
 #define WAVE_SPREAD_TRIES 10000
 #define WAVE_NQ 15 /* the quantities of a table row (waves.Q_NAMES) */
+#define WAVE_NL 11 /* ... of which the loads' and the drift's */
+#define WAVE_PSI_QUANTUM (0.25 * (SHIP_PI / 180.0)) /* waves.PSI_QUANTUM, math.radians(0.25) */
 typedef struct {
     int n; /* 0: calm water */
     double omega[WAVE_MAX_COMPONENTS], a[WAVE_MAX_COMPONENTS], kc[WAVE_MAX_COMPONENTS], ks[WAVE_MAX_COMPONENTS];
     double chi[WAVE_MAX_COMPONENTS], eps[WAVE_MAX_COMPONENTS], ww[WAVE_MAX_COMPONENTS];
-    int iw[WAVE_MAX_COMPONENTS];
+    int iw[WAVE_MAX_COMPONENTS], cut[WAVE_MAX_COMPONENTS];
 } Sea;
 double ship_S_jonswap(double omega, double Hs, double Tp, double gamma);
 int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
                         long seed, int n, double g);
 void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]);
 double ship_wave_elevation(const Sea *sea, double t, double x, double y);
-void ship_wave_sum(const Sea *sea, double t, double x, double y, double psi, double arm, int nrot,
-                   const double (*const *rots)[2], int motions, double *F, double D[3], double M[3]);
+double ship_wave_quantized(double psi);
+void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]);
+void ship_wave_sum(const Sea *sea, double t, double x, double y, double arm, int nrot, const double (*const *rots)[2],
+                   const double (*H)[WAVE_NL], double *F, double D[3]);
+void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi, double M[3],
+                       double arm, const double (*H)[WAVE_NL], double F[4], double D[3]);
 
 /* dynamics.py */
 typedef struct {
@@ -183,6 +189,8 @@ typedef struct {
     double rot_half[WAVE_MAX_COMPONENTS][2], rot_full[WAVE_MAX_COMPONENTS][2];
     double stage_loads[3][N_LOADS]; /* the loads at a substep's start, middle and end, waves included */
     int stage;
+    double H_psi; /* the quantized heading H is for (NAN: none): a pure cache */
+    double H[WAVE_MAX_COMPONENTS][WAVE_NL];
 } Simulator;
 
 enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };
@@ -207,7 +215,9 @@ enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_an
        OUT_U, OUT_beta, OUT_Fn, OUT_sog, OUT_cog, OUT_X_wind, OUT_Y_wind, OUT_K_wind, OUT_N_wind,
        OUT_wind_speed_rel, OUT_wind_angle_rel, OUT_wave_elevation, OUT_X_wave, OUT_Y_wave, OUT_K_wave, OUT_N_wave,
        OUT_X_drift, OUT_Y_drift, OUT_N_drift, OUT_heave, OUT_pitch, N_OUTPUTS };
-void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]);
+/* waves: also the wave outputs (wave_elevation ... pitch; else they are left 0: a host that reads none of them
+   does not pay for them) */
+void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int waves);
 
 #if defined(__GNUC__) && !defined(_WIN32)
 #pragma GCC visibility pop

@@ -87,6 +87,7 @@ int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double r
     sim->Fn_lin = -1.0;
     sim->t = 0.0;
     sim->rot_h = -1.0;
+    sim->H_psi = NAN;
     sim->sea.n = 0;
     if (setup->wave_Hs != 0.0 &&
         ship_sea_components(&sim->sea, setup->wave_spectrum, setup->wave_Hs, setup->wave_Tp, setup->wave_gamma,
@@ -108,15 +109,26 @@ void ship_simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]
 
 double ship_simulator_wave_arm(const Simulator *sim) { return (sim->model.P.KM - sim->GM) - sim->model.P.d; }
 
-/* Simulator.loads_now: the external loads plus the wave loads at the state's time and place */
+/* Simulator.loads_now: the external loads plus the wave loads at the state's time and place, exactly */
 void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
-    double F[4], D[3];
+    double F[4], D[3], H[WAVE_MAX_COMPONENTS][WAVE_NL];
     const double *s = sim->state;
-    ship_wave_sum(&sim->sea, sim->t, s[3], s[4], s[5], ship_simulator_wave_arm(sim), 0, NULL, 0, F, D, NULL);
+    ship_wave_rows(&sim->sea, s[5], H);
+    ship_wave_sum(&sim->sea, sim->t, s[3], s[4], ship_simulator_wave_arm(sim), 0, NULL, (const double (*)[WAVE_NL])H, F, D);
     loads[0] = sim->loads[0] + (F[0] + D[0]);
     loads[1] = sim->loads[1] + (F[1] + D[1]);
     loads[2] = sim->loads[2] + F[2];
     loads[3] = sim->loads[3] + (F[3] + D[2]);
+}
+
+/* Simulator._rows: the components' quantities at psi rounded to WAVE_PSI_QUANTUM (the cache is pure) */
+static const double (*rows(Simulator *sim, double psi))[WAVE_NL] {
+    double q = ship_wave_quantized(psi);
+    if (!(sim->H_psi == q)) {
+        ship_wave_rows(&sim->sea, q, sim->H);
+        sim->H_psi = q;
+    }
+    return (const double (*)[WAVE_NL])sim->H;
 }
 
 /* Simulator._wave_stages: the loads at t, t + h/2, t + h of a substep from x, position and heading held */
@@ -130,7 +142,7 @@ static void wave_stages(Simulator *sim, double t, const double x[N_STATES], doub
     }
     rots[0] = (const double (*)[2])sim->rot_half;
     rots[1] = (const double (*)[2])sim->rot_full;
-    ship_wave_sum(&sim->sea, t, x[3], x[4], x[5], ship_simulator_wave_arm(sim), 2, rots, 0, F, D, NULL);
+    ship_wave_sum(&sim->sea, t, x[3], x[4], ship_simulator_wave_arm(sim), 2, rots, rows(sim, x[5]), F, D);
     for (int k = 0; k < 3; k++) {
         sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + D[0]);
         sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + D[1]);
@@ -286,7 +298,7 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
     return SIM_OK;
 }
 
-void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
+void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int waves) {
     const double *s = sim->state;
     double u = s[0], v = s[1];
     double U = ship_py_hypot(u, v);
@@ -328,9 +340,10 @@ void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS]) {
     out[OUT_wind_speed_rel] = ship_py_hypot(u_rw, v_rw);
     out[OUT_wind_angle_rel] = (u_rw != 0.0 || v_rw != 0.0) ? atan2(v_rw, u_rw) : 0.0;
     for (int k = OUT_wave_elevation; k <= OUT_pitch; k++) out[k] = 0.0;
-    if (sim->sea.n) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
+    if (sim->sea.n && waves) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
         double F[4], D[3], M[3];
-        ship_wave_sum(&sim->sea, sim->t, s[3], s[4], psi, ship_simulator_wave_arm(sim), 0, NULL, 1, F, D, M);
+        ship_wave_motions(&sim->sea, sim->t, s[3], s[4], psi, M, ship_simulator_wave_arm(sim),
+                          rows((Simulator *)sim, psi), F, D);
         out[OUT_wave_elevation] = M[0];
         out[OUT_X_wave] = F[0] + D[0];
         out[OUT_Y_wave] = F[1] + D[1];

@@ -59,6 +59,7 @@ static void put_component(Sea *sea, int i, double w, double a, double d, double 
     sea->chi[i] = chi;
     sea->eps[i] = eps;
     bracket(w, &sea->iw[i], &sea->ww[i]);
+    sea->cut[i] = sea->iw[i] == SHIP_WAVE_NW - 2 && sea->ww[i] == 1.0;
 }
 
 int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
@@ -117,42 +118,62 @@ double ship_wave_elevation(const Sea *sea, double t, double x, double y) {
     return z;
 }
 
-/* waves.wave_sum: F[4 * (1 + nrot)] the first-order (X, Y, K about G, N) at t and at each rotation's time,
-   D[3] the drift (X, Y, N), and with motions M[3] = (elevation, heave, pitch) at t */
-void ship_wave_sum(const Sea *sea, double t, double x, double y, double psi, double arm, int nrot,
-                   const double (*const *rots)[2], int motions, double *F, double D[3], double M[3]) {
-    const int nbm = SHIP_WAVE_NB - 2, nq = motions ? WAVE_NQ : 11, nt = 1 + nrot;
+double ship_wave_quantized(double psi) { return floor(psi / WAVE_PSI_QUANTUM + 0.5) * WAVE_PSI_QUANTUM; }
+
+/* one component's quantities q0..q1-1 at heading psiw in [0, 2 pi) into H[q] (waves.wave_rows' loop body) */
+static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, double *H) {
+    const int nbm = SHIP_WAVE_NB - 2;
+    double b = sea->chi[i] - psiw, sign = 1.0, jb, wb, ww = sea->ww[i];
+    int j, q, iw = sea->iw[i];
+    const double *r00, *r01, *r10, *r11;
+    if (b < 0.0) b += TWO_PI;
+    if (b > SHIP_PI) {
+        b = TWO_PI - b;
+        sign = -1.0;
+    }
+    jb = b / SHIP_WAVE_DBETA;
+    j = (int)jb;
+    if (j > nbm) j = nbm;
+    wb = jb - (double)j;
+    r00 = SHIP_WAVE_ROWS[j][iw];
+    r01 = SHIP_WAVE_ROWS[j][iw + 1];
+    r10 = SHIP_WAVE_ROWS[j + 1][iw];
+    r11 = SHIP_WAVE_ROWS[j + 1][iw + 1];
+    for (q = q0; q < q1; q++) {
+        double lo = r00[q] + ww * (r01[q] - r00[q]);
+        double hi = r10[q] + ww * (r11[q] - r10[q]);
+        H[q] = lo + wb * (hi - lo);
+    }
+    if (q0 == 0) {
+        static const int odd[8] = {2, 3, 4, 5, 6, 7, 9, 10};
+        for (q = 0; q < 8; q++) H[odd[q]] = sign * H[odd[q]];
+    }
+}
+
+/* waves.wave_rows(sea, psi): the loads' and drift's 11 quantities of each component at its relative heading */
+void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]) {
     const double psiw = ship_py_mod(psi, TWO_PI);
-    double DX = 0.0, DY = 0.0, DN = 0.0, zeta = 0.0, heave = 0.0, pitch = 0.0;
-    int i, n, q;
+    for (int i = 0; i < sea->n; i++) component_rows(sea, i, psiw, 0, WAVE_NL, H[i]);
+}
+
+/* waves.wave_sum: F[4 * (1 + nrot)] the first-order (X, Y, K about G, N) at t and at each rotation's time, D[3]
+   the drift (X, Y, N), from the components' quantities H (ship_wave_rows) */
+void ship_wave_sum(const Sea *sea, double t, double x, double y, double arm, int nrot, const double (*const *rots)[2],
+                   const double (*H)[WAVE_NL], double *F, double D[3]) {
+    const int nt = 1 + nrot;
+    double DX = 0.0, DY = 0.0, DN = 0.0;
+    int i, n;
     for (n = 0; n < 4 * nt; n++) F[n] = 0.0;
     for (i = 0; i < sea->n; i++) {
-        double a = sea->a[i];
-        double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
-        double Ar = a * cos(th), Ai = a * sin(th);
-        double b = sea->chi[i] - psiw, sign = 1.0, jb, wb, ww = sea->ww[i], H[WAVE_NQ], Br, Bi, a2;
-        int j, iw = sea->iw[i];
-        const double *r00, *r01, *r10, *r11;
-        if (b < 0.0) b += TWO_PI;
-        if (b > SHIP_PI) {
-            b = TWO_PI - b;
-            sign = -1.0;
-        }
-        jb = b / SHIP_WAVE_DBETA;
-        j = (int)jb;
-        if (j > nbm) j = nbm;
-        wb = jb - (double)j;
-        r00 = SHIP_WAVE_ROWS[j][iw];
-        r01 = SHIP_WAVE_ROWS[j][iw + 1];
-        r10 = SHIP_WAVE_ROWS[j + 1][iw];
-        r11 = SHIP_WAVE_ROWS[j + 1][iw + 1];
-        for (q = 0; q < nq; q++) {
-            double lo = r00[q] + ww * (r01[q] - r00[q]);
-            double hi = r10[q] + ww * (r11[q] - r10[q]);
-            H[q] = lo + wb * (hi - lo);
-        }
-        H[2] = sign * H[2]; H[3] = sign * H[3]; H[4] = sign * H[4]; H[5] = sign * H[5];
-        H[6] = sign * H[6]; H[7] = sign * H[7]; H[9] = sign * H[9]; H[10] = sign * H[10];
+        const double a = sea->a[i], *Hi = H[i], a2 = a * a;
+        double th, Ar, Ai, Br, Bi;
+        DX += a2 * Hi[8];
+        DY += a2 * Hi[9];
+        DN += a2 * Hi[10];
+        if (sea->cut[i]) continue; /* beyond the cut-off: drift only */
+        th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
+        Ar = a * cos(th);
+        Ai = a * sin(th);
         Br = Ar;
         Bi = Ai;
         for (n = 0; n < nt; n++) {
@@ -161,28 +182,55 @@ void ship_wave_sum(const Sea *sea, double t, double x, double y, double psi, dou
                 Br = Ar * c - Ai * s;
                 Bi = Ar * s + Ai * c;
             }
-            F[4 * n] += Br * H[0] - Bi * H[1];
-            F[4 * n + 1] += Br * H[2] - Bi * H[3];
-            F[4 * n + 2] += Br * H[4] - Bi * H[5];
-            F[4 * n + 3] += Br * H[6] - Bi * H[7];
-        }
-        a2 = a * a;
-        DX += a2 * H[8];
-        DY += a2 * H[9];
-        DN += a2 * H[10];
-        if (motions) {
-            zeta += Ar;
-            heave += Ar * H[11] - Ai * H[12];
-            pitch += Ar * H[13] - Ai * H[14];
+            F[4 * n] += Br * Hi[0] - Bi * Hi[1];
+            F[4 * n + 1] += Br * Hi[2] - Bi * Hi[3];
+            F[4 * n + 2] += Br * Hi[4] - Bi * Hi[5];
+            F[4 * n + 3] += Br * Hi[6] - Bi * Hi[7];
         }
     }
     for (n = 0; n < nt; n++) F[4 * n + 2] = F[4 * n + 2] - arm * F[4 * n + 1];
     D[0] = DX;
     D[1] = DY;
     D[2] = DN;
-    if (motions) {
-        M[0] = zeta;
-        M[1] = heave;
-        M[2] = pitch;
+}
+
+/* waves.wave_motions: M = (elevation, heave, pitch) at the exact heading; with F, D not NULL also what
+   ship_wave_sum gives for H at no rotation, in the same pass (the same operations per sum: the same bits) */
+void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi, double M[3],
+                       double arm, const double (*H)[WAVE_NL], double F[4], double D[3]) {
+    const double psiw = ship_py_mod(psi, TWO_PI);
+    double zeta = 0.0, heave = 0.0, pitch = 0.0, Q[WAVE_NQ];
+    double FX = 0.0, FY = 0.0, FK = 0.0, FN = 0.0, DX = 0.0, DY = 0.0, DN = 0.0;
+    for (int i = 0; i < sea->n; i++) {
+        double a = sea->a[i];
+        double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
+        double Ar = a * cos(th), Ai = a * sin(th);
+        component_rows(sea, i, psiw, 11, 15, Q);
+        zeta += Ar;
+        heave += Ar * Q[11] - Ai * Q[12];
+        pitch += Ar * Q[13] - Ai * Q[14];
+        if (F) {
+            const double *Hi = H[i], a2 = a * a;
+            DX += a2 * Hi[8];
+            DY += a2 * Hi[9];
+            DN += a2 * Hi[10];
+            if (sea->cut[i]) continue;
+            FX += Ar * Hi[0] - Ai * Hi[1];
+            FY += Ar * Hi[2] - Ai * Hi[3];
+            FK += Ar * Hi[4] - Ai * Hi[5];
+            FN += Ar * Hi[6] - Ai * Hi[7];
+        }
+    }
+    M[0] = zeta;
+    M[1] = heave;
+    M[2] = pitch;
+    if (F) {
+        F[0] = FX;
+        F[1] = FY;
+        F[2] = FK - arm * FY;
+        F[3] = FN;
+        D[0] = DX;
+        D[1] = DY;
+        D[2] = DN;
     }
 }

@@ -16,7 +16,7 @@ from .data import (DEFAULT_GM, DEFAULT_LIMITS, FROZEN_ROLL, RESTORING_CROSS_CURV
 from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
 from .restoring import phi_valid
-from .waves import SPECTRUM_JONSWAP, Sea, rotations, sea_components, wave_sum
+from .waves import SPECTRUM_JONSWAP, Sea, quantized, rotations, sea_components, wave_motions, wave_rows, wave_sum
 from .wind import NO_ENV, environment, heeling_arm, wind_loads
 
 
@@ -108,6 +108,7 @@ class Simulator:
         self._rots = (None, (), ())  #: (h, the components' rotations over h/2 and h)
         self._stage_loads: list = []
         self._stage = 0
+        self._H = (None, None)  #: (quantized ψ, the components' table quantities there): a pure cache
         if state is None:
             n0 = sat(rpm, self.model.lim.n_max_rpm)  # the shaft starts where the governor would hold it
             u0 = steady_straight_speed(self.model, n0) if setup.start_steady else setup.u0
@@ -164,9 +165,16 @@ class Simulator:
         if self.sea is None:
             return tuple(self.loads)
         x = self.state
-        F, D = wave_sum(self.sea, self.t, x[3], x[4], x[5], self.wave_arm(), ())
+        F, D = wave_sum(self.sea, self.t, x[3], x[4], self.wave_arm(), (), wave_rows(self.sea, x[5]))
         Xe, Ye, Ke, Ne = self.loads
         return (Xe + (F[0] + D[0]), Ye + (F[1] + D[1]), Ke + F[2], Ne + (F[3] + D[2]))
+
+    def _rows(self, psi: float) -> list:
+        """The components' table quantities at ψ rounded to waves.PSI_QUANTUM (Co-Simulation's heading)."""
+        q = quantized(psi)
+        if self._H[0] != q:
+            self._H = (q, wave_rows(self.sea, q))
+        return self._H[1]
 
     def _wave_stages(self, t: float, x: Sequence[float], h: float) -> None:
         """The external loads plus the wave loads at t, t + h/2 and t + h for the RK4 stages of a substep from
@@ -174,7 +182,7 @@ class Simulator:
         waves of 15 m and more: the phase error ≤ 0.02 rad), the waves moving on."""
         if self._rots[0] != h:
             self._rots = (h, rotations(self.sea, 0.5 * h), rotations(self.sea, h))
-        w = wave_sum(self.sea, t, x[3], x[4], x[5], self.wave_arm(), self._rots[1:])
+        w = wave_sum(self.sea, t, x[3], x[4], self.wave_arm(), self._rots[1:], self._rows(x[5]))
         DX, DY, DN = w[3]
         Xe, Ye, Ke, Ne = self.loads
         self._stage_loads = [(Xe + (F[0] + DX), Ye + (F[1] + DY), Ke + F[2], Ne + (F[3] + DN)) for F in w[:3]]
@@ -318,7 +326,8 @@ class Simulator:
             X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
         wave = WAVES_CALM
         if self.sea is not None:  # at the state's time and place (heave, pitch: the RAOs over the calm 0)
-            F, D, M = wave_sum(self.sea, self.t, x, y, psi, self.wave_arm(), (), motions=True)
+            F, D = wave_sum(self.sea, self.t, x, y, self.wave_arm(), (), self._rows(psi))
+            M = wave_motions(self.sea, self.t, x, y, psi)
             wave = {"wave_elevation": M[0], "X_wave": F[0] + D[0], "Y_wave": F[1] + D[1], "K_wave": F[2],
                     "N_wave": F[3] + D[2], "X_drift": D[0], "Y_drift": D[1], "N_drift": D[2],
                     "heave": M[1], "pitch": M[2]}

@@ -82,6 +82,7 @@ class Sea:
     eps: tuple
     iw: tuple
     ww: tuple
+    cut: tuple  #: beyond the table's cut-off frequency: no first-order load or motion, drift only
 
 
 def sea_components(spectrum: int, Hs: float, Tp: float, gamma: float, direction: float, spreading: float,
@@ -143,7 +144,9 @@ def _sea(ws: Sequence[float], amps: Sequence[float], dirs: Sequence[float], eps:
         iw, ww = _bracket(omega_tab, w)
         iws.append(iw)
         wws.append(ww)
-    return Sea(tuple(ws), tuple(amps), tuple(kcs), tuple(kss), tuple(chis), tuple(eps), tuple(iws), tuple(wws))
+    last = len(omega_tab) - 2
+    cut = tuple(iw == last and ww == 1.0 for iw, ww in zip(iws, wws))
+    return Sea(tuple(ws), tuple(amps), tuple(kcs), tuple(kss), tuple(chis), tuple(eps), tuple(iws), tuple(wws), cut)
 
 
 def _bracket(grid: Sequence[float], w: float) -> tuple[int, float]:
@@ -217,31 +220,31 @@ def table_of(d: dict) -> WaveTable:
 
 
 # ------------------------------------------------------------------------------------------------ the loads
+#: the heading the Co-Simulation stepping reads the database at: ψ rounded to 0.25° (1/40 of the table's 10°
+#: grid: the loads err by < 0.2 % of their change over a grid step), so that a straight run or a slow turn
+#: interpolates the table once, not at every substep (docs/MODEL.md §14)
+PSI_QUANTUM = math.radians(0.25)
+
+
+def quantized(psi: float) -> float:
+    """ψ [rad] rounded to PSI_QUANTUM (half up)."""
+    return math.floor(psi / PSI_QUANTUM + 0.5) * PSI_QUANTUM
+
+
 def rotations(sea: Sea, dt: float) -> tuple:
     """(cos ω_i dt, sin ω_i dt) of each component: the phase a component gains in dt [s] at a fixed point."""
     return tuple((math.cos(w * dt), math.sin(w * dt)) for w in sea.omega)
 
 
-def wave_sum(sea: Sea, t: float, x: float, y: float, psi: float, arm: float, rots: Sequence,
-             motions: bool = False) -> list:
-    """The wave loads on the ship at (x, y) [m] heading ψ [rad] at time t [s] and at the times t + τ of
-    `rots` (rotations(sea, τ) for each τ; the ship's position and heading held from t, the waves moving on).
-
-    Returns [first-order (X, Y, K, N) at t, then at each τ of rots..., drift (X, Y, N)] and with
-    `motions` also (ζ, heave, pitch) at t. X, Y [N], K, N [N·m] in body axes; K about G, moved from the
-    waterline with arm = KG − d [m] (K_G = K_O − arm·Y); heave [m] up, pitch [rad] bow up.
-    """
+def wave_rows(sea: Sea, psi: float, q0: int = 0, q1: int = 11) -> list:
+    """Each component's table quantities q0..q1-1 (Q_NAMES: 0..10 the loads and drift, 11..14 heave and pitch) at
+    its relative heading β = χ − ψ, interpolated bilinearly in (ω, β), mirrored for β in (π, 2π) (Y, K, N and
+    their drift change sign); element q of a row is quantity q (those below q0 are 0)."""
     tab = table()
     rows, dbeta, nbm = tab.rows, tab.dbeta, len(tab.rows) - 2
     psiw = psi % TWO_PI
-    nt = 1 + len(rots)
-    F = [0.0] * (4 * nt)
-    DX = DY = DN = 0.0
-    zeta = heave = pitch = 0.0
+    out = []
     for i in range(len(sea.omega)):
-        a = sea.a[i]
-        th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
-        Ar, Ai = a * math.cos(th), a * math.sin(th)
         b = sea.chi[i] - psiw
         if b < 0.0:
             b += TWO_PI
@@ -256,36 +259,68 @@ def wave_sum(sea: Sea, t: float, x: float, y: float, psi: float, arm: float, rot
         wb = jb - j
         iw, ww = sea.iw[i], sea.ww[i]
         r00, r01, r10, r11 = rows[j][iw], rows[j][iw + 1], rows[j + 1][iw], rows[j + 1][iw + 1]
-        nq = 15 if motions else 11
-        H = [0.0] * nq
-        for q in range(nq):
+        H = [0.0] * q1
+        for q in range(q0, q1):
             lo = r00[q] + ww * (r01[q] - r00[q])
             hi = r10[q] + ww * (r11[q] - r10[q])
             H[q] = lo + wb * (hi - lo)
-        for q in (2, 3, 4, 5, 6, 7, 9, 10):
-            H[q] = sign * H[q]
+        if q0 == 0:
+            for q in (2, 3, 4, 5, 6, 7, 9, 10):
+                H[q] = sign * H[q]
+        out.append(H)
+    return out
+
+
+def wave_sum(sea: Sea, t: float, x: float, y: float, arm: float, rots: Sequence, H: Sequence) -> list:
+    """The wave loads on the ship at (x, y) [m] at time t [s] and at the times t + τ of `rots`
+    (rotations(sea, τ) for each τ: the ship's position held from t, the waves moving on), with each
+    component's table quantities H (wave_rows at the ship's heading).
+
+    Returns [first-order (X, Y, K, N) at t, then at each τ of rots..., drift (X, Y, N)]: X, Y [N], K, N [N·m]
+    in body axes; K about G, moved from the waterline with arm = KG − d [m] (K_G = K_O − arm·Y).
+    """
+    nt = 1 + len(rots)
+    F = [0.0] * (4 * nt)
+    DX = DY = DN = 0.0
+    for i in range(len(sea.omega)):
+        a = sea.a[i]
+        Hi = H[i]
+        a2 = a * a
+        DX += a2 * Hi[8]
+        DY += a2 * Hi[9]
+        DN += a2 * Hi[10]
+        if sea.cut[i]:  # beyond the database's cut-off: drift only, no first-order load (no phase to compute)
+            continue
+        th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
+        Ar, Ai = a * math.cos(th), a * math.sin(th)
         Br, Bi = Ar, Ai
         for n in range(nt):
             if n:
                 c, s = rots[n - 1][i]
                 Br, Bi = Ar * c - Ai * s, Ar * s + Ai * c
-            F[4 * n] += Br * H[0] - Bi * H[1]
-            F[4 * n + 1] += Br * H[2] - Bi * H[3]
-            F[4 * n + 2] += Br * H[4] - Bi * H[5]
-            F[4 * n + 3] += Br * H[6] - Bi * H[7]
-        a2 = a * a
-        DX += a2 * H[8]
-        DY += a2 * H[9]
-        DN += a2 * H[10]
-        if motions:
-            zeta += Ar
-            heave += Ar * H[11] - Ai * H[12]
-            pitch += Ar * H[13] - Ai * H[14]
+            F[4 * n] += Br * Hi[0] - Bi * Hi[1]
+            F[4 * n + 1] += Br * Hi[2] - Bi * Hi[3]
+            F[4 * n + 2] += Br * Hi[4] - Bi * Hi[5]
+            F[4 * n + 3] += Br * Hi[6] - Bi * Hi[7]
     out = []
     for n in range(nt):
         Y1 = F[4 * n + 1]
         out.append((F[4 * n], Y1, F[4 * n + 2] - arm * Y1, F[4 * n + 3]))
     out.append((DX, DY, DN))
-    if motions:
-        out.append((zeta, heave, pitch))
     return out
+
+
+def wave_motions(sea: Sea, t: float, x: float, y: float, psi: float) -> tuple:
+    """(ζ [m] up, heave [m] up, pitch [rad] bow up) at the ship at (x, y) [m], heading ψ [rad], time t [s]:
+    the elevation and the motion RAOs at the exact heading."""
+    H = wave_rows(sea, psi, 11, 15)
+    zeta = heave = pitch = 0.0
+    for i in range(len(sea.omega)):
+        a = sea.a[i]
+        th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
+        Ar, Ai = a * math.cos(th), a * math.sin(th)
+        Hi = H[i]
+        zeta += Ar
+        heave += Ar * Hi[11] - Ai * Hi[12]
+        pitch += Ar * Hi[13] - Ai * Hi[14]
+    return zeta, heave, pitch
