@@ -119,7 +119,11 @@ void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]);
 double ship_wave_elevation(const Sea *sea, double t, double x, double y);
 double ship_wave_quantized(double psi);
 void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]);
-void ship_wave_sum(const Sea *sea, double t, double x, double y, double arm, int nrot, const double (*const *rots)[2],
+#define WAVE_SMALL_PHASE 0.1 /* waves.SMALL_PHASE */
+void ship_wave_phasors(const Sea *sea, double t, double x, double y, double (*A)[2]);
+void ship_wave_advance_phasors(const Sea *sea, double (*A)[2], const double (*rot)[2], double dx, double dy, double t,
+                               double x, double y);
+void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, int nrot, const double (*const *rots)[2],
                    const double (*H)[WAVE_NL], double *F, double D[3]);
 void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi, double M[3],
                        double arm, const double (*H)[WAVE_NL], double F[4], double D[3]);
@@ -191,6 +195,7 @@ typedef struct {
     int stage;
     double H_psi; /* the quantized heading H is for (NAN: none): a pure cache */
     double H[WAVE_MAX_COMPONENTS][WAVE_NL];
+    double A[WAVE_MAX_COMPONENTS][2]; /* the components' phasors at the current substep (simulator_advance) */
 } Simulator;
 
 enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };

@@ -111,10 +111,12 @@ double ship_simulator_wave_arm(const Simulator *sim) { return (sim->model.P.KM -
 
 /* Simulator.loads_now: the external loads plus the wave loads at the state's time and place, exactly */
 void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
-    double F[4], D[3], H[WAVE_MAX_COMPONENTS][WAVE_NL];
+    double F[4], D[3], H[WAVE_MAX_COMPONENTS][WAVE_NL], A[WAVE_MAX_COMPONENTS][2];
     const double *s = sim->state;
     ship_wave_rows(&sim->sea, s[5], H);
-    ship_wave_sum(&sim->sea, sim->t, s[3], s[4], ship_simulator_wave_arm(sim), 0, NULL, (const double (*)[WAVE_NL])H, F, D);
+    ship_wave_phasors(&sim->sea, sim->t, s[3], s[4], A);
+    ship_wave_sum(&sim->sea, (const double (*)[2])A, ship_simulator_wave_arm(sim), 0, NULL, (const double (*)[WAVE_NL])H,
+                  F, D);
     loads[0] = sim->loads[0] + (F[0] + D[0]);
     loads[1] = sim->loads[1] + (F[1] + D[1]);
     loads[2] = sim->loads[2] + F[2];
@@ -131,18 +133,14 @@ static const double (*rows(Simulator *sim, double psi))[WAVE_NL] {
     return (const double (*)[WAVE_NL])sim->H;
 }
 
-/* Simulator._wave_stages: the loads at t, t + h/2, t + h of a substep from x, position and heading held */
-static void wave_stages(Simulator *sim, double t, const double x[N_STATES], double h) {
+/* Simulator._wave_stages: the loads at t, t + h/2, t + h of a substep from x (sim->A its phasors), position and
+   heading held */
+static void wave_stages(Simulator *sim, const double x[N_STATES]) {
     double F[12], D[3];
     const double (*rots[2])[2];
-    if (sim->rot_h != h) {
-        sim->rot_h = h;
-        ship_wave_rotations(&sim->sea, 0.5 * h, sim->rot_half);
-        ship_wave_rotations(&sim->sea, h, sim->rot_full);
-    }
     rots[0] = (const double (*)[2])sim->rot_half;
     rots[1] = (const double (*)[2])sim->rot_full;
-    ship_wave_sum(&sim->sea, t, x[3], x[4], ship_simulator_wave_arm(sim), 2, rots, rows(sim, x[5]), F, D);
+    ship_wave_sum(&sim->sea, (const double (*)[2])sim->A, ship_simulator_wave_arm(sim), 2, rots, rows(sim, x[5]), F, D);
     for (int k = 0; k < 3; k++) {
         sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + D[0]);
         sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + D[1]);
@@ -252,6 +250,13 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
     memcpy(x, sim->state, sizeof x);
     const double t0 = sim->t;
     if (sim->sea.n) {
+        double px = 0.0, py = 0.0;
+        if (sim->rot_h != h) {
+            sim->rot_h = h;
+            ship_wave_rotations(&sim->sea, 0.5 * h, sim->rot_half);
+            ship_wave_rotations(&sim->sea, h, sim->rot_full);
+        }
+        ship_wave_phasors(&sim->sea, t0, x[3], x[4], sim->A);
         for (i = 0; i < n; i++) {
             if (sim->model.free_surface) {
                 double Fn = ship_froude(&sim->model, x);
@@ -260,7 +265,12 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
                     sim->Fn_lin = Fn;
                 }
             }
-            wave_stages(sim, t0 + (double)i * h, x, h);
+            if (i) /* the phasors a substep on, at the new place */
+                ship_wave_advance_phasors(&sim->sea, sim->A, (const double (*)[2])sim->rot_full, x[3] - px, x[4] - py,
+                                          t0 + (double)i * h, x[3], x[4]);
+            px = x[3];
+            py = x[4];
+            wave_stages(sim, x);
             ship_rk_step(ship_simulator_rhs, sim, x, h, y);
             memcpy(x, y, sizeof x);
             if (!(fabs(x[7]) <= cap && x[0] * x[0] + x[1] * x[1] <= U2_max)) return refuse_invalid(sim, x, msg, msg_size);

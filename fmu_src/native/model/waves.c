@@ -156,24 +156,102 @@ void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]) {
     for (int i = 0; i < sea->n; i++) component_rows(sea, i, psiw, 0, WAVE_NL, H[i]);
 }
 
-/* waves.wave_sum: F[4 * (1 + nrot)] the first-order (X, Y, K about G, N) at t and at each rotation's time, D[3]
-   the drift (X, Y, N), from the components' quantities H (ship_wave_rows) */
-void ship_wave_sum(const Sea *sea, double t, double x, double y, double arm, int nrot, const double (*const *rots)[2],
+/* waves.phasors: a e^{i theta} of each component at (x, y) at t; (0, 0) beyond the cut-off */
+void ship_wave_phasors(const Sea *sea, double t, double x, double y, double (*A)[2]) {
+    for (int i = 0; i < sea->n; i++) {
+        double a = sea->a[i], th;
+        if (sea->cut[i]) {
+            A[i][0] = A[i][1] = 0.0;
+            continue;
+        }
+        th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
+        A[i][0] = a * cos(th);
+        A[i][1] = a * sin(th);
+    }
+}
+
+/* waves.advance_phasors, in place: a substep on (rot: the turn by omega h), the ship moved by (dx, dy) */
+void ship_wave_advance_phasors(const Sea *sea, double (*A)[2], const double (*rot)[2], double dx, double dy, double t,
+                               double x, double y) {
+    for (int i = 0; i < sea->n; i++) {
+        double d;
+        if (sea->cut[i]) {
+            A[i][0] = A[i][1] = 0.0;
+            continue;
+        }
+        d = sea->kc[i] * dx + sea->ks[i] * dy;
+        if (fabs(d) <= WAVE_SMALL_PHASE) {
+            double d2 = d * d;
+            double c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
+            double s = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+            double Ar = A[i][0], Ai = A[i][1], c1 = rot[i][0], s1 = rot[i][1];
+            double Br = Ar * c1 - Ai * s1, Bi = Ar * s1 + Ai * c1;
+            A[i][0] = Br * c + Bi * s;
+            A[i][1] = Bi * c - Br * s;
+        } else {
+            double a = sea->a[i];
+            double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
+            A[i][0] = a * cos(th);
+            A[i][1] = a * sin(th);
+        }
+    }
+}
+
+/* waves.wave_sum: F[4 * (1 + nrot)] the first-order (X, Y, K about G, N) at the phasors' time and at each
+   rotation's time, D[3] the drift (X, Y, N), from the components' phasors A and quantities H (ship_wave_rows) */
+void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, int nrot, const double (*const *rots)[2],
                    const double (*H)[WAVE_NL], double *F, double D[3]) {
     const int nt = 1 + nrot;
     double DX = 0.0, DY = 0.0, DN = 0.0;
     int i, n;
+    if (nrot == 2) { /* the stepping's three nodes, the sums in registers (the same operations, so the same bits) */
+        const double (*r1)[2] = rots[0], (*r2)[2] = rots[1];
+        double X0 = 0.0, Y0 = 0.0, K0 = 0.0, N0 = 0.0, X1 = 0.0, Y1 = 0.0, K1 = 0.0, N1 = 0.0;
+        double X2 = 0.0, Y2 = 0.0, K2 = 0.0, N2 = 0.0;
+        for (i = 0; i < sea->n; i++) {
+            const double a = sea->a[i], *Hi = H[i], a2 = a * a;
+            double Ar, Ai, Br, Bi;
+            DX += a2 * Hi[8];
+            DY += a2 * Hi[9];
+            DN += a2 * Hi[10];
+            if (sea->cut[i]) continue;
+            Ar = A[i][0];
+            Ai = A[i][1];
+            X0 += Ar * Hi[0] - Ai * Hi[1];
+            Y0 += Ar * Hi[2] - Ai * Hi[3];
+            K0 += Ar * Hi[4] - Ai * Hi[5];
+            N0 += Ar * Hi[6] - Ai * Hi[7];
+            Br = Ar * r1[i][0] - Ai * r1[i][1];
+            Bi = Ar * r1[i][1] + Ai * r1[i][0];
+            X1 += Br * Hi[0] - Bi * Hi[1];
+            Y1 += Br * Hi[2] - Bi * Hi[3];
+            K1 += Br * Hi[4] - Bi * Hi[5];
+            N1 += Br * Hi[6] - Bi * Hi[7];
+            Br = Ar * r2[i][0] - Ai * r2[i][1];
+            Bi = Ar * r2[i][1] + Ai * r2[i][0];
+            X2 += Br * Hi[0] - Bi * Hi[1];
+            Y2 += Br * Hi[2] - Bi * Hi[3];
+            K2 += Br * Hi[4] - Bi * Hi[5];
+            N2 += Br * Hi[6] - Bi * Hi[7];
+        }
+        F[0] = X0; F[1] = Y0; F[2] = K0 - arm * Y0; F[3] = N0;
+        F[4] = X1; F[5] = Y1; F[6] = K1 - arm * Y1; F[7] = N1;
+        F[8] = X2; F[9] = Y2; F[10] = K2 - arm * Y2; F[11] = N2;
+        D[0] = DX;
+        D[1] = DY;
+        D[2] = DN;
+        return;
+    }
     for (n = 0; n < 4 * nt; n++) F[n] = 0.0;
     for (i = 0; i < sea->n; i++) {
         const double a = sea->a[i], *Hi = H[i], a2 = a * a;
-        double th, Ar, Ai, Br, Bi;
+        double Ar, Ai, Br, Bi;
         DX += a2 * Hi[8];
         DY += a2 * Hi[9];
         DN += a2 * Hi[10];
         if (sea->cut[i]) continue; /* beyond the cut-off: drift only */
-        th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
-        Ar = a * cos(th);
-        Ai = a * sin(th);
+        Ar = A[i][0];
+        Ai = A[i][1];
         Br = Ar;
         Bi = Ai;
         for (n = 0; n < nt; n++) {

@@ -16,7 +16,8 @@ from .data import (DEFAULT_GM, DEFAULT_LIMITS, FROZEN_ROLL, RESTORING_CROSS_CURV
 from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
 from .restoring import phi_valid
-from .waves import SPECTRUM_JONSWAP, Sea, quantized, rotations, sea_components, wave_motions, wave_rows, wave_sum
+from .waves import (SPECTRUM_JONSWAP, Sea, advance_phasors, phasors, quantized, rotations, sea_components,
+                    wave_motions, wave_rows, wave_sum)
 from .wind import NO_ENV, environment, heeling_arm, wind_loads
 
 
@@ -165,7 +166,7 @@ class Simulator:
         if self.sea is None:
             return tuple(self.loads)
         x = self.state
-        F, D = wave_sum(self.sea, self.t, x[3], x[4], self.wave_arm(), (), wave_rows(self.sea, x[5]))
+        F, D = wave_sum(self.sea, phasors(self.sea, self.t, x[3], x[4]), self.wave_arm(), (), wave_rows(self.sea, x[5]))
         Xe, Ye, Ke, Ne = self.loads
         return (Xe + (F[0] + D[0]), Ye + (F[1] + D[1]), Ke + F[2], Ne + (F[3] + D[2]))
 
@@ -176,13 +177,11 @@ class Simulator:
             self._H = (q, wave_rows(self.sea, q))
         return self._H[1]
 
-    def _wave_stages(self, t: float, x: Sequence[float], h: float) -> None:
+    def _wave_stages(self, A: Sequence, x: Sequence[float], h: float) -> None:
         """The external loads plus the wave loads at t, t + h/2 and t + h for the RK4 stages of a substep from
-        state x: the ship's position and heading held over the substep (it moves 0.4 m in 0.05 s against
-        waves of 15 m and more: the phase error ≤ 0.02 rad), the waves moving on."""
-        if self._rots[0] != h:
-            self._rots = (h, rotations(self.sea, 0.5 * h), rotations(self.sea, h))
-        w = wave_sum(self.sea, t, x[3], x[4], self.wave_arm(), self._rots[1:], self._rows(x[5]))
+        state x, A the phasors at its start: the ship's position and heading held over the substep (it moves
+        0.4 m in 0.05 s against waves of 15 m and more), the waves moving on."""
+        w = wave_sum(self.sea, A, self.wave_arm(), self._rots[1:], self._rows(x[5]))
         DX, DY, DN = w[3]
         Xe, Ye, Ke, Ne = self.loads
         self._stage_loads = [(Xe + (F[0] + DX), Ye + (F[1] + DY), Ke + F[2], Ne + (F[3] + DN)) for F in w[:3]]
@@ -212,12 +211,18 @@ class Simulator:
         U2_max = (self.model.lim.Fn_max * self.model.P.g) * self.model.P.L * self.model.lim.Fn_max
         sea, t0 = self.sea, self.t
         if sea is not None:
+            if self._rots[0] != h:
+                self._rots = (h, rotations(sea, 0.5 * h), rotations(sea, h))
+            A = phasors(sea, t0, x[3], x[4])
             for i in range(n):
                 if fs is not None:
                     Fn = froude(self.model, x)
                     if abs(Fn - self._Fn_lin) > FN_DEADBAND:
                         self._lin, self._Fn_lin = self.model.linear(Fn), Fn
-                self._wave_stages(t0 + i * h, x, h)
+                if i:  # the phasors a substep on, at the new place
+                    A = advance_phasors(sea, A, self._rots[2], x[3] - xy[0], x[4] - xy[1], t0 + i * h, x[3], x[4])
+                xy = (x[3], x[4])
+                self._wave_stages(A, x, h)
                 x = rk_step(f, x, h, RK4)
                 if not (abs(x[7]) <= cap and x[0] * x[0] + x[1] * x[1] <= U2_max):
                     self._refuse_invalid(x)
@@ -326,7 +331,7 @@ class Simulator:
             X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
         wave = WAVES_CALM
         if self.sea is not None:  # at the state's time and place (heave, pitch: the RAOs over the calm 0)
-            F, D = wave_sum(self.sea, self.t, x, y, self.wave_arm(), (), self._rows(psi))
+            F, D = wave_sum(self.sea, phasors(self.sea, self.t, x, y), self.wave_arm(), (), self._rows(psi))
             M = wave_motions(self.sea, self.t, x, y, psi)
             wave = {"wave_elevation": M[0], "X_wave": F[0] + D[0], "Y_wave": F[1] + D[1], "K_wave": F[2],
                     "N_wave": F[3] + D[2], "X_drift": D[0], "Y_drift": D[1], "N_drift": D[2],

@@ -271,10 +271,53 @@ def wave_rows(sea: Sea, psi: float, q0: int = 0, q1: int = 11) -> list:
     return out
 
 
-def wave_sum(sea: Sea, t: float, x: float, y: float, arm: float, rots: Sequence, H: Sequence) -> list:
-    """The wave loads on the ship at (x, y) [m] at time t [s] and at the times t + τ of `rots`
-    (rotations(sea, τ) for each τ: the ship's position held from t, the waves moving on), with each
-    component's table quantities H (wave_rows at the ship's heading).
+#: |δ| [rad] up to which a phase change e^{−iδ} is its Taylor series to δ⁷ (errors below 3e-13)
+SMALL_PHASE = 0.1
+
+
+def phasors(sea: Sea, t: float, x: float, y: float) -> list:
+    """a·e^{iθ} of each component at the earth point (x, y) [m] at time t [s] as (re, im); (0, 0) beyond the cut-off
+    (no first-order load there)."""
+    A = []
+    for i in range(len(sea.omega)):
+        if sea.cut[i]:
+            A.append((0.0, 0.0))
+            continue
+        a = sea.a[i]
+        th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
+        A.append((a * math.cos(th), a * math.sin(th)))
+    return A
+
+
+def advance_phasors(sea: Sea, A: Sequence, rot: Sequence, dx: float, dy: float, t: float, x: float, y: float) -> list:
+    """The phasors a substep later: each turned by ω h (rot = rotations(sea, h)) and by −(k cos χ dx + k sin χ dy)
+    for the ship's move (dx, dy) [m] over the substep, by its Taylor series when that is small, else computed
+    anew at (t, x, y) — one sine and cosine per component and communication step instead of per substep."""
+    out = []
+    for i in range(len(sea.omega)):
+        if sea.cut[i]:
+            out.append((0.0, 0.0))
+            continue
+        d = sea.kc[i] * dx + sea.ks[i] * dy
+        if abs(d) <= SMALL_PHASE:
+            d2 = d * d
+            c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)))
+            s = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
+            Ar, Ai = A[i]
+            c1, s1 = rot[i]
+            Br, Bi = Ar * c1 - Ai * s1, Ar * s1 + Ai * c1
+            out.append((Br * c + Bi * s, Bi * c - Br * s))
+        else:
+            a = sea.a[i]
+            th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
+            out.append((a * math.cos(th), a * math.sin(th)))
+    return out
+
+
+def wave_sum(sea: Sea, A: Sequence, arm: float, rots: Sequence, H: Sequence) -> list:
+    """The wave loads on the ship from the components' phasors A at its place at time t (phasors) and at the
+    times t + τ of `rots` (rotations(sea, τ) for each τ: the ship's position held, the waves moving on), with
+    each component's table quantities H (wave_rows at the ship's heading).
 
     Returns [first-order (X, Y, K, N) at t, then at each τ of rots..., drift (X, Y, N)]: X, Y [N], K, N [N·m]
     in body axes; K about G, moved from the waterline with arm = KG − d [m] (K_G = K_O − arm·Y).
@@ -289,10 +332,9 @@ def wave_sum(sea: Sea, t: float, x: float, y: float, arm: float, rots: Sequence,
         DX += a2 * Hi[8]
         DY += a2 * Hi[9]
         DN += a2 * Hi[10]
-        if sea.cut[i]:  # beyond the database's cut-off: drift only, no first-order load (no phase to compute)
+        if sea.cut[i]:  # beyond the database's cut-off: drift only, no first-order load
             continue
-        th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
-        Ar, Ai = a * math.cos(th), a * math.sin(th)
+        Ar, Ai = A[i]
         Br, Bi = Ar, Ai
         for n in range(nt):
             if n:
