@@ -63,7 +63,7 @@ def test_free_surface_example(tmp_path):
 
 
 def test_environment_example(fmu, tmp_path, capsys):
-    """The README's environment figures: the circle drifts by V_c t, the beam wind heels to leeward."""
+    """The environment figures of docs/INTERFACE.md: the circle drifts by V_c t, the beam wind heels to leeward."""
     res = load("environment").run(fmu=fmu, out_dir=tmp_path)
     assert "drift after 900 s 900.0 m" in capsys.readouterr().out
     beam = res["beam"]

@@ -168,9 +168,9 @@ def test_every_model_citation_resolves_to_a_section_of_docs_model_md():
 
 
 def test_readme_states_the_value_references_of_the_state_derivatives():
-    """The README's value references of der(u) ... der(shaft_rpm): after the table's variables."""
+    """The value references of der(u) ... der(shaft_rpm) that docs/NATIVE.md states: after the table's variables."""
     from shipfmu.fmu.native import STATES
     from shipfmu.fmu.variables import VARIABLES
     first = len(VARIABLES)
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    text = (Path(__file__).resolve().parents[1] / "docs" / "NATIVE.md").read_text(encoding="utf-8")
     assert f"value references {first}–{first + len(STATES) - 1}, for ME" in text

@@ -1,7 +1,9 @@
-"""Every command the README shows in its ```sh blocks, run as a newcomer would: in README order, in a fresh
-directory holding only the examples, with the installed `shipfmu`, `fmpy` and `python`. Long commands run in
-a quick form (named below, with the reason); commands that need a cluster or a second program are skipped,
-saying why. A command the README gains must be added to COMMANDS, so this test cannot go stale silently."""
+"""Every command the README and the manual (docs/*.md) show in their ```sh blocks, run as a newcomer would:
+the README's first, then each page of PAGES in turn, in a fresh directory holding only the examples, with the
+installed `shipfmu`, `fmpy` and `python` first on PATH (as `source .venv/bin/activate` puts them). Long
+commands run in a quick form (named below, with the reason); commands that need a cluster or a second program
+are skipped, saying why; a line shown on two pages runs once. A command a page gains must be added to
+COMMANDS, and a page added to docs/ to PAGES, so this test cannot go stale silently."""
 from __future__ import annotations
 
 import os
@@ -21,14 +23,21 @@ NATIVE = "--fmu dist/ship-native.fmu"
 SHELL = re.compile(r"[|&;<>$`]")
 ASSIGNMENT = re.compile(r"^[A-Za-z_]\w*=(\$\(.*\)|\S*)$")
 
-#: README command -> ("run", the command as run (None: as written), why a quick form) or ("skip", why)
+#: the pages whose commands run, in the order they run: the README first (it builds dist/), then the manual
+PAGES = ("README.md", "docs/README.md", "docs/INTERFACE.md", "docs/FMI-BEHAVIOUR.md", "docs/HOSTS.md",
+         "docs/NATIVE.md", "docs/MODEL.md", "docs/NONAKA.md", "docs/VALIDATION.md", "docs/TRIALS.md",
+         "docs/BENCH.md", "docs/SWEEPS.md", "docs/PERFORMANCE.md", "docs/DEVELOPING.md")
+
+#: command -> ("run", the command as run (None: as written), why a quick form) or ("skip", why)
 COMMANDS = {
-    "bash tools/run demo": ("skip", "creates its own .venv: CI runs it on Python 3.9 (.ci/run); `shipfmu demo` below"),
+    "bash tools/run demo": ("skip", "creates its own .venv: CI runs it on Python 3.9 (.ci/run); "
+                                    "tests/test_docs.py runs `shipfmu demo`, which it execs"),
     "bash tools/run test": ("skip", "this suite"),
     "bash tools/run test --full": ("skip", "this suite"),
-    "shipfmu build": ("run", None, ""),
+    "source .venv/bin/activate": ("skip", "this test puts this interpreter's bin (.venv/bin) first on PATH"),
     "shipfmu build --native": ("run", None, ""),
     "shipfmu demo --rudder 20 --gm 0.5 --roll-model son_nomoto": ("run", None, ""),
+    "shipfmu report -o out/report.html": ("run", f"shipfmu report -o out/report.html {NATIVE}", "eleven trials"),
     "fmpy validate dist/ship.fmu": ("run", None, ""),
     "fmpy simulate dist/ship.fmu --start-values rudder 0.6109 --output-file out/turn.csv": ("run", None, ""),
     "python examples/turning_circle.py": ("run", None, ""),
@@ -86,9 +95,9 @@ COMMANDS = {
 FENCE = re.compile(r"^([ \t]*)```(?:sh|bash)[ \t]*\n(.*?)^\1```[ \t]*$", flags=re.M | re.S)
 
 
-def readme_blocks() -> list:
-    """The README's ```sh blocks (indented ones too), each as its command lines, comments and blank lines dropped."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+def page_blocks(page: str) -> list:
+    """A page's ```sh blocks (indented ones too), each as its command lines, comments and blank lines dropped."""
+    text = (ROOT / page).read_text(encoding="utf-8")
     blocks = []
     for _, body in FENCE.findall(text):
         lines = [re.sub(r"\s+#.*$", "", ln).strip() for ln in body.splitlines()]
@@ -96,27 +105,40 @@ def readme_blocks() -> list:
     return blocks
 
 
+def readme_blocks() -> list:
+    """The ```sh blocks of every page, in PAGES order."""
+    return [block for page in PAGES for block in page_blocks(page)]
+
+
 def readme_commands() -> list:
     return [ln for block in readme_blocks() for ln in block]
 
 
-def test_every_sh_fence_of_the_readme_is_found():
+def test_every_page_of_the_manual_is_in_pages():
+    assert sorted(PAGES) == sorted(["README.md", *(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))])
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_every_sh_fence_of_the_readme_is_found(page):
     """An opening ```sh at any indentation is a block this test reads (none is run or flagged by nobody)."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = (ROOT / page).read_text(encoding="utf-8")
     openers = re.findall(r"^[ \t]*```(?:sh|bash)[ \t]*$", text, flags=re.M)
-    assert len(openers) == len(FENCE.findall(text)) == len(readme_blocks())
+    assert len(openers) == len(FENCE.findall(text)) == len(page_blocks(page))
+
+
+def test_the_indented_c_host_block_is_read():
     assert any(ln.startswith("cc -O2 -o out/host ") for ln in readme_commands()), "the indented C host block"
 
 
 def test_every_readme_command_is_known():
     shown = readme_commands()
     assert shown, "no ```sh blocks found"
-    assert [c for c in shown if c not in COMMANDS] == [], "a README command this test does not run or skip"
-    assert [c for c in COMMANDS if c not in shown] == [], "a command the README no longer shows"
+    assert [c for c in shown if c not in COMMANDS] == [], "a command shown that this test does not run or skip"
+    assert [c for c in COMMANDS if c not in shown] == [], "a command no page shows any longer"
 
 
 def test_the_readme_commands_run_in_order_in_a_fresh_directory(tmp_path):
-    """In README order: `shipfmu build` first, then everything that reads dist/ and out/."""
+    """In PAGES order: the README's `shipfmu build --native` and demo first, then everything that reads dist/ and out/."""
     work = tmp_path / "newcomer"
     work.mkdir()
     for d in ("examples", "benchmarks"):
@@ -124,6 +146,7 @@ def test_the_readme_commands_run_in_order_in_a_fresh_directory(tmp_path):
     bindir = Path(sys.executable).parent
     env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
     failures = []
+    ran = set()  # a line shown on two pages (the README's examples, repeated on their page) runs once
     for block in readme_blocks():
         assigned = []  # a block's shell variables (guid=$(...)) reach its later lines
         for cmd in block:
@@ -131,6 +154,9 @@ def test_the_readme_commands_run_in_order_in_a_fresh_directory(tmp_path):
             if what[0] == "skip":
                 continue
             line = what[1] or cmd
+            if line in ran and not assigned and not ASSIGNMENT.match(line):
+                continue
+            ran.add(line)
             if assigned or SHELL.search(line):  # pipes, redirections, $(...): as the README's shell runs it
                 argv = ["bash", "-c", "set -eo pipefail; " + "".join(f"{a}; " for a in assigned) + line]
             else:

@@ -116,7 +116,7 @@ def test_steady_heel_under_a_heeling_moment_is_the_hand_calculation(restoring):
     heel_model = bisect(p_dot, 0.0, 60 * DEG)
     heel_hand = bisect(lambda f: RHO_G_NABLA * gz_hand(restoring, f, GM) - K_EXT, 0.0, 60 * DEG)
     assert math.degrees(heel_model) == pytest.approx(math.degrees(heel_hand), abs=0.01 if restoring == 3 else 1e-5)
-    expected = {1: 25.06, 2: 14.99, 3: 15.23}[restoring]  # deg: README, docs/MODEL.md §3a
+    expected = {1: 25.06, 2: 14.99, 3: 15.23}[restoring]  # deg: docs/VALIDATION.md, docs/MODEL.md §3a
     assert math.degrees(heel_model) == pytest.approx(expected, abs=0.01)
 
 
@@ -157,7 +157,7 @@ TURN = {1: (-9.085, -2.380), 2: (-8.105, -2.341), 3: (-8.126, -2.334)}  #: (max 
 
 @pytest.mark.parametrize("restoring", (1, 2, 3))
 def test_35_degree_turn_heel_at_GM_0_3(restoring):
-    """The 35 deg turn at 70 rpm, GM 0.3 m (the numbers of README and docs/MODEL.md §3a): the non-linear arms
+    """The 35 deg turn at 70 rpm, GM 0.3 m (the numbers of docs/VALIDATION.md and docs/MODEL.md §3a): the non-linear arms
     take a degree off the first outward heel, which passes 8 deg, and leave the steady heel (2.3 deg)."""
     sim = Simulator(Setup(restoring=restoring), rpm=70.0, rudder=35 * DEG, GM=0.3)
     phis, warnings = [], []

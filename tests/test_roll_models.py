@@ -1,4 +1,4 @@
-"""examples/roll_models.py: sohn_kim against son_nomoto through the FMU, and the README table it prints.
+"""examples/roll_models.py: sohn_kim against son_nomoto through the FMU, and the table of docs/VALIDATION.md it prints.
 
 The runs use the native FMU (the same physics as dist/ship.fmu, ~35x faster); without a C compiler
 the quick form runs on the pythonfmu FMU and the full table is skipped.
@@ -16,6 +16,7 @@ from native_helpers import REASON, build_once
 from test_examples import EXAMPLES, load
 
 README = Path(__file__).resolve().parent.parent / "README.md"
+VALIDATION = README.parent / "docs" / "VALIDATION.md"  #: the page that shows the table
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +95,7 @@ def test_readme_shows_the_table_the_example_prints(example, fast_fmu, capsys):
     example.main(["--markdown", "--fmu", str(fast_fmu)])
     table = capsys.readouterr().out.strip()
     assert table.count("\n") == 2 + 12 - 1
-    assert table in README.read_text(encoding="utf-8"), "README table differs from roll_models.py --markdown"
+    assert table in VALIDATION.read_text(encoding="utf-8"), "docs/VALIDATION.md table differs from roll_models.py --markdown"
 
 
 def test_coupling_explains_the_difference(example, fast_fmu, capsys):

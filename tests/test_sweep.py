@@ -492,7 +492,7 @@ def test_gm_sweep_example(fmu, tmp_path, capsys):
                          ("son_nomoto", 3.0)]
     assert all(r["status"] == "ok" for r in t.values())
     td = {k: r["tactical_diameter_180_m"] for k, r in t.items()}
-    # README table (1200 s runs; the 180 deg point is reached well before 300 s)
+    # the table of docs/VALIDATION.md (1200 s runs; the 180 deg point is reached well before 300 s)
     assert td["sohn_kim", 0.3] == pytest.approx(725.2, abs=0.1) and td["sohn_kim", 3.0] == pytest.approx(757.8, abs=0.1)
     assert td["son_nomoto", 0.3] == pytest.approx(727.8, abs=0.1)
     assert td["frozen_roll", 0.3] == pytest.approx(761.4, abs=0.1)

@@ -108,7 +108,7 @@ def test_imo_criteria_values_and_limits(imo):
     assert [c.limit for c in adv] == [4.5, 4.5] and [c.side for c in adv] == ["starboard", "port"]
     td = [c for c in crit if c.name.startswith("tactical")]
     assert [c.limit for c in td] == [5.0, 5.0] and td[0].value == pytest.approx(td[1].value, rel=1e-9)
-    assert td[0].value == pytest.approx(725.2 / L, rel=2e-3), "README: 725.2 m at GM 0.3, sohn_kim"
+    assert td[0].value == pytest.approx(725.2 / L, rel=2e-3), "docs/TRIALS.md: 725.2 m at GM 0.3, sohn_kim"
     for c in crit:
         assert c.passed and c.margin == pytest.approx(c.limit - c.value)
     stop = [c for c in crit if c.clause == "5.3.4"][0]
