@@ -105,7 +105,7 @@ enum { SPECTRUM_REGULAR = 0, SPECTRUM_JONSWAP = 1, SPECTRUM_PM = 2 };
 #define WAVE_SPREAD_TRIES 10000
 #define WAVE_NQ 15 /* the quantities of a table row (waves.Q_NAMES) */
 #define WAVE_NL 11 /* ... of which the loads' and the drift's */
-#define WAVE_PSI_QUANTUM (0.25 * (SHIP_PI / 180.0)) /* waves.PSI_QUANTUM, math.radians(0.25) */
+#define WAVE_PSI_QUANTUM (0.5 * (SHIP_PI / 180.0)) /* waves.PSI_QUANTUM, math.radians(0.5) */
 typedef struct {
     int n; /* 0: calm water */
     double omega[WAVE_MAX_COMPONENTS], a[WAVE_MAX_COMPONENTS], kc[WAVE_MAX_COMPONENTS], ks[WAVE_MAX_COMPONENTS];
@@ -120,13 +120,16 @@ double ship_wave_elevation(const Sea *sea, double t, double x, double y);
 double ship_wave_quantized(double psi);
 void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]);
 #define WAVE_SMALL_PHASE 0.1 /* waves.SMALL_PHASE */
+#define WAVE_FAST_TRIG_MAX 1e6 /* waves.FAST_TRIG_MAX */
+void ship_wave_sincos(double th, double *sn, double *cs);
 void ship_wave_phasors(const Sea *sea, double t, double x, double y, double (*A)[2]);
-void ship_wave_advance_phasors(const Sea *sea, double (*A)[2], const double (*rot)[2], double dx, double dy, double t,
-                               double x, double y);
-void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, int nrot, const double (*const *rots)[2],
-                   const double (*H)[WAVE_NL], double *F, double D[3]);
+void ship_wave_drift(const Sea *sea, const double (*H)[WAVE_NL], double D[3]);
+void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, const double (*H)[WAVE_NL], double F[4]);
+void ship_wave_stage_sums(const Sea *sea, double (*A)[2], int advance, double dx, double dy, double t, double x, double y,
+                          double arm, const double (*r1)[2], const double (*r2)[2], const double (*H)[WAVE_NL],
+                          double F[12]);
 void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi, double M[3],
-                       double arm, const double (*H)[WAVE_NL], double F[4], double D[3]);
+                       double arm, const double (*H)[WAVE_NL], double F[4]);
 
 /* dynamics.py */
 typedef struct {
@@ -195,6 +198,7 @@ typedef struct {
     int stage;
     double H_psi; /* the quantized heading H is for (NAN: none): a pure cache */
     double H[WAVE_MAX_COMPONENTS][WAVE_NL];
+    double D[3]; /* the drift of H */
     double A[WAVE_MAX_COMPONENTS][2]; /* the components' phasors at the current substep (simulator_advance) */
 } Simulator;
 

@@ -115,37 +115,37 @@ void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
     const double *s = sim->state;
     ship_wave_rows(&sim->sea, s[5], H);
     ship_wave_phasors(&sim->sea, sim->t, s[3], s[4], A);
-    ship_wave_sum(&sim->sea, (const double (*)[2])A, ship_simulator_wave_arm(sim), 0, NULL, (const double (*)[WAVE_NL])H,
-                  F, D);
+    ship_wave_sum(&sim->sea, (const double (*)[2])A, ship_simulator_wave_arm(sim), (const double (*)[WAVE_NL])H, F);
+    ship_wave_drift(&sim->sea, (const double (*)[WAVE_NL])H, D);
     loads[0] = sim->loads[0] + (F[0] + D[0]);
     loads[1] = sim->loads[1] + (F[1] + D[1]);
     loads[2] = sim->loads[2] + F[2];
     loads[3] = sim->loads[3] + (F[3] + D[2]);
 }
 
-/* Simulator._rows: the components' quantities at psi rounded to WAVE_PSI_QUANTUM (the cache is pure) */
+/* Simulator._rows: the components' quantities and their drift at psi rounded to WAVE_PSI_QUANTUM (a pure cache) */
 static const double (*rows(Simulator *sim, double psi))[WAVE_NL] {
     double q = ship_wave_quantized(psi);
     if (!(sim->H_psi == q)) {
         ship_wave_rows(&sim->sea, q, sim->H);
+        ship_wave_drift(&sim->sea, (const double (*)[WAVE_NL])sim->H, sim->D);
         sim->H_psi = q;
     }
     return (const double (*)[WAVE_NL])sim->H;
 }
 
-/* Simulator._wave_stages: the loads at t, t + h/2, t + h of a substep from x (sim->A its phasors), position and
-   heading held */
-static void wave_stages(Simulator *sim, const double x[N_STATES]) {
-    double F[12], D[3];
-    const double (*rots[2])[2];
-    rots[0] = (const double (*)[2])sim->rot_half;
-    rots[1] = (const double (*)[2])sim->rot_full;
-    ship_wave_sum(&sim->sea, (const double (*)[2])sim->A, ship_simulator_wave_arm(sim), 2, rots, rows(sim, x[5]), F, D);
+/* Simulator._wave_stages (with the phasors a substep on when `advance`, Simulator.advance): the loads at t, t + h/2,
+   t + h of a substep from x, position and heading held */
+static void wave_stages(Simulator *sim, const double x[N_STATES], int advance, double dx, double dy, double t) {
+    double F[12];
+    const double (*H)[WAVE_NL] = rows(sim, x[5]);
+    ship_wave_stage_sums(&sim->sea, sim->A, advance, dx, dy, t, x[3], x[4], ship_simulator_wave_arm(sim),
+                         (const double (*)[2])sim->rot_half, (const double (*)[2])sim->rot_full, H, F);
     for (int k = 0; k < 3; k++) {
-        sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + D[0]);
-        sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + D[1]);
+        sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + sim->D[0]);
+        sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + sim->D[1]);
         sim->stage_loads[k][2] = sim->loads[2] + F[4 * k + 2];
-        sim->stage_loads[k][3] = sim->loads[3] + (F[4 * k + 3] + D[2]);
+        sim->stage_loads[k][3] = sim->loads[3] + (F[4 * k + 3] + sim->D[2]);
     }
     sim->stage = 0;
 }
@@ -265,12 +265,10 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
                     sim->Fn_lin = Fn;
                 }
             }
-            if (i) /* the phasors a substep on, at the new place */
-                ship_wave_advance_phasors(&sim->sea, sim->A, (const double (*)[2])sim->rot_full, x[3] - px, x[4] - py,
-                                          t0 + (double)i * h, x[3], x[4]);
+            /* the phasors a substep on, at the new place, from the second substep */
+            wave_stages(sim, x, i != 0, x[3] - px, x[4] - py, t0 + (double)i * h);
             px = x[3];
             py = x[4];
-            wave_stages(sim, x);
             ship_rk_step(ship_simulator_rhs, sim, x, h, y);
             memcpy(x, y, sizeof x);
             if (!(fabs(x[7]) <= cap && x[0] * x[0] + x[1] * x[1] <= U2_max)) return refuse_invalid(sim, x, msg, msg_size);
@@ -351,9 +349,10 @@ void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int wav
     out[OUT_wind_angle_rel] = (u_rw != 0.0 || v_rw != 0.0) ? atan2(v_rw, u_rw) : 0.0;
     for (int k = OUT_wave_elevation; k <= OUT_pitch; k++) out[k] = 0.0;
     if (sim->sea.n && waves) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
-        double F[4], D[3], M[3];
+        double F[4], M[3];
+        const double *D = ((Simulator *)sim)->D;
         ship_wave_motions(&sim->sea, sim->t, s[3], s[4], psi, M, ship_simulator_wave_arm(sim),
-                          rows((Simulator *)sim, psi), F, D);
+                          rows((Simulator *)sim, psi), F);
         out[OUT_wave_elevation] = M[0];
         out[OUT_X_wave] = F[0] + D[0];
         out[OUT_Y_wave] = F[1] + D[1];

@@ -111,10 +111,40 @@ void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]) {
     }
 }
 
+/* waves.sincos: Cody & Waite's reduction by pi/2 in three parts (fdlibm's split), Taylor polynomials on |r| <= pi/4 */
+#define PIO2_1 1.57079632673412561417e+00
+#define PIO2_2 6.07710050630396597660e-11
+#define PIO2_3 2.02226624871116645580e-21
+void ship_wave_sincos(double th, double *sn, double *cs) {
+    double n, r, z, s, c;
+    if (!(fabs(th) <= WAVE_FAST_TRIG_MAX)) {
+        *sn = sin(th);
+        *cs = cos(th);
+        return;
+    }
+    n = floor(th * (2.0 / SHIP_PI) + 0.5);
+    r = ((th - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
+    z = r * r;
+    s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (1.0 / 362880.0 + z * (-1.0 / 39916800.0 +
+        z * (1.0 / 6227020800.0 + z * (-1.0 / 1307674368000.0)))))));
+    c = 1.0 + z * (-1.0 / 2.0 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (-1.0 / 3628800.0 +
+        z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0))))))));
+    switch ((long)n & 3) {
+    case 0: *sn = s; *cs = c; break;
+    case 1: *sn = c; *cs = -s; break;
+    case 2: *sn = -s; *cs = -c; break;
+    default: *sn = -c; *cs = s; break;
+    }
+}
+
 double ship_wave_elevation(const Sea *sea, double t, double x, double y) {
     double z = 0.0;
     for (int i = 0; i < sea->n; i++)
-        z += sea->a[i] * cos(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i]);
+    {
+        double sn, cs;
+        ship_wave_sincos(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
+        z += sea->a[i] * cs;
+    }
     return z;
 }
 
@@ -165,134 +195,120 @@ void ship_wave_phasors(const Sea *sea, double t, double x, double y, double (*A)
             continue;
         }
         th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
-        A[i][0] = a * cos(th);
-        A[i][1] = a * sin(th);
-    }
-}
-
-/* waves.advance_phasors, in place: a substep on (rot: the turn by omega h), the ship moved by (dx, dy) */
-void ship_wave_advance_phasors(const Sea *sea, double (*A)[2], const double (*rot)[2], double dx, double dy, double t,
-                               double x, double y) {
-    for (int i = 0; i < sea->n; i++) {
-        double d;
-        if (sea->cut[i]) {
-            A[i][0] = A[i][1] = 0.0;
-            continue;
-        }
-        d = sea->kc[i] * dx + sea->ks[i] * dy;
-        if (fabs(d) <= WAVE_SMALL_PHASE) {
-            double d2 = d * d;
-            double c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
-            double s = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
-            double Ar = A[i][0], Ai = A[i][1], c1 = rot[i][0], s1 = rot[i][1];
-            double Br = Ar * c1 - Ai * s1, Bi = Ar * s1 + Ai * c1;
-            A[i][0] = Br * c + Bi * s;
-            A[i][1] = Bi * c - Br * s;
-        } else {
-            double a = sea->a[i];
-            double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
-            A[i][0] = a * cos(th);
-            A[i][1] = a * sin(th);
+        {
+            double sn, cs;
+            ship_wave_sincos(th, &sn, &cs);
+            A[i][0] = a * cs;
+            A[i][1] = a * sn;
         }
     }
 }
 
-/* waves.wave_sum: F[4 * (1 + nrot)] the first-order (X, Y, K about G, N) at the phasors' time and at each
-   rotation's time, D[3] the drift (X, Y, N), from the components' phasors A and quantities H (ship_wave_rows) */
-void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, int nrot, const double (*const *rots)[2],
-                   const double (*H)[WAVE_NL], double *F, double D[3]) {
-    const int nt = 1 + nrot;
+/* waves.advance_phasors for component i, in place */
+static void advance_one(const Sea *sea, int i, double A[2], const double rot[2], double dx, double dy, double t, double x,
+                        double y) {
+    double d = sea->kc[i] * dx + sea->ks[i] * dy;
+    if (fabs(d) <= WAVE_SMALL_PHASE) {
+        double d2 = d * d;
+        double c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
+        double s = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+        double Ar = A[0], Ai = A[1], c1 = rot[0], s1 = rot[1];
+        double Br = Ar * c1 - Ai * s1, Bi = Ar * s1 + Ai * c1;
+        A[0] = Br * c + Bi * s;
+        A[1] = Bi * c - Br * s;
+    } else {
+        double sn, cs, a = sea->a[i];
+        ship_wave_sincos(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
+        A[0] = a * cs;
+        A[1] = a * sn;
+    }
+}
+
+/* waves.wave_drift: D = sum of a^2 D over the components with quantities H */
+void ship_wave_drift(const Sea *sea, const double (*H)[WAVE_NL], double D[3]) {
     double DX = 0.0, DY = 0.0, DN = 0.0;
-    int i, n;
-    if (nrot == 2) { /* the stepping's three nodes, the sums in registers (the same operations, so the same bits) */
-        const double (*r1)[2] = rots[0], (*r2)[2] = rots[1];
-        double X0 = 0.0, Y0 = 0.0, K0 = 0.0, N0 = 0.0, X1 = 0.0, Y1 = 0.0, K1 = 0.0, N1 = 0.0;
-        double X2 = 0.0, Y2 = 0.0, K2 = 0.0, N2 = 0.0;
-        for (i = 0; i < sea->n; i++) {
-            const double a = sea->a[i], *Hi = H[i], a2 = a * a;
-            double Ar, Ai, Br, Bi;
-            DX += a2 * Hi[8];
-            DY += a2 * Hi[9];
-            DN += a2 * Hi[10];
-            if (sea->cut[i]) continue;
-            Ar = A[i][0];
-            Ai = A[i][1];
-            X0 += Ar * Hi[0] - Ai * Hi[1];
-            Y0 += Ar * Hi[2] - Ai * Hi[3];
-            K0 += Ar * Hi[4] - Ai * Hi[5];
-            N0 += Ar * Hi[6] - Ai * Hi[7];
-            Br = Ar * r1[i][0] - Ai * r1[i][1];
-            Bi = Ar * r1[i][1] + Ai * r1[i][0];
-            X1 += Br * Hi[0] - Bi * Hi[1];
-            Y1 += Br * Hi[2] - Bi * Hi[3];
-            K1 += Br * Hi[4] - Bi * Hi[5];
-            N1 += Br * Hi[6] - Bi * Hi[7];
-            Br = Ar * r2[i][0] - Ai * r2[i][1];
-            Bi = Ar * r2[i][1] + Ai * r2[i][0];
-            X2 += Br * Hi[0] - Bi * Hi[1];
-            Y2 += Br * Hi[2] - Bi * Hi[3];
-            K2 += Br * Hi[4] - Bi * Hi[5];
-            N2 += Br * Hi[6] - Bi * Hi[7];
-        }
-        F[0] = X0; F[1] = Y0; F[2] = K0 - arm * Y0; F[3] = N0;
-        F[4] = X1; F[5] = Y1; F[6] = K1 - arm * Y1; F[7] = N1;
-        F[8] = X2; F[9] = Y2; F[10] = K2 - arm * Y2; F[11] = N2;
-        D[0] = DX;
-        D[1] = DY;
-        D[2] = DN;
-        return;
-    }
-    for (n = 0; n < 4 * nt; n++) F[n] = 0.0;
-    for (i = 0; i < sea->n; i++) {
+    for (int i = 0; i < sea->n; i++) {
         const double a = sea->a[i], *Hi = H[i], a2 = a * a;
-        double Ar, Ai, Br, Bi;
         DX += a2 * Hi[8];
         DY += a2 * Hi[9];
         DN += a2 * Hi[10];
-        if (sea->cut[i]) continue; /* beyond the cut-off: drift only */
-        Ar = A[i][0];
-        Ai = A[i][1];
-        Br = Ar;
-        Bi = Ai;
-        for (n = 0; n < nt; n++) {
-            if (n) {
-                double c = rots[n - 1][i][0], s = rots[n - 1][i][1];
-                Br = Ar * c - Ai * s;
-                Bi = Ar * s + Ai * c;
-            }
-            F[4 * n] += Br * Hi[0] - Bi * Hi[1];
-            F[4 * n + 1] += Br * Hi[2] - Bi * Hi[3];
-            F[4 * n + 2] += Br * Hi[4] - Bi * Hi[5];
-            F[4 * n + 3] += Br * Hi[6] - Bi * Hi[7];
-        }
     }
-    for (n = 0; n < nt; n++) F[4 * n + 2] = F[4 * n + 2] - arm * F[4 * n + 1];
     D[0] = DX;
     D[1] = DY;
     D[2] = DN;
 }
 
-/* waves.wave_motions: M = (elevation, heave, pitch) at the exact heading; with F, D not NULL also what
-   ship_wave_sum gives for H at no rotation, in the same pass (the same operations per sum: the same bits) */
+/* waves.wave_sum with no rotation: F = the first-order (X, Y, K about G, N) at the phasors' time */
+void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, const double (*H)[WAVE_NL], double F[4]) {
+    double X0 = 0.0, Y0 = 0.0, K0 = 0.0, N0 = 0.0;
+    for (int i = 0; i < sea->n; i++) {
+        const double *Hi = H[i], Ar = A[i][0], Ai = A[i][1];
+        if (sea->cut[i]) continue; /* beyond the cut-off: drift only */
+        X0 += Ar * Hi[0] - Ai * Hi[1];
+        Y0 += Ar * Hi[2] - Ai * Hi[3];
+        K0 += Ar * Hi[4] - Ai * Hi[5];
+        N0 += Ar * Hi[6] - Ai * Hi[7];
+    }
+    F[0] = X0; F[1] = Y0; F[2] = K0 - arm * Y0; F[3] = N0;
+}
+
+/* A substep of the stepping (Simulator.advance): with `advance`, waves.advance_phasors first (the ship moved by
+   dx, dy to (x, y), the time t), then waves.wave_sum at the three nodes of rots r1 (h/2), r2 (h) into F[12]; one
+   pass, the same operations per value as the Python's two (so the same bits), the sums in registers */
+void ship_wave_stage_sums(const Sea *sea, double (*A)[2], int advance, double dx, double dy, double t, double x, double y,
+                          double arm, const double (*r1)[2], const double (*r2)[2], const double (*H)[WAVE_NL],
+                          double F[12]) {
+    double X0 = 0.0, Y0 = 0.0, K0 = 0.0, N0 = 0.0, X1 = 0.0, Y1 = 0.0, K1 = 0.0, N1 = 0.0;
+    double X2 = 0.0, Y2 = 0.0, K2 = 0.0, N2 = 0.0;
+    for (int i = 0; i < sea->n; i++) {
+        const double *Hi = H[i];
+        double Ar, Ai, Br, Bi;
+        if (sea->cut[i]) continue;
+        if (advance) advance_one(sea, i, A[i], r2[i], dx, dy, t, x, y);
+        Ar = A[i][0];
+        Ai = A[i][1];
+        X0 += Ar * Hi[0] - Ai * Hi[1];
+        Y0 += Ar * Hi[2] - Ai * Hi[3];
+        K0 += Ar * Hi[4] - Ai * Hi[5];
+        N0 += Ar * Hi[6] - Ai * Hi[7];
+        Br = Ar * r1[i][0] - Ai * r1[i][1];
+        Bi = Ar * r1[i][1] + Ai * r1[i][0];
+        X1 += Br * Hi[0] - Bi * Hi[1];
+        Y1 += Br * Hi[2] - Bi * Hi[3];
+        K1 += Br * Hi[4] - Bi * Hi[5];
+        N1 += Br * Hi[6] - Bi * Hi[7];
+        Br = Ar * r2[i][0] - Ai * r2[i][1];
+        Bi = Ar * r2[i][1] + Ai * r2[i][0];
+        X2 += Br * Hi[0] - Bi * Hi[1];
+        Y2 += Br * Hi[2] - Bi * Hi[3];
+        K2 += Br * Hi[4] - Bi * Hi[5];
+        N2 += Br * Hi[6] - Bi * Hi[7];
+    }
+    F[0] = X0; F[1] = Y0; F[2] = K0 - arm * Y0; F[3] = N0;
+    F[4] = X1; F[5] = Y1; F[6] = K1 - arm * Y1; F[7] = N1;
+    F[8] = X2; F[9] = Y2; F[10] = K2 - arm * Y2; F[11] = N2;
+}
+
+/* waves.wave_motions: M = (elevation, heave, pitch) at the exact heading; with F not NULL also ship_wave_sum's F for
+   the quantities H, in the same pass (the same operations per sum: the same bits) */
 void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi, double M[3],
-                       double arm, const double (*H)[WAVE_NL], double F[4], double D[3]) {
+                       double arm, const double (*H)[WAVE_NL], double F[4]) {
     const double psiw = ship_py_mod(psi, TWO_PI);
     double zeta = 0.0, heave = 0.0, pitch = 0.0, Q[WAVE_NQ];
-    double FX = 0.0, FY = 0.0, FK = 0.0, FN = 0.0, DX = 0.0, DY = 0.0, DN = 0.0;
+    double FX = 0.0, FY = 0.0, FK = 0.0, FN = 0.0;
     for (int i = 0; i < sea->n; i++) {
         double a = sea->a[i];
         double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
-        double Ar = a * cos(th), Ai = a * sin(th);
+        double sn, cs, Ar, Ai;
+        ship_wave_sincos(th, &sn, &cs);
+        Ar = a * cs;
+        Ai = a * sn;
         component_rows(sea, i, psiw, 11, 15, Q);
         zeta += Ar;
         heave += Ar * Q[11] - Ai * Q[12];
         pitch += Ar * Q[13] - Ai * Q[14];
-        if (F) {
-            const double *Hi = H[i], a2 = a * a;
-            DX += a2 * Hi[8];
-            DY += a2 * Hi[9];
-            DN += a2 * Hi[10];
-            if (sea->cut[i]) continue;
+        if (F && !sea->cut[i]) {
+            const double *Hi = H[i];
             FX += Ar * Hi[0] - Ai * Hi[1];
             FY += Ar * Hi[2] - Ai * Hi[3];
             FK += Ar * Hi[4] - Ai * Hi[5];
@@ -307,8 +323,5 @@ void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi,
         F[1] = FY;
         F[2] = FK - arm * FY;
         F[3] = FN;
-        D[0] = DX;
-        D[1] = DY;
-        D[2] = DN;
     }
 }

@@ -17,7 +17,7 @@ from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_
 from .integrator import RK4, rk_step, substeps
 from .restoring import phi_valid
 from .waves import (SPECTRUM_JONSWAP, Sea, advance_phasors, phasors, quantized, rotations, sea_components,
-                    wave_motions, wave_rows, wave_sum)
+                    wave_drift, wave_motions, wave_rows, wave_sum)
 from .wind import NO_ENV, environment, heeling_arm, wind_loads
 
 
@@ -109,7 +109,7 @@ class Simulator:
         self._rots = (None, (), ())  #: (h, the components' rotations over h/2 and h)
         self._stage_loads: list = []
         self._stage = 0
-        self._H = (None, None)  #: (quantized ψ, the components' table quantities there): a pure cache
+        self._H = (None, None, None)  #: (quantized ψ, the components' table quantities there, the drift): a pure cache
         if state is None:
             n0 = sat(rpm, self.model.lim.n_max_rpm)  # the shaft starts where the governor would hold it
             u0 = steady_straight_speed(self.model, n0) if setup.start_steady else setup.u0
@@ -166,7 +166,9 @@ class Simulator:
         if self.sea is None:
             return tuple(self.loads)
         x = self.state
-        F, D = wave_sum(self.sea, phasors(self.sea, self.t, x[3], x[4]), self.wave_arm(), (), wave_rows(self.sea, x[5]))
+        H = wave_rows(self.sea, x[5])
+        F, = wave_sum(self.sea, phasors(self.sea, self.t, x[3], x[4]), self.wave_arm(), (), H)
+        D = wave_drift(self.sea, H)
         Xe, Ye, Ke, Ne = self.loads
         return (Xe + (F[0] + D[0]), Ye + (F[1] + D[1]), Ke + F[2], Ne + (F[3] + D[2]))
 
@@ -174,7 +176,8 @@ class Simulator:
         """The components' table quantities at ψ rounded to waves.PSI_QUANTUM (Co-Simulation's heading)."""
         q = quantized(psi)
         if self._H[0] != q:
-            self._H = (q, wave_rows(self.sea, q))
+            H = wave_rows(self.sea, q)
+            self._H = (q, H, wave_drift(self.sea, H))
         return self._H[1]
 
     def _wave_stages(self, A: Sequence, x: Sequence[float], h: float) -> None:
@@ -182,9 +185,9 @@ class Simulator:
         state x, A the phasors at its start: the ship's position and heading held over the substep (it moves
         0.4 m in 0.05 s against waves of 15 m and more), the waves moving on."""
         w = wave_sum(self.sea, A, self.wave_arm(), self._rots[1:], self._rows(x[5]))
-        DX, DY, DN = w[3]
+        DX, DY, DN = self._H[2]
         Xe, Ye, Ke, Ne = self.loads
-        self._stage_loads = [(Xe + (F[0] + DX), Ye + (F[1] + DY), Ke + F[2], Ne + (F[3] + DN)) for F in w[:3]]
+        self._stage_loads = [(Xe + (F[0] + DX), Ye + (F[1] + DY), Ke + F[2], Ne + (F[3] + DN)) for F in w]
         self._stage = 0
 
     def advance(self, H: float) -> list[str]:
@@ -331,7 +334,8 @@ class Simulator:
             X_w, Y_w, K_w, N_w = wind_loads(u, v, psi, phi, arm, self.env, self.model.W)
         wave = WAVES_CALM
         if self.sea is not None:  # at the state's time and place (heave, pitch: the RAOs over the calm 0)
-            F, D = wave_sum(self.sea, phasors(self.sea, self.t, x, y), self.wave_arm(), (), self._rows(psi))
+            F, = wave_sum(self.sea, phasors(self.sea, self.t, x, y), self.wave_arm(), (), self._rows(psi))
+            D = self._H[2]
             M = wave_motions(self.sea, self.t, x, y, psi)
             wave = {"wave_elevation": M[0], "X_wave": F[0] + D[0], "Y_wave": F[1] + D[1], "K_wave": F[2],
                     "N_wave": F[3] + D[2], "X_drift": D[0], "Y_drift": D[1], "N_drift": D[2],

@@ -161,11 +161,41 @@ def _bracket(grid: Sequence[float], w: float) -> tuple[int, float]:
     return i, (w - grid[i]) / (grid[i + 1] - grid[i])
 
 
+# the sine and cosine of a component's phase: Cody & Waite's reduction by π/2 in three parts (fdlibm's split: the
+# first two of 33 bits, so n·part is exact for n < 2^20) and Taylor polynomials to r^15, r^16 on |r| <= π/4
+# (truncation < 5e-17); within 2 ulp of libm, a fifth of its cost, and the same operations in both cores
+PIO2_1, PIO2_2, PIO2_3 = 1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624871116645580e-21
+FAST_TRIG_MAX = 1e6  #: beyond |θ| = 1e6 rad (n >= 2^20 would lose the exact products) libm's sin and cos
+_S = (-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0, 1.0 / 6227020800.0,
+      -1.0 / 1307674368000.0)
+_C = (-1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0, 1.0 / 479001600.0,
+      -1.0 / 87178291200.0, 1.0 / 20922789888000.0)
+
+
+def sincos(th: float) -> tuple[float, float]:
+    """(sin θ, cos θ) [-] of θ [rad] (see above)."""
+    if not abs(th) <= FAST_TRIG_MAX:
+        return math.sin(th), math.cos(th)
+    n = math.floor(th * (2.0 / math.pi) + 0.5)
+    r = ((th - n * PIO2_1) - n * PIO2_2) - n * PIO2_3
+    z = r * r
+    s = r + r * z * (_S[0] + z * (_S[1] + z * (_S[2] + z * (_S[3] + z * (_S[4] + z * (_S[5] + z * _S[6]))))))
+    c = 1.0 + z * (_C[0] + z * (_C[1] + z * (_C[2] + z * (_C[3] + z * (_C[4] + z * (_C[5] + z * (_C[6] + z * _C[7])))))))
+    q = int(n) & 3
+    if q == 0:
+        return s, c
+    if q == 1:
+        return c, -s
+    if q == 2:
+        return -s, -c
+    return -c, s
+
+
 def elevation(sea: Sea, t: float, x: float, y: float) -> float:
     """Wave elevation ζ [m] (up) at the earth point (x North, y East) [m] at time t [s]."""
     z = 0.0
     for i in range(len(sea.omega)):
-        z += sea.a[i] * math.cos(sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i])
+        z += sea.a[i] * sincos(sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i])[1]
     return z
 
 
@@ -220,10 +250,10 @@ def table_of(d: dict) -> WaveTable:
 
 
 # ------------------------------------------------------------------------------------------------ the loads
-#: the heading the Co-Simulation stepping reads the database at: ψ rounded to 0.25° (1/40 of the table's 10°
-#: grid: the loads err by < 0.2 % of their change over a grid step), so that a straight run or a slow turn
-#: interpolates the table once, not at every substep (docs/MODEL.md §14)
-PSI_QUANTUM = math.radians(0.25)
+#: the heading the Co-Simulation stepping reads the database at: ψ rounded to 0.5° (1/20 of the table's 10°
+#: grid: the loads err by at most 2.5 % of their change over a grid step), so that a straight run or a turn
+#: interpolates the table every 0.5° of heading, not at every substep (docs/MODEL.md §14)
+PSI_QUANTUM = math.radians(0.5)
 
 
 def quantized(psi: float) -> float:
@@ -285,7 +315,8 @@ def phasors(sea: Sea, t: float, x: float, y: float) -> list:
             continue
         a = sea.a[i]
         th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
-        A.append((a * math.cos(th), a * math.sin(th)))
+        sn, cs = sincos(th)
+        A.append((a * cs, a * sn))
     return A
 
 
@@ -310,20 +341,13 @@ def advance_phasors(sea: Sea, A: Sequence, rot: Sequence, dx: float, dy: float, 
         else:
             a = sea.a[i]
             th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
-            out.append((a * math.cos(th), a * math.sin(th)))
+            sn, cs = sincos(th)
+            out.append((a * cs, a * sn))
     return out
 
 
-def wave_sum(sea: Sea, A: Sequence, arm: float, rots: Sequence, H: Sequence) -> list:
-    """The wave loads on the ship from the components' phasors A at its place at time t (phasors) and at the
-    times t + τ of `rots` (rotations(sea, τ) for each τ: the ship's position held, the waves moving on), with
-    each component's table quantities H (wave_rows at the ship's heading).
-
-    Returns [first-order (X, Y, K, N) at t, then at each τ of rots..., drift (X, Y, N)]: X, Y [N], K, N [N·m]
-    in body axes; K about G, moved from the waterline with arm = KG − d [m] (K_G = K_O − arm·Y).
-    """
-    nt = 1 + len(rots)
-    F = [0.0] * (4 * nt)
+def wave_drift(sea: Sea, H: Sequence) -> tuple:
+    """The mean drift (X [N], Y [N], N [N·m]) = Σ a²·D of the components with their table quantities H."""
     DX = DY = DN = 0.0
     for i in range(len(sea.omega)):
         a = sea.a[i]
@@ -332,6 +356,21 @@ def wave_sum(sea: Sea, A: Sequence, arm: float, rots: Sequence, H: Sequence) -> 
         DX += a2 * Hi[8]
         DY += a2 * Hi[9]
         DN += a2 * Hi[10]
+    return DX, DY, DN
+
+
+def wave_sum(sea: Sea, A: Sequence, arm: float, rots: Sequence, H: Sequence) -> list:
+    """The wave loads on the ship from the components' phasors A at its place at time t (phasors) and at the
+    times t + τ of `rots` (rotations(sea, τ) for each τ: the ship's position held, the waves moving on), with
+    each component's table quantities H (wave_rows at the ship's heading).
+
+    Returns the first-order (X, Y, K, N) at t, then at each τ of rots: X, Y [N], K, N [N·m] in body axes; K about
+    G, moved from the waterline with arm = KG − d [m] (K_G = K_O − arm·Y). (The drift: wave_drift.)
+    """
+    nt = 1 + len(rots)
+    F = [0.0] * (4 * nt)
+    for i in range(len(sea.omega)):
+        Hi = H[i]
         if sea.cut[i]:  # beyond the database's cut-off: drift only, no first-order load
             continue
         Ar, Ai = A[i]
@@ -348,7 +387,6 @@ def wave_sum(sea: Sea, A: Sequence, arm: float, rots: Sequence, H: Sequence) -> 
     for n in range(nt):
         Y1 = F[4 * n + 1]
         out.append((F[4 * n], Y1, F[4 * n + 2] - arm * Y1, F[4 * n + 3]))
-    out.append((DX, DY, DN))
     return out
 
 
@@ -360,7 +398,8 @@ def wave_motions(sea: Sea, t: float, x: float, y: float, psi: float) -> tuple:
     for i in range(len(sea.omega)):
         a = sea.a[i]
         th = sea.omega[i] * t - (sea.kc[i] * x + sea.ks[i] * y) + sea.eps[i]
-        Ar, Ai = a * math.cos(th), a * math.sin(th)
+        sn, cs = sincos(th)
+        Ar, Ai = a * cs, a * sn
         Hi = H[i]
         zeta += Ar
         heave += Ar * Hi[11] - Ai * Hi[12]
