@@ -115,14 +115,15 @@ void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]) {
 #define PIO2_1 1.57079632673412561417e+00
 #define PIO2_2 6.07710050630396597660e-11
 #define PIO2_3 2.02226624871116645580e-21
-void ship_wave_sincos(double th, double *sn, double *cs) {
+#define ROUND_MAGIC 6755399441055744.0 /* 1.5 * 2^52: x + M - M rounds x to an integer (|x| < 2^51) */
+static inline void sincos_fast(double th, double *sn, double *cs) {
     double n, r, z, s, c;
     if (!(fabs(th) <= WAVE_FAST_TRIG_MAX)) {
         *sn = sin(th);
         *cs = cos(th);
         return;
     }
-    n = floor(th * (2.0 / SHIP_PI) + 0.5);
+    n = (th * (2.0 / SHIP_PI) + ROUND_MAGIC) - ROUND_MAGIC;
     r = ((th - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
     z = r * r;
     s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (1.0 / 362880.0 + z * (-1.0 / 39916800.0 +
@@ -137,12 +138,14 @@ void ship_wave_sincos(double th, double *sn, double *cs) {
     }
 }
 
+void ship_wave_sincos(double th, double *sn, double *cs) { sincos_fast(th, sn, cs); }
+
 double ship_wave_elevation(const Sea *sea, double t, double x, double y) {
     double z = 0.0;
     for (int i = 0; i < sea->n; i++)
     {
         double sn, cs;
-        ship_wave_sincos(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
+        sincos_fast(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
         z += sea->a[i] * cs;
     }
     return z;
@@ -197,7 +200,7 @@ void ship_wave_phasors(const Sea *sea, double t, double x, double y, double (*A)
         th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
         {
             double sn, cs;
-            ship_wave_sincos(th, &sn, &cs);
+            sincos_fast(th, &sn, &cs);
             A[i][0] = a * cs;
             A[i][1] = a * sn;
         }
@@ -218,7 +221,7 @@ static void advance_one(const Sea *sea, int i, double A[2], const double rot[2],
         A[1] = Bi * c - Br * s;
     } else {
         double sn, cs, a = sea->a[i];
-        ship_wave_sincos(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
+        sincos_fast(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
         A[0] = a * cs;
         A[1] = a * sn;
     }
@@ -300,7 +303,7 @@ void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi,
         double a = sea->a[i];
         double th = sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i];
         double sn, cs, Ar, Ai;
-        ship_wave_sincos(th, &sn, &cs);
+        sincos_fast(th, &sn, &cs);
         Ar = a * cs;
         Ai = a * sn;
         component_rows(sea, i, psiw, 11, 15, Q);

@@ -166,6 +166,7 @@ def _bracket(grid: Sequence[float], w: float) -> tuple[int, float]:
 # (truncation < 5e-17); within 2 ulp of libm, a fifth of its cost, and the same operations in both cores
 PIO2_1, PIO2_2, PIO2_3 = 1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624871116645580e-21
 FAST_TRIG_MAX = 1e6  #: beyond |θ| = 1e6 rad (n >= 2^20 would lose the exact products) libm's sin and cos
+ROUND_MAGIC = 6755399441055744.0  #: 1.5·2^52: x + M − M rounds x to an integer (|x| < 2^51)
 _S = (-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0, 1.0 / 6227020800.0,
       -1.0 / 1307674368000.0)
 _C = (-1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0, 1.0 / 479001600.0,
@@ -176,7 +177,7 @@ def sincos(th: float) -> tuple[float, float]:
     """(sin θ, cos θ) [-] of θ [rad] (see above)."""
     if not abs(th) <= FAST_TRIG_MAX:
         return math.sin(th), math.cos(th)
-    n = math.floor(th * (2.0 / math.pi) + 0.5)
+    n = (th * (2.0 / math.pi) + ROUND_MAGIC) - ROUND_MAGIC  # to the nearest integer, ties to even
     r = ((th - n * PIO2_1) - n * PIO2_2) - n * PIO2_3
     z = r * r
     s = r + r * z * (_S[0] + z * (_S[1] + z * (_S[2] + z * (_S[3] + z * (_S[4] + z * (_S[5] + z * _S[6]))))))
