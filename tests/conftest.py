@@ -122,6 +122,30 @@ def pytest_addoption(parser):
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "full: only in the full tier (bash tools/run test --full)")
+    import native_helpers
+    native_helpers.CONFIG = config
+    _no_cross_builds_in_the_quick_tier()
+
+
+def _no_cross_builds_in_the_quick_tier() -> None:
+    """zig, as the tests call it (shipfmu.fmu.native.zig_cc), refuses a cross-build (win64, darwin64) in a test of
+    the quick tier (tests/zig_guard.py): the first one on a machine compiles the mingw C runtime, ~20 min. The
+    full tier, and a test of it named on the command line, cross-compile (native_helpers.build_once, once)."""
+    import sys
+    import native_helpers
+    from shipfmu.fmu import native
+    real = native.zig_cc
+    if real() is None:
+        return
+    guard = [sys.executable, str(Path(__file__).parent / "zig_guard.py")]
+    native.zig_cc = lambda: real() if native_helpers.CROSS_OK else guard + real()[3:]
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    import native_helpers
+    native_helpers.CROSS_OK = _tier(item.config) == "full" or item.get_closest_marker("full") is not None
+    yield
 
 
 def _tier(config) -> str:

@@ -45,9 +45,10 @@ def test_pythonfmu_fmu_declares_its_python_dependency(fmu):
 
 
 @needs_compiler
-def test_native_fmu_documents_each_binary(tmp_path):
-    plats = ["linux64"] + (["win64", "darwin64"] if native.zig_cc() else [])
-    f = native.build_native(tmp_path / "n.fmu", platforms=plats, log=lambda *a: None)
+def test_native_fmu_documents_each_binary(tmp_path_factory):
+    from native_helpers import ALL_PLATFORMS, build_once
+    plats = list(ALL_PLATFORMS)
+    f = build_once(tmp_path_factory, plats)  # the cross-compiled FMU of the session
     n = names(f)
     assert "documentation/index.html" in n and "documentation/externalDependencies.txt" not in n  # it has none
     doc = read(f, "documentation/index.html")

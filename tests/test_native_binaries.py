@@ -32,10 +32,9 @@ def nfmu(request, tmp_path_factory):
     (the cross-compiled binaries take minutes; a test that needs them says so and skips in the quick tier)."""
     if native.have_compiler():
         pytest.skip(native.have_compiler())
-    if not request.config.getoption("--full"):
-        from native_helpers import build_once
-        return build_once(tmp_path_factory)
     from native_helpers import build_once
+    if not request.config.getoption("--full"):
+        return build_once(tmp_path_factory)
     return build_once(tmp_path_factory, PLATS)
 
 
@@ -136,9 +135,11 @@ def test_sources_compile_pedantic_c99_without_a_warning(opt, tmp_path):
 
 
 @needs_compiler
-def test_a_plain_build_of_sources_exports_only_fmi2(nfmu, tmp_path):
+def test_a_plain_build_of_sources_exports_only_fmi2(nfmu, tmp_path, request):
     """cc -shared -fPIC on the files buildDescription.xml lists, no visibility flag: only the fmi2* API is exported
-    (the internal functions are ship_* and hidden in the internal headers); a win64 build with zig likewise."""
+    (the internal functions are ship_* and hidden in the internal headers); in the full tier a win64 and an arm64
+    macOS build with zig likewise (the quick tier does not cross-compile: the first win64 build on a machine
+    compiles the mingw C runtime, ~20 min)."""
     with zipfile.ZipFile(nfmu) as z:
         z.extractall(tmp_path / "fmu")
         files = _build_description(z)[3]
@@ -148,9 +149,9 @@ def test_a_plain_build_of_sources_exports_only_fmi2(nfmu, tmp_path):
     if cc:
         builds.append(("elf", _plain_build([cc], src, files, tmp_path / "plain.so")))
     zig = native.zig_cc()
-    if zig:
-        if not cc:
-            builds.append(("elf", _plain_build(zig, src, files, tmp_path / "plain.so")))
+    if zig and not cc:
+        builds.append(("elf", _plain_build(zig, src, files, tmp_path / "plain.so")))
+    if zig and request.config.getoption("--full"):
         builds.append(("pe", _plain_build(zig, src, files, tmp_path / "plain.dll", "x86_64-windows-gnu")))
         builds.append(("arm64", _plain_build(zig, src, files, tmp_path / "plain.dylib", "aarch64-macos.11.0")))
     for part, lib in builds:

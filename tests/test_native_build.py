@@ -6,6 +6,7 @@ import shutil
 import struct
 import subprocess
 import sys
+import time
 import zipfile
 
 import pytest
@@ -48,8 +49,8 @@ def test_fmpy_builds_a_working_binary_from_sources(tmp_path_factory, fmu):
 
 
 @pytest.mark.skipif(native.zig_cc() is None, reason="cross-compiling needs the ziglang wheel (pip install ziglang)")
-def test_cross_compiled_binaries_for_win64_and_darwin64(tmp_path):
-    fmu = native.build_native(tmp_path / "x.fmu", platforms=["win64", "darwin64"], log=lambda *a: None)
+def test_cross_compiled_binaries_for_win64_and_darwin64(tmp_path_factory):
+    fmu = build_once(tmp_path_factory, ["win64", "darwin64"])  # the cross-compiled FMU of the session
     with zipfile.ZipFile(fmu) as z:
         dll = z.read("binaries/win64/ShipNative.dll")
         dylib = z.read("binaries/darwin64/ShipNative.dylib")
@@ -63,6 +64,21 @@ def test_cross_compiled_binaries_for_win64_and_darwin64(tmp_path):
     cpus = {struct.unpack(">i", dylib[8 + 20 * i:12 + 20 * i])[0] for i in range(n)}
     assert cpus == {0x01000007, 0x0100000C}  # x86_64, arm64
     assert "Windows 10" in doc and "macOS 11" in doc
+
+
+@pytest.mark.skipif(native.zig_cc() is None, reason="cross-compiling needs the ziglang wheel (pip install ziglang)")
+def test_the_quick_tier_refuses_a_cross_build(request, tmp_path_factory, tmp_path):
+    """In the quick tier zig cross-compiles nothing (tests/conftest.py, tests/zig_guard.py): the first win64 build on
+    a machine compiles the mingw C runtime, ~20 min. It is refused in a line, before any long build starts."""
+    if request.config.getoption("--full"):
+        pytest.skip("the full tier cross-compiles")
+    t0 = time.monotonic()
+    with pytest.raises(native.NativeBuildError, match=r"the quick tier does not cross-compile \(zig cc -target "
+                                                      r"x86_64-windows-gnu\)"):
+        native.build_native(tmp_path / "x.fmu", platforms=["win64"], log=lambda *a: None)
+    with pytest.raises(pytest.fail.Exception, match="the quick tier does not cross-compile .win64, darwin64."):
+        build_once(tmp_path_factory, ["win64", "darwin64"])
+    assert time.monotonic() - t0 < 30
 
 
 @needs_compiler
