@@ -47,11 +47,10 @@ def test_c_host_runs_turning_circle_like_fmpy(fmu, host_exe, tmp_path):
     r = subprocess.run([str(host_exe), str(unz), guid(), "600", "0.1", str(vr("rudder")), repr(rudder),
                         *[str(vr(n)) for n in OUTS]], env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    first, second = r.stdout.split("# second instance\n")
-    a = np.loadtxt(first.splitlines(), delimiter=",")
-    b = np.loadtxt(second.splitlines(), delimiter=",")
+    header, *rows = r.stdout.splitlines()  # one run (the host checks that a second instance repeats it bit for bit)
+    assert header == ",".join(("time",) + OUTS)
+    a = np.loadtxt(rows, delimiter=",")
     assert a.shape == (61, 1 + len(OUTS))
-    assert np.array_equal(a, b), "instantiate, free, instantiate again: the same run"
     h = Host(fmu)
     h.set("rudder", rudder)
     rows = []
@@ -116,5 +115,4 @@ def test_c_host_steps_longer_than_20_s_and_refuses_a_bad_step(fmu, host_exe, tmp
     r = subprocess.run([str(host_exe), str(unz), guid(), "90", "30", str(vr("rudder")), "0.1",
                         *[str(vr(n)) for n in OUTS]], env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    first = r.stdout.split("# second instance\n")[0]
-    assert np.loadtxt(first.splitlines(), delimiter=",")[:, 0].tolist() == [0.0, 30.0, 60.0, 90.0]
+    assert np.loadtxt(r.stdout.splitlines()[1:], delimiter=",")[:, 0].tolist() == [0.0, 30.0, 60.0, 90.0]

@@ -36,7 +36,7 @@ def host_exe(tmp_path_factory):
 
 def test_c_host_runs_the_native_fmu_under_env_i(native_fmu, fmu, host_exe, tmp_path):
     """No LD_PRELOAD, no PYTHONHOME, no PATH: an empty environment. The run equals the pythonfmu FMU's
-    under fmpy to the printed 17 digits, and a second instance after freeing the first repeats it."""
+    under fmpy to the printed 17 digits (a second instance after freeing the first repeats it: the host checks)."""
     from fmpy import read_model_description
     unz = tmp_path / "ship-native"
     with zipfile.ZipFile(native_fmu) as z:
@@ -46,10 +46,10 @@ def test_c_host_runs_the_native_fmu_under_env_i(native_fmu, fmu, host_exe, tmp_p
     r = subprocess.run(["env", "-i", str(host_exe), str(unz), guid, "600", "0.1", str(vr("rudder")), repr(rudder),
                         *[str(vr(n)) for n in OUTS]], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    first, second = r.stdout.split("# second instance\n")
-    a = np.loadtxt(first.splitlines(), delimiter=",")
-    b = np.loadtxt(second.splitlines(), delimiter=",")
-    assert a.shape == (61, 1 + len(OUTS)) and np.array_equal(a, b)
+    header, *rows = r.stdout.splitlines()
+    assert header == ",".join(("time",) + OUTS)
+    a = np.loadtxt(rows, delimiter=",")
+    assert a.shape == (61, 1 + len(OUTS))
     h = Host(fmu)
     h.set("rudder", rudder)
     rows = []
@@ -62,6 +62,30 @@ def test_c_host_runs_the_native_fmu_under_env_i(native_fmu, fmu, host_exe, tmp_p
     h.close()
     assert np.array_equal(a[:, 1:], np.array(rows)[:, 1:])
     assert a[-1, 3] > 2 * math.pi
+
+
+#: the C host's commands for a fresh checkout where dist/ship-native.fmu is built (`shipfmu build --native`)
+SNIPPET = """mkdir -p out/native
+cc -O2 -o out/host examples/c_host/host.c -ldl
+unzip -oq dist/ship-native.fmu -d out/native
+guid=$(sed -n 's/.*guid="\\([^"]*\\)".*/\\1/p' out/native/modelDescription.xml | head -n 1)
+out/host out/native "$guid" 600 0.1 0 0.6109 7 8 9 10 > out/c_host_turn.csv
+"""
+
+
+@pytest.mark.skipif(shutil.which("unzip") is None or shutil.which("cc") is None, reason="needs unzip and cc")
+def test_the_c_host_commands_in_a_fresh_checkout(native_fmu, tmp_path):
+    """The commands, where out/ does not exist yet: one CSV with a header line and one run (61 rows)."""
+    (tmp_path / "dist").mkdir()
+    shutil.copyfile(native_fmu, tmp_path / "dist" / "ship-native.fmu")
+    (tmp_path / "examples" / "c_host").mkdir(parents=True)
+    shutil.copyfile(HOST_C, tmp_path / "examples" / "c_host" / "host.c")
+    r = subprocess.run(["bash", "-euo", "pipefail", "-c", SNIPPET], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=300)
+    assert (r.returncode, r.stderr) == (0, "")
+    lines = (tmp_path / "out" / "c_host_turn.csv").read_text().splitlines()
+    assert lines[0] == "time,x,y,psi,phi" and len(lines) == 62
+    assert lines[-1].startswith("600,362.55") and lines[-1].split(",")[2].startswith("147.96")
 
 
 def test_native_binary_needs_no_python(native_fmu, tmp_path):
@@ -81,10 +105,10 @@ WINE = shutil.which("wine") or shutil.which("wine64")
 @pytest.mark.skipif(WINE is None, reason="wine is not installed here (Debian: apt-get install --no-install-recommends "
                                          "wine wine64): the win64 binary is not run")
 @pytest.mark.skipif(native.zig_cc() is None, reason="the win64 binary and host need the ziglang wheel (pip install ziglang)")
-def test_wine_runs_the_win64_binary(tmp_path):
+def test_wine_runs_the_win64_binary(tmp_path, tmp_path_factory):
     """binaries/win64/ShipNative.dll, driven by host.c built for Windows (zig cc, mingw-w64) under wine, sails the
     linux64 binary's 600 s turning circle to 1e-9 (m, rad, m/s): the same C core on another C runtime's libm."""
-    fmu = native.build_native(tmp_path / "n.fmu", platforms=["linux64", "win64"], log=lambda *a: None)
+    fmu = build_once(tmp_path_factory, ["linux64", "win64"])  # the cross-compiled FMU of the session
     unz = tmp_path / "ship-native"
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unz)
@@ -102,11 +126,10 @@ def test_wine_runs_the_win64_binary(tmp_path):
     w = subprocess.run([WINE, str(win), *args], capture_output=True, text=True, timeout=900, env=env)
     assert w.returncode == 0, w.stderr[-2000:]
 
-    def runs(text):
-        first, second = text.replace("\r\n", "\n").split("# second instance\n")
-        return np.loadtxt(first.splitlines(), delimiter=","), np.loadtxt(second.splitlines(), delimiter=",")
-    (a, a2), (b, b2) = runs(lin.stdout), runs(w.stdout)
-    assert a.shape == b.shape == (61, 1 + len(OUTS)) and np.array_equal(b, b2)
+    def run(text):  # the header, then one run (each host checks that a second instance repeats it)
+        return np.loadtxt(text.replace("\r\n", "\n").splitlines()[1:], delimiter=",")
+    a, b = run(lin.stdout), run(w.stdout)
+    assert a.shape == b.shape == (61, 1 + len(OUTS))
     assert np.abs(a - b).max() <= 1e-9, np.abs(a - b).max()
     assert b[-1, 3] > 2 * math.pi  # turned a full circle
 
@@ -122,7 +145,7 @@ def test_c_host_timing_mode_steps_the_same_run(native_fmu, host_exe, tmp_path):
             *[str(vr(n)) for n in OUTS]]
     plain = subprocess.run(["env", "-i", str(host_exe), *args], capture_output=True, text=True, timeout=120)
     assert plain.returncode == 0, plain.stderr
-    last = plain.stdout.split("# second instance\n")[0].splitlines()[-1]
+    last = plain.stdout.splitlines()[-1]
     for k in ("1", "0", "7"):
         r = subprocess.run(["env", "-i", str(host_exe), "-t", k, *args], capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr

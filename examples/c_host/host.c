@@ -2,14 +2,16 @@
  *
  *   host UNZIPPED_FMU_DIR GUID STOP_TIME STEP RUDDER_VR RUDDER_RAD OUT_VR... > out.csv
  *   host -t K UNZIPPED_FMU_DIR GUID ...   timing: getReal of the outputs after every K-th doStep (0: none),
- *                                         no CSV rows; prints "# timed: ..." per instance (the step loop's
- *                                         wall time, process start and instantiation excluded)
+ *                                         no CSV rows; prints "# timed: ..." and the last row per instance,
+ *                                         "# second instance" between them (the step loop's wall time,
+ *                                         process start and instantiation excluded)
  *
  * Loads binaries/linux64/<modelIdentifier>.so (read from modelDescription.xml) with dlopen, or, built
  * for Windows (e.g. zig cc -target x86_64-windows-gnu), binaries/win64/<modelIdentifier>.dll with LoadLibrary,
- * instantiates twice in a row (instantiate, run, free, instantiate again: the second run must
- * equal the first), steps at a fixed communication step and
- * prints time and the requested outputs as CSV every 10 s (every step when STEP is longer). STOP must be a
+ * steps at a fixed communication step and prints one CSV: a header (time and the outputs' names from
+ * modelDescription.xml), then time and the requested outputs every 10 s (every step when STEP is longer).
+ * It then frees the instance and runs a second one, which must give the same rows to the last bit (one
+ * line on stderr and exit 1 if not; the CSV holds the first run only). STOP must be a
  * finite number >= 0 and STEP one > 0, at most 1e9 steps of it in STOP: anything else is one line, exit 2.
  * The FMI 2.0 types are declared here
  * from the standard's definitions; a pythonfmu FMU needs libpython in the process (see README),
@@ -106,8 +108,11 @@ static void *sym(lib_t lib, const char *name) {
 #define CHECK(call) do { fmi2Status s_ = (call); if (s_ > fmi2Warning) { \
     fprintf(stderr, "%s failed with status %d\n", #call, (int)s_); return 1; } } while (0)
 
+/* One instance's run. The CSV run: with `check` 0 it prints each row and keeps it in rows[]; with `check` 1 it
+ * prints nothing and compares each row with rows[] (*same becomes 0 at the first difference). */
 static int run(lib_t lib, const char *dir, const char *guid, double stop, double h, fmi2ValueReference rvr,
-               double rudder, const fmi2ValueReference *ovr, size_t nout, long timed_every) {
+               double rudder, const fmi2ValueReference *ovr, size_t nout, long timed_every, double *rows, int check,
+               int *same) {
     Instantiate_t instantiate = (Instantiate_t)sym(lib, "fmi2Instantiate");
     FreeInstance_t freeInstance = (FreeInstance_t)sym(lib, "fmi2FreeInstance");
     SetupExperiment_t setup = (SetupExperiment_t)sym(lib, "fmi2SetupExperiment");
@@ -147,9 +152,15 @@ static int run(lib_t lib, const char *dir, const char *guid, double stop, double
         for (long k = 0; k <= n; k++) {
             if (k % every == 0) {
                 CHECK(getReal(c, ovr, nout, v));
-                printf("%.10g", k * h);
-                for (size_t i = 0; i < nout; i++) printf(",%.17g", v[i]);
-                printf("\n");
+                double *row = rows + (size_t)(k / every) * nout;
+                if (check) {
+                    if (memcmp(row, v, nout * sizeof *v) != 0) *same = 0;
+                } else {
+                    memcpy(row, v, nout * sizeof *v);
+                    printf("%.10g", k * h);
+                    for (size_t i = 0; i < nout; i++) printf(",%.17g", v[i]);
+                    printf("\n");
+                }
             }
             if (k < n) CHECK(doStep(c, k * h, h, 1));
         }
@@ -169,6 +180,18 @@ static int real_arg(const char *text, double *v) {
     errno = 0;
     *v = strtod(text, &end);
     return end != text && *end == '\0' && errno == 0 && isfinite(*v);
+}
+
+/* The name of the variable with value reference `vr` in modelDescription.xml's text (into name[256]), else
+ * "vr<N>". */
+static void var_name(const char *xml, fmi2ValueReference vr, char *name) {
+    char want[64];
+    snprintf(want, sizeof want, " valueReference=\"%u\"", vr);
+    for (const char *p = xml ? strstr(xml, "<ScalarVariable ") : NULL; p; p = strstr(p + 1, "<ScalarVariable ")) {
+        const char *end = strchr(p, '>'), *at = strstr(p, want), *n = strstr(p, " name=\"");
+        if (end && at && at < end && n && n < end && sscanf(n + 7, "%255[^\"]", name) == 1) return;
+    }
+    snprintf(name, 256, "vr%u", vr);
 }
 
 static int bad_arg(const char *name, const char *text, const char *what) {
@@ -202,21 +225,45 @@ int main(int argc, char **argv) {
     char md[4096], id[256] = "Ship", so[4096];
     snprintf(md, sizeof md, "%s/modelDescription.xml", dir);
     FILE *f = fopen(md, "rb");
+    static char xml[1 << 20];
+    int have_xml = 0;
     if (f) {
-        static char xml[1 << 16];
         size_t n = fread(xml, 1, sizeof xml - 1, f);
         xml[n] = '\0';
         fclose(f);
+        have_xml = 1;
         const char *p = strstr(xml, "modelIdentifier=\"");
         if (p && sscanf(p + 17, "%255[^\"]", id) != 1) strcpy(id, "Ship");
     }
     snprintf(so, sizeof so, "%s/binaries/" PLATFORM "/%s" SUFFIX, dir, id);
     lib_t lib = lib_open(so);
     if (!lib) { fprintf(stderr, "cannot load %s: %s\n", so, lib_error()); return 1; }
-    /* first instance: run and print; second instance after freeing the first: run, print again */
-    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, timed_every)) return 1;
-    printf("# second instance\n");
-    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, timed_every)) return 1;
+    /* first instance: run and print; second instance after freeing the first: the timing run prints again, the
+     * CSV run compares its rows with the first's */
+    long n = (long)(stop / h + 0.5), every = (long)(10.0 / h + 0.5);
+    if (every < 1) every = 1;
+    double *rows = NULL;
+    if (timed_every < 0) {
+        rows = malloc(((size_t)(n / every) + 1) * nout * sizeof *rows);
+        if (!rows) { fprintf(stderr, "host: no memory for %ld rows\n", n / every + 1); return 1; }
+        printf("time");
+        for (size_t i = 0; i < nout; i++) {
+            char name[256];
+            var_name(have_xml ? xml : NULL, ovr[i], name);
+            printf(",%s", name);
+        }
+        printf("\n");
+    }
+    int same = 1;
+    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, timed_every, rows, 0, &same)) return 1;
+    if (timed_every >= 0) printf("# second instance\n");
+    fflush(stdout);
+    if (run(lib, dir, guid, stop, h, rvr, rudder, ovr, nout, timed_every, rows, 1, &same)) return 1;
+    if (!same) {
+        fprintf(stderr, "host: a second instance, after freeing the first, gave other values than the first\n");
+        return 1;
+    }
+    free(rows);
     lib_close(lib);
     free(ovr);
     return 0;
