@@ -21,7 +21,7 @@ STOP = 200.0  # through the course change (60 s), the ramps (120 s) and the wind
 H = 0.01      # the OSP file's BaseStepSize and the SSD's FixedStepAlgorithm baseStepSize
 SAMPLE = 1.0
 # fmpy's simulate_ssp adds its step up (t += h), so its communication points drift from k h (3.7e-11 s
-# at 200 s) and it takes a 20001st step; the FMUs that read the time (load ramp, environment) then give
+# at 200 s; run_ssp stops it after the 20000th step); the FMUs that read the time (load ramp, environment) then give
 # inputs different in the 11th digit: positions agree to 1.1e-11 m as measured, asserted to 1e-8 m.
 TOL_M, TOL_RAD = 1e-8, 1e-11  # positions; the other outputs (angles, speeds), measured <= 5e-14
 
@@ -195,6 +195,16 @@ def test_a_value_that_does_not_reach_the_ship_is_refused_in_fmpy(ssp, monkeypatc
                                                r"\(Real\) was bound, but after initialisation ship reports GM = 0.3"):
         run_ssp.run_fmpy(ssp, "3.0", 1.0)
     assert steps == []
+
+
+def test_the_fmpy_run_ends_at_the_stop_time_as_libcosim_does(ssp):
+    """simulate_ssp adds its step up and stepped while t < stop: at 3 s, a sum a little short of it, one step more
+    (t = 3.01 s, printed as 3 s). Both hosts end at the stop time, with the same communication points."""
+    a, b = run_ssp.run_fmpy(ssp, "0.3", 3.0), run_ssp.run_libcosim(ssp, "0.3", 3.0)
+    assert len(a["time"]) == len(b["time"]) == 300 and abs(a["time"][-1] - 3.0) < 1e-12 and b["time"][-1] == 3.0
+    assert abs(a["x"][-1] - b["x"][-1]) < TOL_M
+    r = _cli(ssp, "fmpy", "--stop", "3.5")
+    assert r.returncode == 0 and " t = 3.5 s: " in r.stdout, r.stdout + r.stderr
 
 
 @pytest.mark.parametrize("host", ["fmpy", "libcosim"])

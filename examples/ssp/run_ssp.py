@@ -303,8 +303,13 @@ def run_fmpy(ssp: Path, gm: str = GM_SETS[0], stop_time=None, step_size=None, ch
     stop, step = stop_time or stop, step_size or step
     expected = check_bindings(ssp, name) if check else \
         {(b.component, b.name): (b, _parse_or_text(b)) for b in bindings(ssp, name)}
+    # the communication points h, 2h, ... n h = stop, as libcosim steps (run_osp.sample): simulate_ssp adds its
+    # step up (t += h) and steps while t < stop, so at a stop of k h its sum, a little short of stop, took one
+    # step more (t = stop + h, printed as the stop time); half a step short of stop it takes exactly n
+    n_steps = int(round(stop / step))
     with _fmpy_readback(_readback_keys(expected), lambda got: compare_readback(name, expected, got)) as read:
-        res = simulate_ssp(str(ssp), stop_time=stop, step_size=step, parameter_set=fmpy_parameter_set(ssp, name))
+        res = simulate_ssp(str(ssp), stop_time=(n_steps - 0.5) * step, step_size=step,
+                           parameter_set=fmpy_parameter_set(ssp, name))[:n_steps]
     # simulate_ssp labels each row with the time at the START of the step whose results it holds
     out = {"time": res["time"] + step}
     for n in TRACKED:
@@ -396,5 +401,5 @@ if __name__ == "__main__":
         print(f"run_ssp.py: {a.host}: the run failed: {type(e).__name__}: {_one_line(e)}", file=sys.stderr)
         sys.exit(1)
     gm = res["parameters"].get("ship.GM")  # what the ship reports, not the set's label
-    print(f"{a.host}, GM {gm} m: t = {res['time'][-1]:.0f} s: x = {res['x'][-1]:.1f} m, y = {res['y'][-1]:.1f} m, "
+    print(f"{a.host}, GM {gm} m: t = {res['time'][-1]:.6g} s: x = {res['x'][-1]:.1f} m, y = {res['y'][-1]:.1f} m, "
           f"psi = {math.degrees(res['psi'][-1]):.2f} deg, phi = {math.degrees(res['phi'][-1]):.2f} deg")
