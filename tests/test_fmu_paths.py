@@ -105,6 +105,24 @@ def test_demo_makes_no_directory_outside_the_working_tree(tmp_path, capsys, monk
         assert line.startswith(f"shipfmu demo: error: --fmu {f}: no such file"), line
 
 
+@pytest.mark.parametrize("cmd", [["demo", "--plot", "t.png"], ["trial", "turning", "--no-progress"],
+                                 ["report", "--no-progress", "-o", "r.md"], ["bench", "--afap", "--duration", "1"]],
+                         ids=lambda c: c[0])
+def test_a_missing_fmu_in_a_mistyped_directory_is_one_line_and_makes_nothing(tmp_path, capsys, monkeypatch, cmd):
+    """`--fmu nosuch/ship.fmu` (nosuch/ under the current directory) made nosuch/ and built an FMU there; only
+    dist/ is made (the default place), any other missing directory is a one-line error, exit 2."""
+    monkeypatch.chdir(tmp_path)
+    for f in ("nosuch/ship.fmu", "nosuch/deeper/ship-native.fmu"):
+        try:
+            rc = main(cmd + ["--fmu", f])
+        except SystemExit as e:  # argparse's error (bench returns its status)
+            rc = e.code
+        assert rc == 2
+        line, = capsys.readouterr().err.strip().splitlines()
+        assert line.startswith(f"shipfmu {cmd[0]}") and f": error: --fmu {f}: no such file" in line, line
+        assert list(tmp_path.iterdir()) == []
+
+
 def test_demo_runs_a_fresh_fmu_as_it_is(fmu, tmp_path, capsys):
     """demo --fmu X follows the rule of the other tools: rebuilt when missing or stale, else used."""
     f = tmp_path / "mine.fmu"

@@ -158,8 +158,9 @@ def fmu_kind(path: str | Path) -> str:
 
     Checked before anything is built or run: an existing file must be one of our FMUs (a README or an
     FMU of another model is never overwritten); a missing one must be named ship.fmu or ship-native.fmu
-    (a mistyped --fmu is an error, not a fresh FMU there) in a directory that exists or lies under the
-    current directory (dist/ is made; a typo never makes directories elsewhere). FMUPathError otherwise."""
+    (a mistyped --fmu is an error, not a fresh FMU there) in a directory that exists, or in dist/ of the
+    current directory (the default place, made when missing; a mistyped directory is never made).
+    FMUPathError otherwise."""
     p = Path(path)
     if p.exists():
         if not p.is_file():
@@ -169,12 +170,12 @@ def fmu_kind(path: str | Path) -> str:
         raise FMUPathError(f"{path}: no such file (only ship.fmu and ship-native.fmu are built when missing; "
                            f"`shipfmu build -o {path}` [--native] builds one there)")
     parent = p.resolve().parent
-    if not parent.is_dir():
-        cwd = Path.cwd().resolve()
-        if parent != cwd and cwd not in parent.parents:
-            raise FMUPathError(f"{path}: no such file, and no directory {p.parent} to build it in "
-                               "(directories are made only under the current one)")
+    if parent.exists() and not parent.is_dir():
+        raise FMUPathError(f"{path}: {p.parent} is not a directory")
+    if not parent.exists() and parent != Path.cwd().resolve() / "dist":
         first = next(d for d in parent.parents if d.exists())
         if not first.is_dir():
             raise FMUPathError(f"{path}: {first} is not a directory")
+        raise FMUPathError(f"{path}: no such file, and no directory {p.parent} to build it in (only dist/ is made; "
+                           f"mkdir {p.parent} first to build it there)")
     return "native" if is_native(p) else "python"
