@@ -69,7 +69,7 @@ def source(tmp_path_factory) -> Path:
     """What `pip install .` reads, copied out of the checkout (setuptools writes build/ into it)."""
     d = tmp_path_factory.mktemp("src") / "shipfmu"
     d.mkdir()
-    for f in ("pyproject.toml", "README.md"):
+    for f in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy2(ROOT / f, d / f)
     shutil.copytree(ROOT / "fmu_src", d / "fmu_src", ignore=shutil.ignore_patterns("*.egg-info", "__pycache__"))
     return d
@@ -105,6 +105,10 @@ def test_an_installed_wheel_builds_the_native_fmu(source, tmp_path, fmu):
     finds the C sources in the installed package, and its FMU gives the pythonfmu FMU's doubles."""
     pip("wheel", "--no-deps", "-w", tmp_path / "wheel", source)
     wheel = next((tmp_path / "wheel").glob("shipfmu-*.whl"))
+    import zipfile
+    with zipfile.ZipFile(wheel) as z:  # license = "MIT": setuptools finds LICENSE by its name
+        assert any(n.endswith(".dist-info/licenses/LICENSE") for n in z.namelist())
+        assert "License-Expression: MIT" in z.read(next(n for n in z.namelist() if n.endswith("METADATA"))).decode()
     py = fresh_venv(tmp_path / "venv")
     pip("--python", py, "install", "--no-deps", wheel)
     r = run(py, "-c", "import shipfmu.fmu.native as n; print(n.csources())", cwd=tmp_path)
@@ -174,3 +178,28 @@ def test_readme_states_the_value_references_of_the_state_derivatives():
     first = len(VARIABLES)
     text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     assert f"value references {first}–{first + len(STATES) - 1}, for ME" in text
+
+
+def test_license_and_citation_agree_with_pyproject():
+    """LICENSE is the MIT licence pyproject.toml names; CITATION.cff (CFF 1.2.0) parses, has the keys the format
+    requires, and its version and licence are pyproject's; every reference has a type, a title and authors."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["license"] == "MIT"
+    text = (ROOT / "LICENSE").read_text()
+    assert text.startswith("MIT License\n\nCopyright (c) 2026 the shipfmu authors\n") and "WITHOUT WARRANTY" in text
+    raw = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
+    try:
+        import yaml
+    except ImportError:  # PyYAML is not a dependency: the top-level keys by their lines
+        import re
+        cff = {m.group(1): m.group(2).strip().strip('"') for m in re.finditer(r"^([a-z-]+):(.*)$", raw, re.M)}
+        assert {"cff-version", "message", "title", "authors", "license", "version", "references"} <= set(cff)
+    else:
+        cff = yaml.safe_load(raw)
+        assert cff["authors"] == [{"name": "the shipfmu authors"}]
+        for ref in cff["references"]:
+            assert ref["type"] and ref["title"] and ref["authors"], ref
+        assert [(r["authors"][0]["family-names"], r.get("year")) for r in cff["references"]] == [
+            ("Son", 1981), ("Son", 1982), ("Sohn", None)]
+    assert cff["cff-version"] == "1.2.0" and cff["message"] and cff["title"]
+    assert str(cff["version"]) == project["version"] and cff["license"] == project["license"]
