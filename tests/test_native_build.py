@@ -81,6 +81,26 @@ def test_the_quick_tier_refuses_a_cross_build(request, tmp_path_factory, tmp_pat
     assert time.monotonic() - t0 < 30
 
 
+def test_a_zig_build_says_so_before_it_starts(tmp_path, monkeypatch):
+    """`shipfmu build --native` with the ziglang wheel (installed by the test extra) cross-compiles win64 and
+    darwin64; the first such build compiles zig's C runtime for the target (mingw-w64: ~20 min on a slow machine),
+    so a line says it before the compiler starts, not only after."""
+    said, calls = [], []
+
+    def fake_compile(cc, src, files, out, target=None, fmi=True):
+        calls.append((target, len(said)))
+        out.write_bytes(bytes(16))
+        return out
+    monkeypatch.setattr(native, "zig_cc", lambda: ["zig", "cc"])
+    monkeypatch.setattr(native, "compile_shared", fake_compile)
+    native.build_binaries(tmp_path / "src", tmp_path / "out", ["win64", "darwin64"], said.append)
+    assert said[0] == ("  binaries/win64/ShipNative.dll: compiling with zig cc (the first build for win64 with this zig "
+                       "also compiles its C runtime, mingw-w64: up to ~20 min; --platform linux64 builds only this "
+                       "machine's) ...")
+    assert said[2].startswith("  binaries/darwin64/ShipNative.dylib: compiling with zig cc (the first build for darwin64")
+    assert [c for c in calls] == [("x86_64-windows-gnu", 1), ("x86_64-macos.11.0", 3), ("aarch64-macos.11.0", 3)]
+
+
 @needs_compiler
 def test_cli_builds_the_native_fmu(tmp_path):
     out = tmp_path / "n.fmu"

@@ -465,21 +465,26 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
             missing.append(plat)
             shutil.rmtree(d)
             continue
-        elif plat == "darwin64":
-            with tempfile.TemporaryDirectory() as tmp:
-                # each slice linked to a file named as the dylib (tmp/<i>/ShipNative.dylib): the linker's ad-hoc
-                # code signature takes its identifier from the output file's name
-                thin = []
-                for i, t in enumerate(targets):
-                    (Path(tmp) / str(i)).mkdir()
-                    thin.append(compile_shared(zig, src, C_SOURCES, Path(tmp) / str(i) / name, t))
-                _lipo(thin, d / name)
-            done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
         else:
-            lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
-            done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its update), kernel32 only "
-                                      "besides; built with zig cc (mingw-w64)",
-                           "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
+            # said before it starts: zig's first build for a target also compiles that target's C runtime
+            log(f"  binaries/{plat}/{name}: compiling with zig cc (the first build for {plat} with this zig also "
+                f"compiles its C runtime{', mingw-w64' if plat == 'win64' else ''}: up to ~20 min; "
+                "--platform linux64 builds only this machine's) ...")
+            if plat == "darwin64":
+                with tempfile.TemporaryDirectory() as tmp:
+                    # each slice linked to a file named as the dylib (tmp/<i>/ShipNative.dylib): the linker's ad-hoc
+                    # code signature takes its identifier from the output file's name
+                    thin = []
+                    for i, t in enumerate(targets):
+                        (Path(tmp) / str(i)).mkdir()
+                        thin.append(compile_shared(zig, src, C_SOURCES, Path(tmp) / str(i) / name, t))
+                    _lipo(thin, d / name)
+                done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
+            else:
+                lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
+                done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its "
+                                        "update), kernel32 only besides; built with zig cc (mingw-w64)",
+                               "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
         log(f"  binaries/{plat}/{name}: {done[plat]}")
     if missing:
         which = ("no system C compiler (cc) and " if "linux64" in missing else "") + \
