@@ -132,7 +132,7 @@ def ident(path) -> str:
     return native.model_identifier(path)
 
 
-def test_a_stale_native_fmu_is_rebuilt_native(native_fmu, tmp_path, monkeypatch):
+def test_a_stale_native_fmu_is_rebuilt_native(native_fmu, tmp_path):
     """ensure_fmu (what trial, report and the examples call) never turns the native FMU into the pythonfmu one."""
     from shipfmu.fmu.ensure import ensure_fmu
     f = tmp_path / "mine.fmu"
@@ -144,8 +144,9 @@ def test_a_stale_native_fmu_is_rebuilt_native(native_fmu, tmp_path, monkeypatch)
         assert [n for n in z.namelist() if n.startswith("binaries/")] == ["binaries/linux64/ShipNative.so"]
     g = tmp_path / "new" / "ship-native.fmu"  # missing, named as the native build (in a directory that exists)
     g.parent.mkdir()
-    monkeypatch.setattr(native, "zig_cc", lambda: None)  # linux64 only: the cross-compiled FMU is built once elsewhere
     assert native.is_native(g) and ensure_fmu(g) == g.resolve() and ident(g) == "ShipNative"
+    with zipfile.ZipFile(g) as z:  # missing: built for this machine only (shipfmu build --native cross-compiles)
+        assert [n for n in z.namelist() if n.startswith("binaries/")] == ["binaries/linux64/ShipNative.so"]
     assert not native.is_native(tmp_path / "ship.fmu")
 
 

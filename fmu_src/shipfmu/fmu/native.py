@@ -21,6 +21,7 @@ import html
 import json
 import math
 import os
+import platform
 import re
 import shutil
 import struct
@@ -555,10 +556,24 @@ def stale(path: str | Path) -> bool:
     return path.stat().st_mtime < newest
 
 
+def host_platform() -> Optional[str]:
+    """The platform directory of this machine's binaries (linux64, win64, darwin64), None for any other."""
+    machine = platform.machine().lower()
+    if sys.platform.startswith("linux") and machine in ("x86_64", "amd64"):
+        return "linux64"
+    if sys.platform == "win32" and machine in ("x86_64", "amd64"):
+        return "win64"
+    if sys.platform == "darwin":
+        return "darwin64"
+    return None
+
+
 def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None) -> Path:
-    """`path`, (re)built when missing or stale, with the platforms the old file had (those a compiler is
-    there for; by default every one). A stale file that cannot be rebuilt here (no compiler) is used
-    as it is; a missing one raises NativeBuildError saying which compiler is missing."""
+    """`path`, (re)built when missing or stale: a stale one with the platforms the old file had (those a
+    compiler is there for), a missing one for this machine (host_platform; the tools that call this run it
+    here, and a cross-build's first run compiles zig's C runtime, up to ~20 min: `shipfmu build --native`
+    builds every platform). A stale file that cannot be rebuilt here (no compiler) is used as it is; a
+    missing one raises NativeBuildError saying which compiler is missing."""
     path = Path(path)
     if stale(path):
         old = []
@@ -569,7 +584,8 @@ def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None
             if not can:
                 return path.resolve()
             old = can
-        build_native(path, platforms=old or None, log=log)
+        host = host_platform()
+        build_native(path, platforms=old or ([host] if host else None), log=log)
     return path.resolve()
 
 
