@@ -145,6 +145,8 @@ def test_a_stale_native_fmu_is_rebuilt_native(native_fmu, tmp_path):
     g = tmp_path / "new" / "ship-native.fmu"  # missing, named as the native build (in a directory that exists)
     g.parent.mkdir()
     assert native.is_native(g) and ensure_fmu(g) == g.resolve() and ident(g) == "ShipNative"
+    with zipfile.ZipFile(g) as z:  # missing: built for this machine only (shipfmu build --native cross-compiles)
+        assert [n for n in z.namelist() if n.startswith("binaries/")] == ["binaries/linux64/ShipNative.so"]
     assert not native.is_native(tmp_path / "ship.fmu")
 
 

@@ -21,6 +21,7 @@ import html
 import json
 import math
 import os
+import platform
 import re
 import shutil
 import struct
@@ -465,21 +466,26 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
             missing.append(plat)
             shutil.rmtree(d)
             continue
-        elif plat == "darwin64":
-            with tempfile.TemporaryDirectory() as tmp:
-                # each slice linked to a file named as the dylib (tmp/<i>/ShipNative.dylib): the linker's ad-hoc
-                # code signature takes its identifier from the output file's name
-                thin = []
-                for i, t in enumerate(targets):
-                    (Path(tmp) / str(i)).mkdir()
-                    thin.append(compile_shared(zig, src, C_SOURCES, Path(tmp) / str(i) / name, t))
-                _lipo(thin, d / name)
-            done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
         else:
-            lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
-            done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its update), kernel32 only "
-                                      "besides; built with zig cc (mingw-w64)",
-                           "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
+            # said before it starts: zig's first build for a target also compiles that target's C runtime
+            log(f"  binaries/{plat}/{name}: compiling with zig cc (the first build for {plat} with this zig also "
+                f"compiles its C runtime{', mingw-w64' if plat == 'win64' else ''}: up to ~20 min; "
+                "--platform linux64 builds only this machine's) ...")
+            if plat == "darwin64":
+                with tempfile.TemporaryDirectory() as tmp:
+                    # each slice linked to a file named as the dylib (tmp/<i>/ShipNative.dylib): the linker's ad-hoc
+                    # code signature takes its identifier from the output file's name
+                    thin = []
+                    for i, t in enumerate(targets):
+                        (Path(tmp) / str(i)).mkdir()
+                        thin.append(compile_shared(zig, src, C_SOURCES, Path(tmp) / str(i) / name, t))
+                    _lipo(thin, d / name)
+                done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
+            else:
+                lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
+                done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its "
+                                        "update), kernel32 only besides; built with zig cc (mingw-w64)",
+                               "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
         log(f"  binaries/{plat}/{name}: {done[plat]}")
     if missing:
         which = ("no system C compiler (cc) and " if "linux64" in missing else "") + \
@@ -550,10 +556,24 @@ def stale(path: str | Path) -> bool:
     return path.stat().st_mtime < newest
 
 
+def host_platform() -> Optional[str]:
+    """The platform directory of this machine's binaries (linux64, win64, darwin64), None for any other."""
+    machine = platform.machine().lower()
+    if sys.platform.startswith("linux") and machine in ("x86_64", "amd64"):
+        return "linux64"
+    if sys.platform == "win32" and machine in ("x86_64", "amd64"):
+        return "win64"
+    if sys.platform == "darwin":
+        return "darwin64"
+    return None
+
+
 def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None) -> Path:
-    """`path`, (re)built when missing or stale, with the platforms the old file had (those a compiler is
-    there for; by default every one). A stale file that cannot be rebuilt here (no compiler) is used
-    as it is; a missing one raises NativeBuildError saying which compiler is missing."""
+    """`path`, (re)built when missing or stale: a stale one with the platforms the old file had (those a
+    compiler is there for), a missing one for this machine (host_platform; the tools that call this run it
+    here, and a cross-build's first run compiles zig's C runtime, up to ~20 min: `shipfmu build --native`
+    builds every platform). A stale file that cannot be rebuilt here (no compiler) is used as it is; a
+    missing one raises NativeBuildError saying which compiler is missing."""
     path = Path(path)
     if stale(path):
         old = []
@@ -564,7 +584,8 @@ def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None
             if not can:
                 return path.resolve()
             old = can
-        build_native(path, platforms=old or None, log=log)
+        host = host_platform()
+        build_native(path, platforms=old or ([host] if host else None), log=log)
     return path.resolve()
 
 
