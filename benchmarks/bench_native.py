@@ -7,7 +7,8 @@ of their own right-hand side.
   2. the 1200 s 35° turning circle through fmpy.simulate_fmu (shipfmu.tools.drivers.simulate_turn, 0.1 s step);
   3. the plain C host (examples/c_host/host.c, cc -O2, run under `env -i`; the pythonfmu FMU with
      LD_PRELOAD of libpython and PYTHONHOME, the native one with nothing), its step loop timed inside the
-     process (`host -t K`), with a getReal of the 7 outputs after every step or none;
+     process (`host -t K`), with a getReal of the 7 outputs after every step or none; and the native FMU in
+     a JONSWAP sea of 200 components (`host -s`, wave_Hs 4 m), beside its calm doStep of the same run;
   4. the right-hand side alone: the C core (benchmarks/rhs_timing.c, compiled with the FMU's flags and
      sources) and the Python core (shipfmu.model.simulator.Simulator.rhs), per evaluation and per
      simulator advance; a 0.1 s step is two RK4 steps of 0.05 s = 8 evaluations, a 0.01 s step 4.
@@ -108,11 +109,16 @@ def libpython_env() -> Optional[list]:
     return ["env", "-i", f"LD_PRELOAD={lib}", f"PYTHONHOME={sys.base_prefix}"]
 
 
+#: the sea of the waves rows: a JONSWAP of 200 components (the default count), Hs 4 m, Tp 10 s (the defaults)
+WAVES = {"wave_Hs": 4.0}
+
+
 def c_host(host: Path, unz: Path, guid: str, H: float, every: int, repeat: int, steps: int = 200_000,
-           env=("env", "-i")) -> float:
+           env=("env", "-i"), starts: Optional[dict] = None) -> float:
     """µs per doStep of H in the C host, the step loop timed inside the process; best of both instances
-    of `repeat` runs of `steps` steps."""
-    cmd = [*env, str(host), "-t", str(every), str(unz), guid, repr(steps * H), repr(H), str(vr("rudder")),
+    of `repeat` runs of `steps` steps; `starts` {name: value} Reals set in initialisation mode."""
+    sets = [a for k, x in (starts or {}).items() for a in ("-s", f"{vr(k)}={x!r}")]
+    cmd = [*env, str(host), *sets, "-t", str(every), str(unz), guid, repr(steps * H), repr(H), str(vr("rudder")),
            repr(RUDDER), *map(str, OUT7)]
     best = math.inf
     for _ in range(repeat):
@@ -208,6 +214,7 @@ def main() -> None:
                         "nat": c_host(host, dirs["nat"], guids["nat"], H, every, a.repeat),
                         "py": c_host(host, dirs["py"], guids["py"], H, every, a.repeat, 20_000, pyenv)
                         if pyenv else math.nan}
+            waves_us = c_host(host, dirs["nat"], guids["nat"], 0.1, 1, a.repeat, 50_000, starts=WAVES)
             cr = c_rhs(rhs)
     if host_us:
         print("C host (examples/c_host/host.c, cc -O2, env -i; pythonfmu: + LD_PRELOAD libpython, PYTHONHOME),")
@@ -218,6 +225,9 @@ def main() -> None:
                 b = host_us[H, every]
                 target = "   (target <= 1.5)" if (H, every) == (0.1, 1) else ""
                 print(f"  {label:48s}{b['py']:10.2f}{b['nat']:10.2f}{b['py'] / b['nat']:8.1f}x{target}")
+        calm = host_us[0.1, 1]["nat"]
+        print(f"  {'in waves, 200 components (Hs 4 m, Tp 10 s)':48s}{'':10s}{waves_us:10.2f}{waves_us / calm:8.1f}x"
+              f" the calm doStep   (target <= 10)")
     print(f"right-hand side alone (no FMI), µs{'':26s}{'Python':>10s}{'C':>10s}")
     c = cr or {"rhs": math.nan, 0.1: math.nan, 0.01: math.nan}
     print(f"  {'one evaluation':48s}{pyr['rhs']:10.3f}{c['rhs']:10.4f}{pyr['rhs'] / c['rhs']:8.1f}x")

@@ -1,6 +1,8 @@
 /* A minimal FMI 2.0 co-simulation host in plain C, for shipfmu's dist/ship.fmu (or any FMI 2.0 CS FMU).
  *
  *   host UNZIPPED_FMU_DIR GUID STOP_TIME STEP RUDDER_VR RUDDER_RAD OUT_VR... > out.csv
+ *   host -s VR=VALUE ... (before the others, repeatable): set the Real VR to VALUE in initialisation mode
+ *                                         (a parameter or start value, e.g. the sea state wave_Hs)
  *   host -t K UNZIPPED_FMU_DIR GUID ...   timing: getReal of the outputs after every K-th doStep (0: none),
  *                                         no CSV rows; prints "# timed: ..." and the last row per instance,
  *                                         "# second instance" between them (the step loop's wall time,
@@ -108,6 +110,11 @@ static void *sym(lib_t lib, const char *name) {
 #define CHECK(call) do { fmi2Status s_ = (call); if (s_ > fmi2Warning) { \
     fprintf(stderr, "%s failed with status %d\n", #call, (int)s_); return 1; } } while (0)
 
+#define MAX_STARTS 32
+static fmi2ValueReference start_vr[MAX_STARTS];
+static fmi2Real start_value[MAX_STARTS];
+static size_t n_starts;
+
 /* One instance's run. The CSV run: with `check` 0 it prints each row and keeps it in rows[]; with `check` 1 it
  * prints nothing and compares each row with rows[] (*same becomes 0 at the first difference). */
 static int run(lib_t lib, const char *dir, const char *guid, double stop, double h, fmi2ValueReference rvr,
@@ -130,6 +137,7 @@ static int run(lib_t lib, const char *dir, const char *guid, double stop, double
     if (!c) { fprintf(stderr, "fmi2Instantiate failed\n"); return 1; }
     CHECK(setup(c, 0, 0.0, 0.0, 1, stop));
     CHECK(enterInit(c));
+    if (n_starts) CHECK(setReal(c, start_vr, n_starts, start_value));
     CHECK(exitInit(c));
     CHECK(setReal(c, &rvr, 1, &rudder));
     fmi2Real *v = malloc(nout * sizeof *v);
@@ -201,13 +209,25 @@ static int bad_arg(const char *name, const char *text, const char *what) {
 
 int main(int argc, char **argv) {
     long timed_every = -1;
+    while (argc > 2 && strcmp(argv[1], "-s") == 0) {
+        unsigned vr;
+        char eq[2];
+        double x;
+        if (n_starts == MAX_STARTS || sscanf(argv[2], "%u%1[=]", &vr, eq) != 2 ||
+            !real_arg(strchr(argv[2], '=') + 1, &x))
+            return bad_arg("-s", argv[2], "VR=VALUE, a value reference and a finite number (at most 32 of them)");
+        start_vr[n_starts] = (fmi2ValueReference)vr;
+        start_value[n_starts++] = x;
+        argv += 2;
+        argc -= 2;
+    }
     if (argc > 2 && strcmp(argv[1], "-t") == 0) {
         timed_every = atol(argv[2]);
         argv += 2;
         argc -= 2;
     }
     if (argc < 8 || timed_every < -1) {
-        fprintf(stderr, "usage: %s [-t K] DIR GUID STOP STEP RUDDER_VR RUDDER_RAD OUT_VR...\n", argv[0]);
+        fprintf(stderr, "usage: %s [-s VR=VALUE]... [-t K] DIR GUID STOP STEP RUDDER_VR RUDDER_RAD OUT_VR...\n", argv[0]);
         return 2;
     }
     const char *dir = argv[1], *guid = argv[2];
