@@ -368,3 +368,106 @@ def test_an_impossible_sea_is_refused_with_its_reason(any_fmu, params, text):
     with pytest.raises(FMURefused) as e:
         Stepper(any_fmu, params)
     assert text in str(e.value) + " ".join(e.value.messages)
+
+
+def test_the_sea_lives_in_the_fmu_state(any_fmu):
+    """An FMU state taken in waves and restored (in the same instance, and serialised into a fresh one with
+    other parameters) goes on to the bit: the sea is rebuilt from the parameters the state carries, the time
+    is the state's."""
+    params = dict(SEAS["jonswap_short_crested"], wave_components=40)
+    a = Host(any_fmu, params, name="a")
+    a.run(20.0, h=0.5, rudder=20 * DEG)
+    state = a.s.getFMUstate()
+    blob = a.s.serializeFMUstate(state)
+    ref = [a.run(1.0, h=0.5) for _ in range(10)]
+    a.run(7.0, h=0.5, rudder=-0.3)
+    a.s.setFMUstate(state)
+    a.t = 20.0
+    assert [a.run(1.0, h=0.5) for _ in range(10)] == ref
+    fresh = Host(any_fmu, dict(wave_Hs=1.0, wave_seed=99), name="fresh")
+    fresh.s.setFMUstate(fresh.s.deSerializeFMUstate(blob))
+    fresh.t = 20.0
+    assert [fresh.run(1.0, h=0.5) for _ in range(10)] == ref
+    assert not a.errors() and not fresh.errors()
+    a.close()
+    fresh.close()
+
+
+@pytest.mark.parametrize("k", range(6))
+def test_any_sea_in_range_runs_finite_in_both_fmus_alike(fmu, tmp_path_factory, k):
+    """Random seas across every parameter's range (spectrum, Hs up to the steepness limit, Tp, γ, direction,
+    spreading to 100, seed, 1-256 components) on a turning ship: both FMUs give the same doubles, every output
+    finite, or both refuse the same step with the same reason."""
+    import random
+    from shipfmu.fmu.variables import steepness_limit
+    rnd = random.Random(k)
+    sp = rnd.choice((0, 1, 2))
+    Tp = rnd.uniform(3.0, 30.0)
+    Hs = min(rnd.uniform(0.01, 20.0), 0.99 * steepness_limit(sp, Tp) * 9.81 * Tp * Tp / (2 * math.pi))
+    params = dict(wave_spectrum=sp, wave_Hs=Hs, wave_Tp=Tp, wave_gamma=rnd.uniform(1.0, 10.0),
+                  wave_direction=rnd.uniform(-4 * math.pi, 4 * math.pi), wave_spreading=rnd.choice((0.0, rnd.uniform(0, 100))),
+                  wave_seed=rnd.randrange(2**31), wave_components=rnd.choice((1, 2, 17, 200, 256)),
+                  rudder=rnd.uniform(-0.6, 0.6), roll_model=rnd.choice((1, 2, 3)), GM=rnd.uniform(0.3, 3.0))
+    runs = []
+    for f in (fmu, native(tmp_path_factory)):
+        h = Host(f, params)
+        rows, refused = [], None
+        try:
+            for _ in range(15):
+                try:
+                    rows.append(h.run(2.0, h=0.5))
+                except Exception:
+                    refused = [m for m in h.errors()][-1:]
+                    break
+        finally:
+            h.close()
+        runs.append((rows, refused))
+    assert runs[0] == runs[1]
+    assert all(math.isfinite(v) for row in runs[0][0] for v in row.values())
+
+
+def test_model_exchange_in_waves_through_fmpy_cvode(tmp_path_factory):
+    """fmpy's CVode integrates the native FMU's Model Exchange interface in a regular beam sea: the roll it finds
+    is the Co-Simulation's within 2 % of its amplitude (the two integrate the same equations, CS with the
+    position held over each 0.05 s substep)."""
+    from fmpy import simulate_fmu
+    f = str(native(tmp_path_factory))
+    p = dict(wave_spectrum=0, wave_Hs=2.0, wave_Tp=10.0, wave_direction=270 * DEG, rpm=40.0, GM=0.5)
+    me = simulate_fmu(f, fmi_type="ModelExchange", solver="CVode", stop_time=120.0, output_interval=0.5,
+                      start_values=p, output=["phi", "Y_wave"], relative_tolerance=1e-8)
+    cs = simulate_fmu(f, fmi_type="CoSimulation", stop_time=120.0, output_interval=0.5, start_values=p,
+                      output=["phi", "Y_wave"])
+    amp = abs(cs["phi"]).max()
+    assert amp > 0.05 * DEG
+    assert abs(me["phi"] - cs["phi"]).max() < 0.02 * amp
+    assert abs(me["Y_wave"] - cs["Y_wave"]).max() < 0.02 * abs(cs["Y_wave"]).max()
+
+
+def test_the_c_cores_wave_constants_are_the_pythons():
+    """ship.h's wave constants are waves.py's (the twin's arithmetic depends on them)."""
+    import re
+    from pathlib import Path
+    h = (Path(__file__).resolve().parents[1] / "fmu_src" / "native" / "model" / "ship.h").read_text()
+    def define(name):
+        return re.search(rf"#define {name} (\S+)", h).group(1)
+    assert int(define("WAVE_MAX_COMPONENTS")) == waves.MAX_COMPONENTS
+    assert float(define("WAVE_OMEGA_LO")) == waves.OMEGA_LO and float(define("WAVE_OMEGA_HI")) == waves.OMEGA_HI
+    assert int(define("WAVE_SPREAD_TRIES")) == waves.SPREAD_TRIES
+    assert int(define("WAVE_NQ")) == waves.NQ
+    assert float(define("WAVE_SMALL_PHASE")) == waves.SMALL_PHASE
+    assert float(define("WAVE_FAST_TRIG_MAX")) == waves.FAST_TRIG_MAX
+    assert re.search(r"#define WAVE_PSI_QUANTUM \(0\.5 \* \(SHIP_PI / 180\.0\)\)", h)
+    assert waves.PSI_QUANTUM == 0.5 * (math.pi / 180.0)
+
+
+def test_own_sine_and_cosine_are_libms_to_one_ulp():
+    """waves.sincos (the phases' sine and cosine in both cores) within 2.3e-16 of libm over |θ| ≤ 1e5 and at
+    the edges of its quadrants; libm's own beyond 1e6 rad."""
+    import random
+    rnd = random.Random(3)
+    xs = [rnd.uniform(-1e5, 1e5) for _ in range(20000)] + [rnd.uniform(-7, 7) for _ in range(20000)]
+    xs += [k * math.pi / 4 + e for k in range(-40, 41) for e in (-1e-12, 0.0, 1e-12)]
+    for x in xs:
+        s, c = waves.sincos(x)
+        assert abs(s - math.sin(x)) <= 2.3e-16 and abs(c - math.cos(x)) <= 2.3e-16, x
+    assert waves.sincos(3e6) == (math.sin(3e6), math.cos(3e6))
