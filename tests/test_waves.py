@@ -258,7 +258,8 @@ def linear_roll_response(omega: float, beta: float, H: float, GM: float, rpm: fl
 def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     """Regular beam waves (from port) at 3 m/s: the roll amplitude at the wave frequency, read off the native FMU
     against the elevation at the ship (the phase the ship meets), is the linear response computed from the
-    same excitation and the model's own equations, within 10 %."""
+    same excitation and the model's own equations, within 10 %. The host cancels the mean drift with the
+    external loads (Y_ext = −Y_drift, N_ext = −N_drift), so that the ship stays beam-on without a rudder."""
     H, GM, rpm = 1.0, 0.5, 30.0
     omega = 2 * math.pi / T
     want, eig = linear_roll_response(omega, 90 * DEG, H, GM, rpm)
@@ -269,6 +270,9 @@ def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     rows = []
     try:
         for _ in range(int(600 / h)):
+            Yd, Nd = host.s.getReal([VR["Y_drift"], VR["N_drift"]])
+            host.set("Y_ext", -Yd)
+            host.set("N_ext", -Nd)
             host.step(h)
             rows.append(host.s.getReal([VR["phi"], VR["wave_elevation"], VR["psi"]]))
     finally:
