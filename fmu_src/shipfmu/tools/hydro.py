@@ -1,0 +1,757 @@
+"""The hydrodynamic database for waves of the S-175 hull (issue 23), computed with the BEM solver Capytaine.
+
+Writes model/s175_waves.json: at zero speed, deep water, for wave frequencies ω and relative headings β,
+  * the first-order wave excitation (Froude–Krylov + diffraction) X, Y, K, N per unit wave amplitude, complex;
+  * the mean second-order drift force X, Y, N per unit amplitude squared, far field (Maruo 1960 for X, Y from
+    the Kochin function, Newman 1967 for the yaw moment), of the ship free in heave and pitch;
+  * the heave and pitch motion RAOs at midship.
+
+Method (Capytaine 3, Ancellin & Dias 2019; linear potential flow, constant-strength panels, Delhommeau's
+deep-water Green function, indirect (source) method, the xOz symmetry of the hull used to halve the systems,
+an interior lid on the waterplane to remove the irregular frequencies):
+  * mesh: the station offsets of tools/data/s175_offsets.json (MSS's ShipX geometry) cut at the draught, each
+    station's wetted girth (centreline keel to the waterline) divided into equal arcs, the stations lofted
+    linearly in x (new stations between the tabulated ones so that no panel exceeds the set size), the end
+    stations closed by flat transverse caps; quads on the port half, mirrored by Capytaine;
+  * excitation = Froude–Krylov (the incident pressure on the hull) + diffraction; checked by Haskind's
+    relation (the diffraction part from the radiation potentials);
+  * motions: [−ω²(M + A) − iωB + C] ξ = F (heave and pitch), C from the waterplane of the mesh, M from ρ∇ of the
+    mesh with k_yy = 0.24 L (ITTC S-175 seakeeping condition; an estimate here) about G, G on the vertical of the
+    mesh's centre of buoyancy (equilibrium) at KG;
+  * drift: Capytaine's far-field formulae (post_pro.mean_drift_force) from the total Kochin function
+    (diffraction + the heave and pitch radiation weighted by the RAOs).
+
+Axes: Capytaine's are x forward, y to port, z up, time factor e^{−iωt}, wave_direction = direction of
+propagation measured from +x towards +y (its airy_waves.py: φ0 = −i g/ω e^{kz} e^{ik(x cos β + y sin β)}, so the
+elevation at the origin is cos ωt). Ours (the file's): x forward, y starboard, z down, origin midship,
+centreline, calm waterline; β = direction of propagation measured from the bow towards starboard (0 following,
+90° waves travelling to starboard, 180° head seas). Hence β_capytaine = −β; X = F_x, Y = −F_y, K = M_x,
+N = −M_z; heave up = ξ_3; pitch bow up = −ξ_5; and, for the phase convention of the file (ζ = a cos(ωt + ε) at
+O, F = a Re{H e^{i(ωt + ε)}}), H = conj(H_capytaine).
+
+Run: ``python -m shipfmu.tools.hydro`` (in a venv with capytaine; it is GPL-3, a data tool, never imported by
+the FMUs) writes the table; ``--check`` recomputes a few points and compares with the table; ``--report``
+prints the checks stored in the table.
+
+References: M. Ancellin, F. Dias (2019), Capytaine: a Python-based linear potential flow solver, JOSS 4(36),
+1341; H. Maruo (1960), The drift of a body floating on waves, J. Ship Res. 4(3), 1-10; J. N. Newman (1967),
+The drift force and moment on ships in waves, J. Ship Res. 11(1), 51-60.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Dict, Sequence
+
+import numpy as np
+
+TOOL_VERSION = "1"
+HERE = Path(__file__).resolve().parent
+OFFSETS = HERE / "data" / "s175_offsets.json"
+TABLE = HERE.parent / "model" / "s175_waves.json"
+
+RHO, G = 1025.0, 9.81
+L_PP = 175.0
+NABLA_SR108 = 21222.0
+KM_MODEL = 10.39
+GM_DEFAULT = 0.3
+K_YY = 0.24 * L_PP  #: pitch radius of gyration [m], ITTC S-175 seakeeping condition (an estimate here)
+DRAUGHT = 8.5  #: mean draught of SR-108 [m]; meshed at even keel
+OMEGA = tuple(round(float(v), 4) for v in np.concatenate([np.arange(0.15, 0.30, 0.05), np.arange(0.30, 1.30, 0.05),
+                                                     np.arange(1.30, 2.001, 0.1)]))
+BETA_DEG = tuple(range(0, 181, 10))
+#: ω of MSS's s175.mat in 0.2..2.1 rad/s (ShipX/VERES; the T 9.5 m check is solved at these)
+MSS_OMEGA = (0.2094395, 0.2513274, 0.3141593, 0.330694, 0.3490659, 0.3695991, 0.3926991, 0.4053668, 0.418879,
+             0.4333231, 0.448799, 0.4654211, 0.483322, 0.5026549, 0.5235988, 0.5463639, 0.5711987, 0.5983986,
+             0.6283185, 0.6613879, 0.6981317, 0.7391983, 0.7853982, 0.8377581, 0.8975979, 0.9666439, 1.047198,
+             1.142397, 1.256637, 1.396263, 1.570796, 1.795196, 2.094395)
+SIG = 7
+
+
+def _capytaine():
+    try:
+        import capytaine as cpt  # noqa: F401
+    except ImportError:
+        sys.exit("shipfmu.tools.hydro needs capytaine: pip install capytaine (GPL-3; a data tool, never imported "
+                 "by the FMUs)")
+    return cpt
+
+
+# --------------------------------------------------------------------------------------------- mesh
+def load_offsets(path: Path = OFFSETS) -> dict:
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def _wetted_profile(offsets_y_z, T: float, n: int):
+    """n + 1 points (y, z_keel) equally spaced in girth along a station's wetted starboard side, from the
+    centreline at its lowest point (the highest of the points on the centreline at the bottom) to the
+    waterline z = T; None if the station is dry."""
+    pts = sorted((float(z), float(y)) for y, z in offsets_y_z)
+    i0 = 0
+    while i0 + 1 < len(pts) and pts[i0 + 1][1] == 0.0:
+        i0 += 1
+    pts = pts[i0:]
+    if pts[0][0] >= T:
+        return None
+    zs = [p[0] for p in pts if p[0] < T]
+    ys = [p[1] for p in pts if p[0] < T]
+    k = len(zs)
+    if k < len(pts):
+        z1, y1 = pts[k]
+        z0, y0 = zs[-1], ys[-1]
+        zs.append(T)
+        ys.append(y0 + (y1 - y0) * (T - z0) / (z1 - z0))
+    else:  # offsets end below T: carry the top one vertically
+        zs.append(T)
+        ys.append(ys[-1])
+    y, z = np.array(ys), np.array(zs)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(y), np.diff(z)))])
+    t = np.linspace(0.0, s[-1], n + 1)
+    return np.column_stack([np.interp(t, s, y), np.interp(t, s, z)])
+
+
+def _loft(offsets: dict, T: float, h: float):
+    """Stations (bow first, our x = −x_ShipX) with their wetted girth points, new stations interpolated
+    linearly so that the x spacing is ≤ h: (xs, points [n_g + 1, 2] (y, z_keel) per station, n_g)."""
+    st = sorted(offsets["stations"], key=lambda s: s["x_m"])  # bow first (ShipX x + aft), our x = −x_ShipX
+    B = float(offsets["breadth_m"])
+    n_g = max(4, int(math.ceil((0.5 * B + T) / h)))
+    prof = [(-float(s["x_m"]), _wetted_profile(s["offsets_y_z_m"], T, n_g)) for s in st]
+    prof = [(x, p) for x, p in prof if p is not None]
+    xs, ps = [], []
+    for (xa, pa), (xb, pb) in zip(prof[:-1], prof[1:]):
+        m = max(1, int(math.ceil((xa - xb) / h)))
+        for j in range(m):
+            f = j / m
+            xs.append(xa + f * (xb - xa))
+            ps.append(pa + f * (pb - pa))
+    xs.append(prof[-1][0])
+    ps.append(prof[-1][1])
+    return xs, ps, n_g
+
+
+def hull_panels(offsets: dict, T: float, h: float, trim: float = 0.0):
+    """Quads of the port half of the wetted hull at draught T [m] (even keel), panel size about ≤ h [m].
+
+    Returns (vertices, faces, lid_vertices, lid_faces) in Capytaine's axes (x forward from midships, y to
+    port, z up from the calm waterline)."""
+    if trim:
+        raise NotImplementedError("only even keel is meshed")
+    B = float(offsets["breadth_m"])
+    xs, ps, n_g = _loft(offsets, T, h)
+    verts, faces = [], []
+
+    def v(x, y, z):
+        verts.append((x, y, z - T))
+        return len(verts) - 1
+
+    idx = [[v(x, p[k, 0], p[k, 1]) for k in range(n_g + 1)] for x, p in zip(xs, ps)]
+    for i in range(len(xs) - 1):
+        for k in range(n_g):
+            faces.append((idx[i][k], idx[i + 1][k], idx[i + 1][k + 1], idx[i][k + 1]))
+    # end caps: the stations' wetted parts closed to the centreline
+    for end, sign in ((0, 1), (len(xs) - 1, -1)):
+        p = ps[end]
+        if p[:, 0].max() < 1e-3:
+            continue
+        c = [v(xs[end], 0.0, p[k, 1]) for k in range(n_g + 1)]
+        for k in range(n_g):
+            q = (c[k], idx[end][k], idx[end][k + 1], c[k + 1])
+            faces.append(q if sign > 0 else q[::-1])
+    # lid: the waterplane inside the hull, slightly below z = 0
+    lv, lf = [], []
+    n_l = max(2, int(math.ceil(0.5 * B / (1.5 * h))))  # the lid only has to remove the irregular frequencies
+    zl = -0.05 * h
+    for i, (x, p) in enumerate(zip(xs, ps)):
+        yw = float(np.interp(T + zl, p[:, 1], p[:, 0])) if p[0, 1] < T + zl else 0.0
+        for k in range(n_l + 1):
+            lv.append((x, yw * k / n_l, zl))
+    for i in range(len(xs) - 1):
+        for k in range(n_l):
+            a = i * (n_l + 1) + k
+            lf.append((a, a + 1, a + n_l + 2, a + n_l + 1))
+    return np.array(verts), np.array(faces), np.array(lv), np.array(lf)
+
+
+def make_body(offsets: dict, T: float, h: float, lid: bool = True):
+    """The Capytaine FloatingBody (all six rigid dofs about O = midship, centreline, waterline)."""
+    cpt = _capytaine()
+    V, F, LV, LF = hull_panels(offsets, T, h)
+    half = cpt.Mesh(V, F, name="s175_half")
+    # outward normals (into the water): on the port half the normal of a side panel has n_y > 0
+    mid = np.argmax(np.abs(half.faces_centers[:, 1]) * (np.abs(half.faces_centers[:, 2]) < 0.5 * T))
+    if half.faces_normals[mid, 1] < 0:
+        half = cpt.Mesh(V, F[:, ::-1], name="s175_half")
+    mesh = cpt.ReflectionSymmetricMesh(half, plane="xOz", name="s175")
+    lid_mesh = None
+    if lid:
+        lhalf = cpt.Mesh(LV, LF, name="s175_lid_half")
+        lid_mesh = cpt.ReflectionSymmetricMesh(lhalf, plane="xOz", name="s175_lid")
+    body = cpt.FloatingBody(mesh=mesh, lid_mesh=lid_mesh, dofs=cpt.rigid_body_dofs(rotation_center=(0, 0, 0)),
+                            name="s175")
+    return body
+
+
+def mesh_stats(body, h: float, T: float) -> dict:
+    m = body.mesh
+    c, n, a = m.faces_centers, m.faces_normals, m.faces_areas
+    vol = float(np.sum(c[:, 2] * n[:, 2] * a))  # ∇ = ∮ z n_z dS, n out of the body (closed by z = 0, where z = 0)
+    xb = float(np.sum(0.5 * c[:, 0] ** 2 * n[:, 0] * a)) / vol
+    zb = float(np.sum(0.5 * c[:, 2] ** 2 * n[:, 2] * a)) / vol
+    edges = []
+    for f in m.faces:
+        p = m.vertices[f]
+        edges.append(np.max(np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1)))
+    return {"panels": int(m.nb_faces), "lid_panels": int(body.lid_mesh.nb_faces) if body.lid_mesh is not None else 0,
+            "max_panel_size_m": round(float(np.max(edges)), 3), "panel_size_setting_m": h,
+            "draught_m": T, "trim_m": 0.0, "volume_m3": round(vol, 1), "x_B_m": round(xb, 3),
+            "KB_m": round(T + zb, 3), "wetted_area_m2": round(float(np.sum(a)), 1)}
+
+
+DOFS = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
+
+
+def theta_grid(n: int = 144) -> np.ndarray:
+    """Kochin angles: a uniform grid over [0, 2π] extended by 3 steps on each side (Capytaine's drift needs the
+    wave directions strictly inside; ours, β_capytaine = −β, run from −π to 0)."""
+    d = 2.0 * math.pi / n
+    return d * np.arange(-n // 2 - 3, n + 4)
+
+
+def solve_frequency(body, omega: float, beta_deg: Sequence[float], theta: np.ndarray, solver=None) -> dict:
+    """All the BEM results at one frequency, in Capytaine's axes and convention (see the module docstring):
+    FK, diffraction and Haskind excitation [n_beta, 6], A and B [6, 6], Kochin functions of the diffraction
+    [n_beta, n_theta] and of the six radiation problems [6, n_theta] (unit motion amplitude, Capytaine's
+    RadiationProblem), the wavenumber."""
+    cpt = _capytaine()
+    from capytaine.bem.airy_waves import froude_krylov_force, airy_waves_velocity
+    from capytaine.post_pro.kochin import compute_kochin
+    solver = solver or cpt.BEMSolver(method="indirect")
+    out: Dict[str, np.ndarray] = {}
+    rad = [solver.solve(cpt.RadiationProblem(body=body, omega=omega, radiating_dof=d, rho=RHO, g=G,
+                                             water_depth=np.inf), keep_details=True) for d in DOFS]
+    out["A"] = np.array([[r.added_mass[i] for r in rad] for i in DOFS])  # [influenced, radiating]
+    out["B"] = np.array([[r.radiation_damping[i] for r in rad] for i in DOFS])
+    out["kochin_rad"] = np.array([compute_kochin(r, theta) for r in rad])
+    hull = body.hull_mask
+    n, a = body.mesh.faces_normals, body.mesh.faces_areas
+    phi_rad = np.array([r.potential[hull] for r in rad])  # [dof, faces] on the hull
+    fk, dif, has, kd = [], [], [], []
+    for b in beta_deg:
+        pb = cpt.DiffractionProblem(body=body, omega=omega, wave_direction=-math.radians(b), rho=RHO, g=G,
+                                    water_depth=np.inf)
+        r = solver.solve(pb, keep_details=True)
+        f = froude_krylov_force(pb)
+        fk.append([f[d] for d in DOFS])
+        dif.append([r.forces[d] for d in DOFS])
+        # Haskind: diffraction force from the radiation potentials, D_j = −ρ ∫ φ_j (v_0 · n) dS (BC of φ_j:
+        # ∂φ_j/∂n = −iω n_j; force = −∫ p n_j dS with p = iωρφ)
+        vn = np.sum(airy_waves_velocity(body.mesh.faces_centers, pb) * n, axis=1)
+        has.append(list(-RHO * (phi_rad * vn * a).sum(axis=1)))
+        kd.append(compute_kochin(r, theta))
+    out["FK"], out["diffraction"], out["haskind"] = np.array(fk), np.array(dif), np.array(has)
+    out["kochin_diff"] = np.array(kd)
+    out["wavenumber"] = np.array(rad[0].wavenumber)
+    return out
+
+
+def compute(offsets: dict, T: float, h: float, omegas: Sequence[float], beta_deg: Sequence[float],
+            cache_dir: Path | None = None, log=print) -> dict:
+    """The BEM results over the frequencies (stacked along a first axis), with the mesh statistics; cached in
+    cache_dir (an .npz keyed by the draught, the panel size, the frequencies and the headings)."""
+    key = hashlib.sha256(json.dumps([T, h, list(map(float, omegas)), list(map(float, beta_deg)),
+                                     TOOL_VERSION]).encode()).hexdigest()[:12]
+    path = Path(cache_dir) / f"hydro_T{T}_h{h}_{key}.npz" if cache_dir else None
+    if path is not None and path.is_file():
+        z = np.load(path, allow_pickle=False)
+        res = {k: z[k] for k in z.files}
+        res["mesh"] = json.loads(str(res.pop("mesh_json")))
+        log(f"read {path}")
+        return res
+    cpt = _capytaine()
+    cpt.set_logging("ERROR")
+    body = make_body(offsets, T, h)
+    stats = mesh_stats(body, h, T)
+    log(f"mesh T = {T} m, h = {h} m: {stats}")
+    solver = cpt.BEMSolver(method="indirect")
+    theta = theta_grid()
+    parts = []
+    t0 = time.time()
+    for i, w in enumerate(omegas):
+        parts.append(solve_frequency(body, float(w), beta_deg, theta, solver=solver))
+        log(f"  omega {w:.4f} rad/s done ({i + 1}/{len(omegas)}, {time.time() - t0:.0f} s)")
+    res = {k: np.array([p[k] for p in parts]) for k in parts[0]}
+    res.update(omega=np.array(omegas, float), beta_deg=np.array(beta_deg, float), theta=theta)
+    stats["wall_time_s"] = round(time.time() - t0, 1)
+    stats.update(waterplane(body))
+    res["mesh"] = stats
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, mesh_json=json.dumps(stats), **{k: v for k, v in res.items() if k != "mesh"})
+        log(f"wrote {path}")
+    return res
+
+
+def waterplane(body) -> dict:
+    """Waterplane area and its moments from the hull panels (closed surface: ∫_wp f dA = −∫_hull f n_z dS for
+    f independent of z)."""
+    c, n, a = body.mesh.faces_centers, body.mesh.faces_normals, body.mesh.faces_areas
+    w = -n[:, 2] * a
+    return {"A_wp_m2": round(float(np.sum(w)), 2), "x_F_m": round(float(np.sum(c[:, 0] * w) / np.sum(w)), 4),
+            "I_L_wp_m4": round(float(np.sum(c[:, 0] ** 2 * w)), 0), "I_T_wp_m4": round(float(np.sum(c[:, 1] ** 2 * w)), 1)}
+
+
+# --------------------------------------------------------------------------------------------- post-processing
+I_HEAVE, I_PITCH = DOFS.index("Heave"), DOFS.index("Pitch")
+
+
+def mass_and_stiffness(res: dict, T: float, KG: float, k_yy: float):
+    """Heave-pitch mass and hydrostatic stiffness [2, 2] (Capytaine's dofs about O): m = ρ∇ of the mesh, G on the
+    vertical of the mesh's centre of buoyancy (equilibrium) at KG; C from the mesh's waterplane."""
+    ms = res["mesh"]
+    vol, xb, zb = ms["volume_m3"], ms["x_B_m"], ms["KB_m"] - T
+    zg = KG - T
+    m = RHO * vol
+    M = np.array([[m, -m * xb], [-m * xb, m * (k_yy ** 2 + xb ** 2 + zg ** 2)]])
+    A, xf, IL = ms["A_wp_m2"], ms["x_F_m"], ms["I_L_wp_m4"]
+    C = RHO * G * np.array([[A, -A * xf], [-A * xf, IL + vol * (zb - zg)]])
+    return M, C
+
+
+def motions(res: dict, T: float, KG: float, k_yy: float) -> np.ndarray:
+    """Heave and pitch amplitudes ξ [n_omega, n_beta, 2] per unit wave amplitude, Capytaine's convention
+    (ξ_3 up, ξ_5 about +y to port = bow down, e^{−iωt}); the other dofs held."""
+    M, C = mass_and_stiffness(res, T, KG, k_yy)
+    ix = [I_HEAVE, I_PITCH]
+    out = []
+    for i, w in enumerate(res["omega"]):
+        A = res["A"][i][np.ix_(ix, ix)]
+        B = res["B"][i][np.ix_(ix, ix)]
+        Z = -w ** 2 * (M + A) - 1j * w * B + C
+        F = (res["FK"][i] + res["diffraction"][i])[:, ix]  # [n_beta, 2]
+        out.append(np.linalg.solve(Z[None, :, :], F[:, :, None])[:, :, 0])
+    return np.array(out)
+
+
+def drift(res: dict, xi: np.ndarray | None, n_beta: int) -> np.ndarray:
+    """Mean drift X, Y, N [n_omega, n_beta, 3] per unit amplitude squared, OUR axes (x forward, y starboard,
+    z down), far field (Capytaine's post_pro.mean_drift_force: Maruo 1960 for X, Y; the far-field yaw moment,
+    Newman 1967), of the ship free in heave and pitch with the amplitudes xi (None: the restrained ship)."""
+    import xarray as xr
+    from capytaine.post_pro.mean_drift_force import far_field_mean_drift_force
+    om = res["omega"]
+    bc = -np.radians(res["beta_deg"][:n_beta])
+    theta = res["theta"]
+    dofs = ["Heave", "Pitch"]
+    kr = res["kochin_rad"][:, [I_HEAVE, I_PITCH], :]
+    X = np.zeros((len(om), n_beta, 2), complex) if xi is None else xi[:, :n_beta, :]
+    ds = xr.Dataset(
+        {"kochin_diffraction": (("omega", "wave_direction", "theta"), res["kochin_diff"][:, :n_beta, :]),
+         "kochin_radiation": (("omega", "radiating_dof", "theta"), kr),
+         "wavenumber": (("omega",), res["wavenumber"]),
+         "water_depth": np.inf, "rho": RHO, "g": G},
+        coords={"omega": om, "wave_direction": bc, "theta": theta, "radiating_dof": dofs})
+    Xa = xr.DataArray(X, dims=("omega", "wave_direction", "radiating_dof"),
+                      coords={"omega": om, "wave_direction": bc, "radiating_dof": dofs})
+    out = np.zeros((len(om), n_beta, 3))
+    for j in range(n_beta):  # one direction at a time (the function pairs every two directions)
+        d = far_field_mean_drift_force(Xa.isel(wave_direction=[j]), ds.isel(wave_direction=[j]))
+        fx = d["drift_force_surge"].values[:, 0, 0]
+        fy = d["drift_force_sway"].values[:, 0, 0]
+        mz = d["drift_force_yaw"].values[:, 0, 0]
+        out[:, j, 0], out[:, j, 1], out[:, j, 2] = fx.real, -fy.real, -mz.real
+    return out
+
+
+def excitation_ours(F: np.ndarray) -> Dict[str, np.ndarray]:
+    """X, Y, K, N [..., ] in our axes and phase convention from Capytaine's [..., 6]."""
+    c = np.conj(F)
+    return {"X": c[..., 0], "Y": -c[..., 1], "K": c[..., 3], "N": -c[..., 5]}
+
+
+def _r(v) -> float:
+    v = float(v)
+    return 0.0 if v == 0.0 else float(f"{v:.{SIG - 1}e}")
+
+
+def _rl(a) -> list:
+    return [[_r(v) for v in row] for row in np.asarray(a)]
+
+
+def reflection_limit(offsets: dict, T: float, h: float, beta_deg: float) -> Dict[str, float]:
+    """Short-wave asymptote of the drift of a wall-sided hull (total reflection on the illuminated side of the
+    waterline; Faltinsen et al. 1980): F = −½ ρ g ∫_illuminated (k̂·n)² n dl, per unit amplitude squared, our
+    axes (k̂ = the propagation direction, n the outward normal of the waterline)."""
+    xs, ps, _ = _loft(offsets, T, h)
+    yw = np.array([p[-1, 0] for p in ps])
+    b = math.radians(beta_deg)
+    k = np.array([math.cos(b), math.sin(b)])  # our axes: x forward, y starboard
+    F = np.zeros(3)
+    for side in (1.0, -1.0):
+        P = np.column_stack([xs, side * yw])
+        for i in range(len(P) - 1):
+            t = P[i + 1] - P[i]
+            dl = float(np.hypot(*t))
+            if dl == 0.0:
+                continue
+            nrm = np.array([t[1], -t[0]]) / dl * side  # outward: +y side (starboard) normal points to +y
+            if nrm @ np.array([0.0, side]) < 0:
+                nrm = -nrm
+            kn = float(k @ nrm)
+            if kn < 0.0:
+                f = -0.5 * RHO * G * kn ** 2 * nrm * dl
+                mid = 0.5 * (P[i] + P[i + 1])
+                F += [f[0], f[1], mid[0] * f[1] - mid[1] * f[0]]
+    return {"X": F[0], "Y": F[1], "N": F[2]}
+
+
+# --------------------------------------------------------------------------------------------- the table
+H_FINE, H_COARSE, H_MSS = 1.5, 2.5, 2.0  #: panel size settings [m] (the table, check b, check a)
+ROLL_NOTE = ("roll, sway, surge and yaw held at the wave frequency (the drift of the ship free in heave and pitch): "
+             "the roll resonance depends on GM, a run parameter (GM 0.3 m puts it near 0.17 rad/s), and on viscous "
+             "roll damping; the horizontal motions are the manoeuvring model's")
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _ix(values, v) -> int:
+    return int(np.argmin(np.abs(np.asarray(values, float) - v)))
+
+
+def derived(res: dict, T: float, KG: float, k_yy: float, n_beta: int) -> dict:
+    """Excitation (ours), motions (ours) and drift (ours) over [n_omega, n_beta] from the raw BEM results."""
+    F = res["FK"] + res["diffraction"]
+    ex = excitation_ours(F[:, :n_beta, :])
+    xi = motions(res, T, KG, k_yy)
+    heave = np.conj(xi[:, :n_beta, 0])
+    pitch = np.conj(-xi[:, :n_beta, 1])
+    dr = drift(res, xi, n_beta)
+    return {"ex": ex, "heave": heave, "pitch": pitch, "drift": dr, "xi": xi}
+
+
+def _rel(a, b, scale) -> float:
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / scale) if scale > 0 else 0.0
+
+
+def checks_fine_coarse(fine: dict, coarse: dict, om_f, om_c, betas) -> dict:
+    """Max over ω and the headings 90, 135, 180° (0° too for X and drift X) of |fine − coarse| / max_ω |fine|,
+    per quantity (coarse interpolated onto the fine ω when the grids differ)."""
+    out = {}
+    qs = {"X": fine["ex"]["X"], "Y": fine["ex"]["Y"], "K": fine["ex"]["K"], "N": fine["ex"]["N"],
+          "heave": fine["heave"], "pitch": fine["pitch"], "drift_X": fine["drift"][..., 0],
+          "drift_Y": fine["drift"][..., 1], "drift_N": fine["drift"][..., 2]}
+    qc = {"X": coarse["ex"]["X"], "Y": coarse["ex"]["Y"], "K": coarse["ex"]["K"], "N": coarse["ex"]["N"],
+          "heave": coarse["heave"], "pitch": coarse["pitch"], "drift_X": coarse["drift"][..., 0],
+          "drift_Y": coarse["drift"][..., 1], "drift_N": coarse["drift"][..., 2]}
+    for q in qs:
+        worst = {}
+        for b in (0, 90, 135, 180):
+            if b == 0 and q not in ("X", "heave", "pitch", "drift_X"):
+                continue
+            j = list(betas).index(b)
+            f = qs[q][:, j]
+            c = np.interp(om_f, om_c, qc[q][:, j].real) + 1j * np.interp(om_f, om_c, np.imag(qc[q][:, j]))
+            worst[str(b)] = round(_rel(f, c, np.max(np.abs(f))), 4)
+        out[q] = worst
+    return out
+
+
+def mss_load(path: Path):
+    import scipy.io as sio
+    m = sio.loadmat(str(path), squeeze_me=True, struct_as_record=False)
+    return m["vessel"]
+
+
+def mss_compare(res: dict, d: dict, mss_path: Path) -> dict:
+    """Our T 9.5 m results against MSS's s175.mat at zero speed (velocity index 0), headings 90, 135, 180°, at
+    MSS's frequencies: amplitudes of the heave RAO (MSS: z down, so compared in amplitude), pitch RAO, force RAOs
+    X, Y, K, N and the drift X, Y, N (signed)."""
+    v = mss_load(mss_path)
+    hd = np.degrees(v.headings)
+    out = {}
+    for b in (90, 135, 180):
+        jm = int(np.argmin(np.abs(hd - b)))
+        jo = list(res["beta_deg"]).index(b)
+        rows = []
+        for i, w in enumerate(res["omega"]):
+            im = _ix(v.motionRAO.w, w)
+            ifr = _ix(v.forceRAO.w, w)
+            idr = _ix(v.driftfrc.w, w)
+            row = {"omega": round(float(w), 4)}
+            row["heave"] = (abs(d["heave"][i, jo]), float(v.motionRAO.amp[2][im, jm, 0]))
+            row["pitch"] = (abs(d["pitch"][i, jo]), float(v.motionRAO.amp[4][im, jm, 0]))
+            for q, dof in (("X", 0), ("Y", 1), ("K", 3), ("N", 5)):
+                row[q] = (abs(d["ex"][q][i, jo]), float(v.forceRAO.amp[dof][ifr, jm, 0]))
+            for q, dof in (("drift_X", 0), ("drift_Y", 1), ("drift_N", 2)):
+                row[q] = (float(d["drift"][i, jo, dof]), float(v.driftfrc.amp[dof][idr, jm, 0]))
+            rows.append(row)
+        out[str(b)] = rows
+    return out
+
+
+def condition_sr108(GM: float = GM_DEFAULT) -> dict:
+    return {"L": L_PP, "draught": DRAUGHT, "KG": round(KM_MODEL - GM, 4), "GM": GM, "k_yy": K_YY}
+
+
+def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_path: Path | None = None,
+               GM: float = GM_DEFAULT, log=print, command: str = "") -> dict:
+    import capytaine
+    offsets = load_offsets(offsets_path)
+    betas = list(BETA_DEG) + [270]
+    nb = len(BETA_DEG)
+    cond = condition_sr108(GM)
+    KG = cond["KG"]
+    fine = compute(offsets, DRAUGHT, H_FINE, OMEGA, betas, cache_dir, log)
+    coarse = compute(offsets, DRAUGHT, H_COARSE, OMEGA, betas, cache_dir, log)
+    df = derived(fine, DRAUGHT, KG, K_YY, nb)
+    dc = derived(coarse, DRAUGHT, KG, K_YY, nb)
+    om = fine["omega"]
+    k = om ** 2 / G
+    ms = fine["mesh"]
+    ck: dict = {}
+    # (b) mesh convergence
+    ck["b_mesh_convergence"] = {
+        "what": "max over omega of |fine - coarse| / max_omega |fine| at beta 0 (X, heave, pitch, drift X), 90, "
+                "135, 180 deg",
+        "fine": {k_: ms[k_] for k_ in ("panels", "lid_panels", "max_panel_size_m", "panel_size_setting_m", "volume_m3")},
+        "coarse": {k_: coarse["mesh"][k_] for k_ in ("panels", "lid_panels", "max_panel_size_m",
+                                                        "panel_size_setting_m", "volume_m3")},
+        "relative_difference": checks_fine_coarse(df, dc, om, coarse["omega"], BETA_DEG)}
+    # (c) Haskind and symmetry
+    Fd = fine["FK"] + fine["diffraction"]
+    Fh = fine["FK"] + fine["haskind"]
+    hk = {}
+    worst = {}
+    for q, dof in (("X", 0), ("Y", 1), ("heave_force", 2), ("K", 3), ("pitch_moment", 4), ("N", 5)):
+        scale = np.max(np.abs(Fd[:, :nb, dof]))
+        worst[q] = round(float(np.max(np.abs(Fd[:, :nb, dof] - Fh[:, :nb, dof])) / scale), 4)
+    hk["max_over_table_relative_to_max_abs"] = worst
+    pts = []
+    for w_, b_ in ((0.4, 180), (0.6, 135), (0.8, 90), (1.0, 135), (1.2, 180), (1.6, 90)):
+        i, j = _ix(om, w_), betas.index(b_)
+        pts.append({"omega": float(om[i]), "beta_deg": b_, **{
+            q: round(float(abs(Fd[i, j, dof] - Fh[i, j, dof]) / abs(Fd[i, j, dof])), 4)
+            for q, dof in (("X", 0), ("Y", 1), ("K", 3), ("N", 5)) if abs(Fd[i, j, dof]) > 0.02 * np.max(np.abs(Fd[:, :nb, dof]))}})
+    hk["points_relative"] = pts
+    ck["c_haskind"] = hk
+    j90, j270 = betas.index(90), betas.index(270)
+    e270 = excitation_ours(Fd[:, j270, :])
+    xi270 = motions(fine, DRAUGHT, KG, K_YY)[:, j270, :]
+    sym = {}
+    for q in ("X", "Y", "K", "N"):
+        s_ = 1.0 if q == "X" else -1.0
+        sym[q] = round(_rel(e270[q], s_ * df["ex"][q][:, j90], np.max(np.abs(df["ex"][q][:, j90]))), 6)
+    sym["heave"] = round(_rel(np.conj(xi270[:, 0]), df["heave"][:, j90], np.max(np.abs(df["heave"][:, j90]))), 6)
+    sym["pitch"] = round(_rel(np.conj(-xi270[:, 1]), df["pitch"][:, j90], np.max(np.abs(df["pitch"][:, j90]))), 6)
+    ck["c_symmetry"] = {"what": "beta = 270 deg (= -90) solved at every omega against beta = 90: max |H(270) - s H(90)| "
+                                "/ max |H(90)| with s = +1 for X, heave, pitch, -1 for Y, K, N",
+                        "relative_difference": sym,
+                        "beta_0_180_max_abs": {q: _r(np.max(np.abs(df["ex"][q][:, [0, nb - 1]]))) for q in ("Y", "K", "N")}}
+    # (d) long waves and short waves
+    i0 = 0
+    F3 = fine["FK"][i0, :nb, I_HEAVE]
+    ld = {"omega": float(om[i0]), "k": _r(k[i0]),
+          "heave_FK_over_rho_g_Awp": [round(float(abs(f) / (RHO * G * ms["A_wp_m2"])), 4) for f in F3[[0, 9, 18]]],
+          "heave_RAO_abs_beta_0_90_180": [round(float(abs(df["heave"][i0, j])), 4) for j in (0, 9, 18)],
+          "pitch_RAO_over_k_cos_beta_0_180": [round(float(abs(df["pitch"][i0, j]) / k[i0]), 4) for j in (0, 18)],
+          "X_over_rho_g_nabla_k_beta_180": round(float(abs(df["ex"]["X"][i0, 18]) / (RHO * G * ms["volume_m3"] * k[i0])), 4),
+          "ratio_abs_X_omega1_over_omega0_vs_k_ratio_beta_180": [round(float(abs(df["ex"]["X"][1, 18]) / abs(df["ex"]["X"][0, 18])), 4),
+                                                                 round(float(k[1] / k[0]), 4)],
+          "ratio_abs_Y_omega1_over_omega0_vs_k_ratio_beta_90": [round(float(abs(df["ex"]["Y"][1, 9]) / abs(df["ex"]["Y"][0, 9])), 4),
+                                                               round(float(k[1] / k[0]), 4)],
+          "drift_at_lowest_omega_over_max": {q: round(float(np.max(np.abs(df["drift"][i0, :, c]))
+                                                            / np.max(np.abs(df["drift"][:, :, c]))), 6)
+                                             for q, c in (("X", 0), ("Y", 1), ("N", 2))}}
+    refl = {str(b): {q: _r(v) for q, v in reflection_limit(offsets, DRAUGHT, H_FINE, b).items()} for b in (90, 135, 180)}
+    ld["short_wave_reflection_limit_N_per_m2"] = refl
+    ld["drift_at_omega_max"] = {str(b): {q: _r(df["drift"][-1, BETA_DEG.index(b), c]) for q, c in (("X", 0), ("Y", 1), ("N", 2))}
+                                for b in (90, 135, 180)}
+    restrained = drift(fine, None, nb)
+    ld["drift_restrained_at_omega_max"] = {str(b): {q: _r(restrained[-1, BETA_DEG.index(b), c]) for q, c in (("X", 0), ("Y", 1), ("N", 2))}
+                                           for b in (90, 135, 180)}
+    ck["d_limits"] = ld
+    # (a) MSS at T 9.5 m
+    if mss_path is not None and Path(mss_path).is_file():
+        rm = compute(offsets, 9.5, H_MSS, MSS_OMEGA, betas, cache_dir, log)
+        v = mss_load(mss_path)
+        KG_m = float(v.main.CG[2])
+        k_m = float(v.main.k55)
+        dm = derived(rm, 9.5, KG_m, k_m, nb)
+        ck["a_mss"] = {"source": "MSS HYDRO/vessels_shipx/s175/s175.mat (ShipX/VERES strip theory, T 9.5 m, "
+                                 "zero speed = velocity index 0), sha256 " + sha256(mss_path),
+                       "our_condition": {"draught": 9.5, "KG": KG_m, "k_yy": k_m, "mesh": rm["mesh"]},
+                       "pairs_ours_mss": mss_compare(rm, dm, mss_path)}
+    desc = ("Hydrodynamic database for waves of the S-175 (SR-108) hull at zero speed, deep water: first-order "
+            "excitation X, Y, K, N, mean drift X, Y, N (far field, free in heave and pitch) and heave/pitch RAOs, "
+            "from the 3-D panel code Capytaine (linear potential flow). Arrays [beta][omega].")
+    table = {
+        "description": desc,
+        "provenance": {"tool": "shipfmu.tools.hydro", "tool_version": TOOL_VERSION, "capytaine": capytaine.__version__,
+                       "python": platform.python_version(), "numpy": np.__version__,
+                       "date": time.strftime("%Y-%m-%d", time.gmtime()),
+                       "offsets": "tools/data/s175_offsets.json sha256 " + sha256(offsets_path),
+                       "mesh": {"panels": ms["panels"], "lid_panels": ms["lid_panels"],
+                                "max_panel_size_m": ms["max_panel_size_m"], "panel_size_setting_m": ms["panel_size_setting_m"],
+                                "draught_m": DRAUGHT, "trim_m": 0.0, "volume_m3": ms["volume_m3"],
+                                "volume_vs_SR108_nabla": round(ms["volume_m3"] / NABLA_SR108 - 1.0, 4),
+                                "x_B_m": ms["x_B_m"], "KB_m": ms["KB_m"], "A_wp_m2": ms["A_wp_m2"],
+                                "wetted_area_m2": ms["wetted_area_m2"], "symmetry": "xOz (port/starboard), half solved",
+                                "lid": "interior waterplane lid (irregular frequencies removed)",
+                                "wall_time_s": ms.get("wall_time_s")},
+                       "command": command or "python -m shipfmu.tools.hydro"},
+        "conventions": {
+            "axes": "x forward, y starboard, z down; origin midship centreline calm waterline",
+            "beta": "direction of wave PROPAGATION relative to the bow, measured towards starboard: 0 = following "
+                    "seas, 90 = waves travelling towards starboard (coming from port), 180 = head seas; beyond 180 "
+                    "use beta -> -beta: X, heave, pitch, drift X unchanged; Y, K, N, drift Y, drift N change sign",
+            "phase": "incident wave elevation at O zeta(t) = a cos(omega t + eps) -> load F(t) = a Re{H exp(i(omega t "
+                     "+ eps))} = a (H_re cos(omega t + eps) - H_im sin(omega t + eps)); same for the motions",
+            "moments": "K about the x axis through O (positive starboard down), N about the z axis through O "
+                       "(positive bow to starboard); K at G: K_G = K_O - (KG - d) Y",
+            "drift": "mean force per unit amplitude squared, F = a^2 D (second order; same axes)",
+            "motion": "heave positive UP [m/m], pitch positive bow UP [rad/m], at O, free in heave and pitch only",
+            "units": {"omega": "rad/s (wave frequency, deep water k = omega^2/g; zero speed: encounter = wave)",
+                      "X": "N/m", "Y": "N/m", "K": "N m/m", "N": "N m/m", "drift_X": "N/m^2", "drift_Y": "N/m^2",
+                      "drift_N": "N m/m^2", "heave": "m/m", "pitch": "rad/m"}},
+        "condition": {"L": L_PP, "B": 25.4, "draught": DRAUGHT, "trim": 0.0, "nabla": NABLA_SR108,
+                      "nabla_mesh": ms["volume_m3"], "mass": "rho * nabla_mesh", "rho": RHO, "g": G,
+                      "KG": KG, "GM": GM, "x_G": ms["x_B_m"], "k_yy": K_YY,
+                      "k_yy_note": "0.24 L, the ITTC S-175 seakeeping condition (an estimate for SR-108)",
+                      "x_G_note": "G on the vertical of the mesh's centre of buoyancy (equilibrium at even keel)",
+                      "speed": 0.0, "water_depth": "infinite", "drift_motions": ROLL_NOTE},
+        "omega": [float(w) for w in om],
+        "beta_deg": list(BETA_DEG),
+        "excitation": {q: {"re": _rl(df["ex"][q].real.T), "im": _rl(df["ex"][q].imag.T)} for q in ("X", "Y", "K", "N")},
+        "drift": {q: _rl(df["drift"][..., c].T) for q, c in (("X", 0), ("Y", 1), ("N", 2))},
+        "motion": {"heave": {"re": _rl(df["heave"].real.T), "im": _rl(df["heave"].imag.T)},
+                   "pitch": {"re": _rl(df["pitch"].real.T), "im": _rl(df["pitch"].imag.T)}},
+        "checks": ck,
+    }
+    return _jsonable(table)
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, (np.floating, float)):
+        return _r(o) if isinstance(o, np.floating) else o
+    if isinstance(o, np.integer):
+        return int(o)
+    return o
+
+
+def dumps(table: dict) -> str:
+    """Indented JSON with every innermost list of numbers on one line (one line per heading of a table)."""
+    import re
+    text = json.dumps(table, indent=1, ensure_ascii=False)
+    num = r"-?[0-9][0-9.eE+-]*"
+    pat = re.compile(r"\[\s*(" + num + r"(?:,\s*" + num + r")*)\s*\]")
+    return pat.sub(lambda m: "[" + ", ".join(x.strip() for x in m.group(1).split(",")) + "]", text) + "\n"
+
+
+# --------------------------------------------------------------------------------------------- CLI
+def mss_table(ck: dict) -> str:
+    """The T 9.5 m comparison with MSS (ShipX) as text."""
+    a = ck.get("a_mss")
+    if not a:
+        return "(no MSS comparison in the table)"
+    out = ["(a) T 9.5 m against MSS s175.mat (ShipX strip theory, zero speed); ours / MSS (amplitudes; drift signed)"]
+    qs = ("heave", "pitch", "X", "Y", "K", "N", "drift_X", "drift_Y", "drift_N")
+    for b, rows in a["pairs_ours_mss"].items():
+        out.append(f" beta {b} deg")
+        out.append("  omega " + " ".join(f"{q:>17s}" for q in qs))
+        for r in rows:
+            cells = []
+            for q in qs:
+                o, m = r[q]
+                cells.append(f"{o:8.3g}/{m:<8.3g}")
+            out.append(f"  {r['omega']:5.3f} " + " ".join(cells))
+    return "\n".join(out)
+
+
+def report(table: dict) -> str:
+    ck = table["checks"]
+    out = [f"mesh: {table['provenance']['mesh']}"]
+    b = ck["b_mesh_convergence"]
+    out.append(f"(b) fine {b['fine']} vs coarse {b['coarse']}")
+    for q, v in b["relative_difference"].items():
+        out.append(f"    {q:8s} {v}")
+    out.append(f"(c) Haskind vs diffraction, max over the table / max |F|: {ck['c_haskind']['max_over_table_relative_to_max_abs']}")
+    for p in ck["c_haskind"]["points_relative"]:
+        out.append(f"    {p}")
+    out.append(f"(c) symmetry 270 vs 90: {ck['c_symmetry']['relative_difference']}; |Y|,|K|,|N| at 0/180: "
+               f"{ck['c_symmetry']['beta_0_180_max_abs']}")
+    out.append("(d) long / short waves:")
+    for q, v in ck["d_limits"].items():
+        out.append(f"    {q}: {v}")
+    out.append(mss_table(ck))
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=TABLE, help="table to write (default: model/s175_waves.json)")
+    ap.add_argument("--offsets", type=Path, default=OFFSETS)
+    ap.add_argument("--cache", type=Path, default=Path("hydro_cache"),
+                    help="directory of the BEM results (.npz), reused when present (default ./hydro_cache)")
+    ap.add_argument("--mss", type=Path, default=None,
+                    help="MSS's HYDRO/vessels_shipx/s175/s175.mat for check (a) (github.com/cybergalactic/MSS)")
+    ap.add_argument("--gm", type=float, default=GM_DEFAULT, help="GM of the condition [m] (KG = 10.39 - GM)")
+    ap.add_argument("--check", action="store_true", help="recompute a few points (no cache) and compare with --out")
+    ap.add_argument("--report", action="store_true", help="print the checks stored in --out")
+    a = ap.parse_args(argv)
+    if a.report:
+        print(report(json.loads(a.out.read_text(encoding="utf-8"))))
+        return 0
+    if a.check:
+        return check(a.out, a.offsets, a.gm)
+    cmd = "python -m shipfmu.tools.hydro" + (f" --mss {a.mss.name}" if a.mss else "") + (f" --gm {a.gm}" if a.gm != GM_DEFAULT else "")
+    table = make_table(a.offsets, a.cache, a.mss, a.gm, command=cmd)
+    a.out.write_text(dumps(table), encoding="utf-8")
+    print(f"wrote {a.out}")
+    print(report(table))
+    return 0
+
+
+def check(path: Path, offsets_path: Path, GM: float) -> int:
+    """Recompute three frequencies on the table's mesh and compare excitation, motions and drift (rel. 1e-4 of
+    each quantity's max)."""
+    table = json.loads(Path(path).read_text(encoding="utf-8"))
+    offsets = load_offsets(offsets_path)
+    om_all = table["omega"]
+    pick = [om_all[0], om_all[len(om_all) // 2], om_all[-1]]
+    res = compute(offsets, DRAUGHT, H_FINE, pick, list(BETA_DEG), None)
+    d = derived(res, DRAUGHT, table["condition"]["KG"], table["condition"]["k_yy"], len(BETA_DEG))
+    bad = 0
+    idx = [om_all.index(w) for w in pick]
+    for q in ("X", "Y", "K", "N"):
+        t = np.array(table["excitation"][q]["re"]) + 1j * np.array(table["excitation"][q]["im"])
+        err = np.max(np.abs(t[:, idx] - d["ex"][q].T)) / np.max(np.abs(t))
+        print(f"excitation {q}: max rel. difference {err:.2e}")
+        bad += err > 1e-4
+    for q in ("heave", "pitch"):
+        t = np.array(table["motion"][q]["re"]) + 1j * np.array(table["motion"][q]["im"])
+        err = np.max(np.abs(t[:, idx] - d[q].T)) / np.max(np.abs(t))
+        print(f"motion {q}: max rel. difference {err:.2e}")
+        bad += err > 1e-4
+    for q, c in (("X", 0), ("Y", 1), ("N", 2)):
+        t = np.array(table["drift"][q])
+        err = np.max(np.abs(t[:, idx] - d["drift"][..., c].T)) / np.max(np.abs(t))
+        print(f"drift {q}: max rel. difference {err:.2e}")
+        bad += err > 1e-4
+    print("check: " + ("OK" if not bad else f"{bad} differences"))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
