@@ -1,0 +1,150 @@
+"""The hydrodynamic database for waves (issue 23; model/s175_waves.json, made by shipfmu.tools.hydro with
+Capytaine). These tests read the JSON only (and tests/data/hydro_mss_s175.json): capytaine is not needed."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLE = ROOT / "fmu_src" / "shipfmu" / "model" / "s175_waves.json"
+MSS = ROOT / "tests" / "data" / "hydro_mss_s175.json"
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def t():
+    return json.loads(TABLE.read_text(encoding="utf-8"))
+
+
+def cplx(d):
+    return np.array(d["re"]) + 1j * np.array(d["im"])
+
+
+def test_shape_axes_and_units(t):
+    om, beta = t["omega"], t["beta_deg"]
+    assert beta == list(range(0, 181, 10))
+    assert om == sorted(om) and om[0] <= 0.2 and om[-1] >= 2.0
+    n, m = len(beta), len(om)
+    for q in ("X", "Y", "K", "N"):
+        for part in ("re", "im"):
+            assert np.array(t["excitation"][q][part]).shape == (n, m)
+    for q in ("X", "Y", "N"):
+        assert np.array(t["drift"][q]).shape == (n, m)
+    for q in ("heave", "pitch"):
+        assert cplx(t["motion"][q]).shape == (n, m)
+    c = t["conventions"]
+    assert c["axes"].startswith("x forward, y starboard, z down")
+    assert c["units"]["X"] == "N/m" and c["units"]["K"] == "N m/m" and c["units"]["drift_N"] == "N m/m^2"
+    assert "a Re{H exp(i(omega t" in c["phase"]
+    assert t["condition"]["rho"] == 1025 and t["condition"]["g"] == 9.81 and t["condition"]["L"] == 175
+    assert t["provenance"]["tool"] == "shipfmu.tools.hydro" and t["provenance"]["capytaine"]
+    assert all(np.isfinite(np.array(t["drift"][q])).all() for q in ("X", "Y", "N"))
+
+
+def test_port_starboard_symmetry_at_following_and_head_seas(t):
+    """Y, K, N and the drift Y, N vanish at 0 and 180° up to the mesh's asymmetry (the warped quads' centroids and
+    areas depend on the vertex order, which mirroring reverses: 1e-4 of the maximum)."""
+    for q in ("Y", "K", "N"):
+        H = np.abs(cplx(t["excitation"][q]))
+        assert H[[0, -1]].max() <= 3e-4 * H.max(), q
+    for q in ("Y", "N"):
+        D = np.abs(np.array(t["drift"][q]))
+        assert D[[0, -1]].max() <= 3e-4 * D.max(), q
+
+
+def test_symmetry_minus_90_solved(t):
+    """β = 270° (−90°) was solved: X, heave, pitch equal, Y, K, N opposite to β = 90° (to the mesh's asymmetry;
+    X is small in beam seas, hence its larger relative figure)."""
+    rel = t["checks"]["c_symmetry"]["relative_difference"]
+    for q, v in rel.items():
+        assert v < (5e-3 if q == "X" else 2e-3), q
+
+
+def test_long_wave_limits(t):
+    om = np.array(t["omega"])
+    k = om ** 2 / G
+    heave = cplx(t["motion"]["heave"])
+    pitch = cplx(t["motion"]["pitch"])
+    # heave follows the wave (in phase, amplitude 1) in every heading
+    assert np.all(np.abs(heave[:, 0] - 1.0) < 0.02)
+    # pitch follows the wave slope: -i k cos β (bow up when the slope at O rises forward)
+    for j, b in ((0, 0), (18, 180), (4, 40), (14, 140)):
+        ref = -1j * k[0] * math.cos(math.radians(b))
+        assert abs(pitch[j, 0] - ref) < 0.02 * abs(ref), b
+    assert np.all(np.abs(pitch[9, 0]) < 0.1 * k[0])  # beam seas: no slope along x
+    # heave Froude-Krylov -> rho g A_wp
+    ck = t["checks"]["d_limits"]
+    # (1 - k nabla / A_wp to first order: 1.6 % below 1 at the lowest omega)
+    assert all(abs(v - 1.0) < 0.025 for v in ck["heave_FK_over_rho_g_Awp"])
+    # horizontal excitation vanishes like k; the yaw moment faster (its Froude-Krylov O(k) term is the volume's
+    # product moment, zero for a port/starboard-symmetric hull: k^1.7 between the two lowest omega)
+    for q, j in (("X", 18), ("Y", 9), ("K", 9), ("N", 12)):
+        H = np.abs(cplx(t["excitation"][q])[j])
+        r = (H[1] / H[0]) / (k[1] / k[0])
+        assert (0.8 < r < 1.25) if q != "N" else (1.2 < r < (k[1] / k[0]) * 1.05), (q, r)
+    # drift -> 0 (the yaw moment slowest: the ship held in sway and yaw keeps a Munk-moment part ~ omega^2)
+    for q, lim in (("X", 1e-3), ("Y", 1e-3), ("N", 0.03)):
+        D = np.abs(np.array(t["drift"][q]))
+        assert D[:, 0].max() < lim * D.max(), q
+
+
+def test_head_sea_surge_drift_is_added_resistance(t):
+    D = np.array(t["drift"]["X"])
+    for j in (15, 16, 17, 18):  # 150..180 deg
+        big = np.abs(D[j]) > 1e-3 * np.abs(D).max()
+        assert np.all(D[j][big] < 0.0), t["beta_deg"][j]
+    # the short-wave end: of the order of the reflection limit of the waterline (fine bow: small); ours is 2.6
+    # times it and still falls with mesh refinement (docs/HYDRO-DB.md): asserted as an order of magnitude only
+    lim = t["checks"]["d_limits"]["short_wave_reflection_limit_N_per_m2"]["180"]["X"]
+    assert lim < 0 and 1.0 < D[18, -1] / lim < 4.0
+
+
+def test_beam_sea_sway_drift_pushes_down_wave(t):
+    D = np.array(t["drift"]["Y"])
+    big = np.abs(D[9]) > 1e-3 * np.abs(D).max()
+    assert big.sum() > 15 and np.all(D[9][big] > 0.0)  # β = 90: waves travel to starboard, so does the drift
+    lim = t["checks"]["d_limits"]["short_wave_reflection_limit_N_per_m2"]["90"]["Y"]
+    assert 0.5 < D[9, -1] / lim < 1.2
+
+
+def test_haskind(t):
+    h = t["checks"]["c_haskind"]
+    for q, v in h["max_over_table_relative_to_max_abs"].items():
+        assert v < 0.015, q
+    for p in h["points_relative"]:
+        for q in ("X", "Y", "K", "N"):
+            if q in p:
+                assert p[q] < 0.03, p
+
+
+#: |fine - coarse| / max|fine| allowed (check b): excitation and motions 5 %, drift 10 % (second order; the
+#: head-sea surge drift converges slowest, at short waves)
+MESH_TOL = {"X": 0.05, "Y": 0.05, "K": 0.05, "N": 0.05, "heave": 0.05, "pitch": 0.05,
+            "drift_X": 0.1, "drift_Y": 0.05, "drift_N": 0.05}
+
+
+def test_mesh_convergence(t):
+    b = t["checks"]["b_mesh_convergence"]
+    assert b["fine"]["panels"] > 1.5 * b["coarse"]["panels"]
+    for q, per in b["relative_difference"].items():
+        for beta, v in per.items():
+            assert v <= MESH_TOL[q], (q, beta, v)
+
+
+@pytest.fixture(scope="module")
+def mss():
+    return json.loads(MSS.read_text(encoding="utf-8"))
+
+
+def test_mss_comparison(t, mss):
+    """T 9.5 m against ShipX (MSS s175.mat, zero speed) at the points and tolerances of tests/data/hydro_mss_s175.json."""
+    ours = t["checks"]["a_mss"]["pairs_ours_mss"]
+    for p in mss["points"]:
+        row = next(r for r in ours[str(p["beta_deg"])] if abs(r["omega"] - p["omega"]) < 1e-3)
+        o, m = row[p["quantity"]]
+        assert m == pytest.approx(p["mss"], rel=1e-5, abs=1e-9), p
+        assert abs(o - m) <= p["tol_rel"] * abs(m) + p.get("tol_abs", 0.0), (p, o)
