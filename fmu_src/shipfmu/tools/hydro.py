@@ -3,8 +3,9 @@
 Writes model/s175_waves.json: at zero speed, deep water, for wave frequencies ω and relative headings β,
   * the first-order wave excitation (Froude–Krylov + diffraction) X, Y, K, N per unit wave amplitude, complex;
   * the mean second-order drift force X, Y, N per unit amplitude squared, far field (Maruo 1960 for X, Y from
-    the Kochin function, Newman 1967 for the yaw moment), of the ship free in heave and pitch;
-  * the heave and pitch motion RAOs at midship.
+    the Kochin function, Newman 1967 for the yaw moment), of the ship free in surge, heave and pitch (sway,
+    roll, yaw held: GM-independent; the all-free, heave-pitch and restrained variants are kept in the checks);
+  * the heave and pitch motion RAOs at midship of the freely floating ship.
 
 Method (Capytaine 3, Ancellin & Dias 2019; linear potential flow, constant-strength panels, Delhommeau's
 deep-water Green function, indirect (source) method, the xOz symmetry of the hull used to halve the systems,
@@ -15,11 +16,16 @@ an interior lid on the waterplane to remove the irregular frequencies):
     stations closed by flat transverse caps; quads on the port half, mirrored by Capytaine;
   * excitation = Froude–Krylov (the incident pressure on the hull) + diffraction; checked by Haskind's
     relation (the diffraction part from the radiation potentials);
-  * motions: [−ω²(M + A) − iωB + C] ξ = F (heave and pitch), C from the waterplane of the mesh, M from ρ∇ of the
-    mesh with k_yy = 0.24 L (ITTC S-175 seakeeping condition; an estimate here) about G, G on the vertical of the
-    mesh's centre of buoyancy (equilibrium) at KG;
+  * motions: [−ω²(M + A) − iωB + C] ξ = F in six dofs about O, C from the waterplane of the mesh (C44 =
+    ρg∇GM), M from ρ∇ of the mesh with k_yy = 0.24 L (ITTC S-175 seakeeping condition; an estimate here),
+    k_xx, k_zz from data.py, G on the vertical of the mesh's centre of buoyancy (equilibrium) at KG, roll
+    damping = potential + 5 % of critical (an estimate; heave and pitch do not depend on it);
   * drift: Capytaine's far-field formulae (post_pro.mean_drift_force) from the total Kochin function
-    (diffraction + the heave and pitch radiation weighted by the RAOs).
+    (diffraction + the surge, heave and pitch radiation weighted by the RAOs);
+  * 1.9 rad/s is solved but left out of the table (an irregular-frequency residue the lid does not remove).
+
+The BEM results are cached (--cache, .npz per mesh and grid): the table mesh takes about 12 min on two shared
+cores, the coarse mesh 3 min, the T 9.5 m mesh of the MSS check 8 min; post-processing takes seconds.
 
 Axes: Capytaine's are x forward, y to port, z up, time factor e^{−iωt}, wave_direction = direction of
 propagation measured from +x towards +y (its airy_waves.py: φ0 = −i g/ω e^{kz} e^{ik(x cos β + y sin β)}, so the
@@ -643,8 +649,8 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
         "what": "max over omega of |fine - coarse| / max_omega |fine| at beta 90, 140 deg, and 0, 180 deg for X, "
                 "heave, pitch, drift X (the others vanish there)",
         "fine": {k_: ms[k_] for k_ in ("panels", "lid_panels", "max_panel_size_m", "panel_size_setting_m", "volume_m3")},
-        "coarse": {k_: coarse["mesh"][k_] for k_ in ("panels", "lid_panels", "max_panel_size_m",
-                                                        "panel_size_setting_m", "volume_m3")},
+        "coarse": {k_: coarse["mesh"].get(k_) for k_ in ("panels", "lid_panels", "max_panel_size_m",
+                                                            "panel_size_setting_m", "volume_m3", "wall_time_s")},
         "relative_difference": checks_fine_coarse(df, dc, om, coarse["omega"], BETA_DEG)}
     # (c) Haskind and symmetry
     Fd = fine["FK"] + fine["diffraction"]
@@ -753,7 +759,8 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
                                 "volume_vs_SR108_nabla": round(ms["volume_m3"] / NABLA_SR108 - 1.0, 4),
                                 "x_B_m": ms["x_B_m"], "KB_m": ms["KB_m"], "A_wp_m2": ms["A_wp_m2"],
                                 "wetted_area_m2": ms["wetted_area_m2"], "symmetry": "xOz (port/starboard), half solved",
-                                "lid": "interior waterplane lid (irregular frequencies removed)",
+                                "lid": "interior waterplane lid at z = -0.075 m (irregular frequencies; 1.9 rad/s left out, "
+                                       "checks.c_haskind.dropped_omega)",
                                 "wall_time_s": ms.get("wall_time_s")},
                        "command": command or "python -m shipfmu.tools.hydro"},
         "conventions": {
@@ -778,6 +785,7 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
                       "x_G_note": "G on the vertical of the mesh's centre of buoyancy (equilibrium at even keel)",
                       "speed": 0.0, "water_depth": "infinite", "drift_motions": ROLL_NOTE},
         "omega": [float(w) for w in om],
+        "omega_left_out": list(OMEGA_DROPPED),
         "beta_deg": list(BETA_DEG),
         "excitation": {q: {"re": _rl(df["ex"][q].real.T), "im": _rl(df["ex"][q].imag.T)} for q in ("X", "Y", "K", "N")},
         "drift": {q: _rl(df["drift"][..., c].T) for q, c in (("X", 0), ("Y", 1), ("N", 2))},
@@ -867,7 +875,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if a.check:
         return check(a.out, a.offsets, a.gm)
-    cmd = "python -m shipfmu.tools.hydro" + (f" --mss {a.mss.name}" if a.mss else "") + (f" --gm {a.gm}" if a.gm != GM_DEFAULT else "")
+    cmd = ("python -m shipfmu.tools.hydro" + (f" --mss {a.mss.name}" if a.mss else "")
+           + (" --mss-testdata tests/data/" + a.mss_testdata.name if a.mss_testdata else "")
+           + (f" --gm {a.gm}" if a.gm != GM_DEFAULT else ""))
     table = make_table(a.offsets, a.cache, a.mss, a.gm, command=cmd)
     a.out.write_text(dumps(table), encoding="utf-8")
     print(f"wrote {a.out}")
