@@ -97,8 +97,8 @@ def test_head_sea_surge_drift_is_added_resistance(t):
     for j in (15, 16, 17, 18):  # 150..180 deg
         big = np.abs(D[j]) > 1e-3 * np.abs(D).max()
         assert np.all(D[j][big] < 0.0), t["beta_deg"][j]
-    # the short-wave end: of the order of the reflection limit of the waterline (fine bow: small); ours is 2.6
-    # times it and still falls with mesh refinement (docs/HYDRO-DB.md): asserted as an order of magnitude only
+    # the short-wave end: of the order of the geometric reflection estimate of the waterline (fine bow: small);
+    # ours, mesh-converged within 6 %, is 2.6 times it at 2 rad/s (docs/HYDRO-DB.md): an order of magnitude only
     lim = t["checks"]["d_limits"]["short_wave_reflection_limit_N_per_m2"]["180"]["X"]
     assert lim < 0 and 1.0 < D[18, -1] / lim < 4.0
 
@@ -133,6 +133,13 @@ def test_mesh_convergence(t):
     for q, per in b["relative_difference"].items():
         for beta, v in per.items():
             assert v <= MESH_TOL[q], (q, beta, v)
+    # the short-wave drift on a third mesh (h 1.1 m): the table's (h 1.5 m) within 7 % of it
+    seq = t["checks"]["b_short_wave_drift_three_meshes"]
+    for key, q in (("2.0_180", "X"), ("1.4_180", "X"), ("2.0_90", "Y"), ("2.0_140", "Y"), ("2.0_140", "N"),
+                   ("1.4_90", "N")):
+        coarse, table, xfine = seq[key][q]
+        assert abs(table - xfine) <= 0.07 * abs(xfine), (key, q)
+        assert abs(table - xfine) <= abs(coarse - xfine) + 0.01 * abs(xfine), (key, q)  # refinement approaches it
 
 
 @pytest.fixture(scope="module")

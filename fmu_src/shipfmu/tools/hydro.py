@@ -469,6 +469,7 @@ def reflection_limit(offsets: dict, T: float, h: float, beta_deg: float) -> Dict
 
 # --------------------------------------------------------------------------------------------- the table
 H_FINE, H_COARSE, H_MSS = 1.5, 2.5, 2.0  #: panel size settings [m] (the table, check b, check a)
+H_XFINE, OMEGA_XFINE, BETA_XFINE = 1.1, (2.0, 1.4), (90, 140, 180)  #: a third mesh for the short-wave drift
 SYM_DOFS = ("Surge", "Heave", "Pitch")  #: the dofs free in the drift of the table
 ROLL_NOTE = ("heave/pitch RAOs of the freely floating ship (the symmetric modes surge, heave, pitch; no surge "
              "stiffness); the drift of the ship free in surge, heave and pitch with sway, roll and yaw held at the wave "
@@ -722,6 +723,20 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
                                          ("restrained", restrained))
                        for q, c in (("X", 0), ("Y", 1), ("N", 2))}
     ck["drift_variants"] = var
+    # (b) the short-wave drift on a third, finer mesh (two frequencies, three headings)
+    xf = compute(offsets, DRAUGHT, H_XFINE, OMEGA_XFINE, list(BETA_XFINE), cache_dir, log)
+    xi_x, _ = motions6(xf, DRAUGHT, KG, GM, K_XX, K_YY, K_ZZ)
+    dx = drift(xf, xi_x[..., [DOFS.index(d_) for d_ in SYM_DOFS]], len(BETA_XFINE), dofs=SYM_DOFS)
+    seq = {"what": "drift on the meshes h = 2.5 (coarse), 1.5 (table), 1.1 m at short waves",
+           "xfine_mesh": {k_: xf["mesh"].get(k_) for k_ in ("panels", "lid_panels", "max_panel_size_m",
+                                                            "volume_m3", "wall_time_s")}}
+    for i, w in enumerate(OMEGA_XFINE):
+        ia, ic = _ix(om, w), _ix(coarse["omega"], w)
+        for jb, b in enumerate(BETA_XFINE):
+            j = BETA_DEG.index(b)
+            seq[f"{w}_{b}"] = {q: [_r(dc["drift"][ic, j, c]), _r(df["drift"][ia, j, c]), _r(dx[i, jb, c])]
+                               for q, c in (("X", 0), ("Y", 1), ("N", 2))}
+    ck["b_short_wave_drift_three_meshes"] = seq
     ck["roll"] = {"omega_roll": round(df["roll"]["omega_roll"], 4), "B44_viscous": _r(df["roll"]["B44_viscous"]),
                   "zeta44": ZETA44, "k_xx": K_XX, "k_zz": K_ZZ}
     # (a) MSS at T 9.5 m
