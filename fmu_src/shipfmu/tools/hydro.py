@@ -630,7 +630,7 @@ def condition_sr108(GM: float = GM_DEFAULT) -> dict:
 
 def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_path: Path | None = None,
                GM: float = GM_DEFAULT, log=print, command: str = "") -> dict:
-    import capytaine
+    capytaine = _capytaine()
     offsets = load_offsets(offsets_path)
     betas = list(BETA_DEG) + [270]
     nb = len(BETA_DEG)
