@@ -155,3 +155,18 @@ def test_mss_comparison(t, mss):
         o, m = row[p["quantity"]]
         assert m == pytest.approx(p["mss"], rel=1e-5, abs=1e-9), p
         assert abs(o - m) <= p["tol_rel"] * abs(m) + p.get("tol_abs", 0.0), (p, o)
+
+
+def test_phase_and_sign_of_the_long_wave_excitation(t):
+    """At the lowest ω the horizontal loads are inertial, in phase with the particle acceleration at O: head seas
+    X ≈ −i (m + A11) ω² (the acceleration aft is a ω² sin ωt), following seas +i; waves travelling to starboard
+    (β 90°) Y ≈ +i (m + A22) ω²; the roll moment follows the wave slope (water rising to starboard heels the ship
+    to port: K ≈ −ρg(I_T + ∇ z_B) k sin ωt, i.e. +i)."""
+    m = t["condition"]["rho"] * t["condition"]["nabla_mesh"]
+    w = t["omega"][0]
+    for q, j, sign, lo, hi in (("X", 18, -1, 1.0, 1.1), ("X", 0, 1, 1.0, 1.1), ("Y", 9, 1, 1.5, 2.5), ("K", 9, 1, None, None)):
+        H = cplx(t["excitation"][q])[j, 0]
+        assert abs(H.real) < 0.03 * abs(H), (q, H)
+        assert np.sign(H.imag) == sign, (q, H)
+        if lo is not None:
+            assert lo < abs(H) / (m * w * w) < hi, (q, H)
