@@ -98,7 +98,7 @@ def test_head_sea_surge_drift_is_added_resistance(t):
         big = np.abs(D[j]) > 1e-3 * np.abs(D).max()
         assert np.all(D[j][big] < 0.0), t["beta_deg"][j]
     # the short-wave end: of the order of the geometric reflection estimate of the waterline (fine bow: small);
-    # ours, mesh-converged within 6 %, is 2.6 times it at 2 rad/s (docs/HYDRO-DB.md): an order of magnitude only
+    # ours, mesh-converged within 6 %, is 2.6 times it at 2 rad/s (docs/MODEL.md §14.5): an order of magnitude only
     lim = t["checks"]["d_limits"]["short_wave_reflection_limit_N_per_m2"]["180"]["X"]
     assert lim < 0 and 1.0 < D[18, -1] / lim < 4.0
 

@@ -258,8 +258,10 @@ def linear_roll_response(omega: float, beta: float, H: float, GM: float, rpm: fl
 def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     """Regular beam waves (from port) at 3 m/s: the roll amplitude at the wave frequency, read off the native FMU
     against the elevation at the ship (the phase the ship meets), is the linear response computed from the
-    same excitation and the model's own equations, within 10 %. The host cancels the mean drift with the
-    external loads (Y_ext = −Y_drift, N_ext = −N_drift), so that the ship stays beam-on without a rudder."""
+    same excitation and the model's own equations, within 10 %. The host holds the ship beam-on without a rudder
+    (whose forces at the wave frequency would roll it too): the external loads cancel the mean drift
+    (Y_ext = −Y_drift) and a slow yaw moment steers (N_ext = −N_drift − 1e9 ψ_f − 1e11 r_f, ψ_f and r_f the
+    heading and yaw rate low-passed over 30 s, SR-108 being course-unstable)."""
     H, GM, rpm = 1.0, 0.5, 30.0
     omega = 2 * math.pi / T
     want, eig = linear_roll_response(omega, 90 * DEG, H, GM, rpm)
@@ -269,10 +271,13 @@ def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     h = 0.1
     rows = []
     try:
+        psi_f = r_f = 0.0
         for _ in range(int(600 / h)):
-            Yd, Nd = host.s.getReal([VR["Y_drift"], VR["N_drift"]])
+            Yd, Nd, psi, r = host.s.getReal([VR["Y_drift"], VR["N_drift"], VR["psi"], VR["r"]])
+            psi_f += (psi - psi_f) * h / 30.0
+            r_f += (r - r_f) * h / 30.0
             host.set("Y_ext", -Yd)
-            host.set("N_ext", -Nd)
+            host.set("N_ext", max(-2e9, min(2e9, -Nd - 1e9 * psi_f - 1e11 * r_f)))
             host.step(h)
             rows.append(host.s.getReal([VR["phi"], VR["wave_elevation"], VR["psi"]]))
     finally:
@@ -321,16 +326,17 @@ def drift_integral(Hs, Tp, gamma, beta, q=9):
 
 
 def test_mean_sway_drift_in_beam_seas_is_the_spectral_integral(tmp_path_factory):
-    """A ship held on North by its autopilot in long-crested beam seas from the West (β = 90°): the mean of the
-    sway wave load over an hour is 2 ∫ S D_Y dω of the database within 5 %, and the ship drifts down-wave
-    (East) of the course it steers."""
+    """A ship held on North by its autopilot in long-crested beam seas from the West (β = 90°): the mean sway
+    drift force over an hour is 2 ∫ S D_Y dω of the database within 5 %, the mean of the whole sway wave load
+    within 10 % (it adds the first-order load's mean over the ship's own sway, docs/MODEL.md §14.5), and the ship
+    drifts down-wave (East) of the course it steers."""
     Hs, Tp = 3.0, 9.0
     rows = autopilot_run(native(tmp_path_factory), dict(wave_Hs=Hs, wave_Tp=Tp, wave_direction=270 * DEG, rpm=50.0),
                          hours=1.0)
     want = drift_integral(Hs, Tp, 3.3, 90 * DEG)
     assert want > 0
-    assert rows[:, 3].mean() == pytest.approx(want, rel=0.05)
     assert rows[:, 4].mean() == pytest.approx(want, rel=0.05)
+    assert rows[:, 3].mean() == pytest.approx(want, rel=0.10)
     # pushed East, to starboard of the heading steered: the track's sideways part in the ship's axes grows
     dx, dy, psi = np.diff(rows[:, 0]), np.diff(rows[:, 1]), rows[1:, 2]
     side = np.cumsum(dy * np.cos(psi) - dx * np.sin(psi))

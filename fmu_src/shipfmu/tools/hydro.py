@@ -580,7 +580,7 @@ def mss_compare(res: dict, d: dict, mss_path: Path) -> dict:
 #: (relative to the MSS value, plus an absolute part for near-zero values), chosen after seeing the numbers
 MSS_POINTS = (0.3490659, 0.5026549, 0.6981317, 0.8975979, 1.047198, 1.256637, 1.570796)
 #: (quantity, beta): (tol_rel, tol_abs, omega_min, omega_max): |ours − MSS| ≤ tol_rel |MSS| + tol_abs within
-#: [omega_min, omega_max]; what is left out disagrees more (docs/HYDRO-DB.md says by how much and why)
+#: [omega_min, omega_max]; what is left out disagrees more (docs/MODEL.md §14.5 says by how much and why)
 MSS_TOL: Dict[tuple, tuple] = {
     ("heave", 90): (0.03, 0.0, 0.0, 9.0), ("heave", 140): (0.05, 0.12, 0.0, 0.9), ("heave", 180): (0.05, 0.08, 0.0, 0.9),
     ("pitch", 90): (0.05, 0.0, 0.0, 1.1), ("pitch", 140): (0.05, 0.002, 0.0, 1.1), ("pitch", 180): (0.05, 0.002, 0.0, 1.1),
