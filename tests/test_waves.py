@@ -258,7 +258,8 @@ def linear_roll_response(omega: float, beta: float, H: float, GM: float, rpm: fl
 def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     """Regular beam waves (from port) at 3 m/s: the roll amplitude at the wave frequency, read off the native FMU
     against the elevation at the ship (the phase the ship meets), is the linear response computed from the
-    same excitation and the model's own equations, within 10 %. The host holds the ship beam-on without a rudder
+    same excitation and the model's own equations, within 3 % (the issue asks 10 %; measured 0.2-0.7 %: 0.96°,
+    2.21°, 3.32° at 8, 12, 16 s per metre of wave height at GM 0.5 m). The host holds the ship beam-on without a rudder
     (whose forces at the wave frequency would roll it too): the external loads cancel the mean drift
     (Y_ext = −Y_drift) and a slow yaw moment steers (N_ext = −N_drift − 1e9 ψ_f − 1e11 r_f, ψ_f and r_f the
     heading and yaw rate low-passed over 30 s, SR-108 being course-unstable)."""
@@ -291,7 +292,7 @@ def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     M = np.column_stack([z, zq, np.cos(w_n * t), np.sin(w_n * t), np.ones_like(t)])[keep]
     c, *_ = np.linalg.lstsq(M, rows[keep, 0], rcond=None)
     got = math.hypot(c[0], c[1]) * (H / 2)
-    assert got == pytest.approx(abs(want), rel=0.10), (got, abs(want))
+    assert got == pytest.approx(abs(want), rel=0.03), (got, abs(want))
 
 
 def autopilot_run(f, params, hours: float, h: float = 0.5, psi_ref: float = 0.0):
