@@ -40,6 +40,8 @@ COMMANDS = {
     "shipfmu report -o out/report.html": ("run", f"shipfmu report -o out/report.html {NATIVE}", "eleven trials"),
     "fmpy validate dist/ship.fmu": ("run", None, ""),
     "fmpy simulate dist/ship.fmu --start-values rudder 0.6109 --output-file out/turn.csv": ("run", None, ""),
+    "fmpy simulate dist/ship.fmu --start-values wave_Hs 4 wave_Tp 10 wave_direction 1.5708 --stop-time 300 "
+    "--output-file out/waves.csv": ("run", None, ""),
     "python examples/turning_circle.py": ("run", None, ""),
     "python examples/zigzag.py": ("run", f"python examples/zigzag.py {NATIVE}", "the native FMU: 60 000 doSteps"),
     "cc -O2 -o out/host examples/c_host/host.c -ldl": ("run", None, ""),
