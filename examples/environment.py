@@ -111,7 +111,7 @@ def run(fmu=None, current: float = 1.0, wind: float = 20.0, out_dir="out") -> di
     print(f"beam wind {wind:g} m/s from port, course held: roll {math.degrees(beam['phi'][k30]):+.2f} deg and "
           f"sway {beam['v'][k30]:+.3f} m/s at 30 s; after 300 s roll {math.degrees(beam['phi'][-1]):+.2f} deg, "
           f"sway {beam['v'][-1]:+.3f} m/s, rudder {math.degrees(beam['rudder_angle'][-1]):+.2f} deg, heading "
-          f"{math.degrees(beam['psi'][-1]):+.2f} deg (the bow a little to windward: the hull's drift moment outweighs the wind's, README); "
+          f"{math.degrees(beam['psi'][-1]):+.2f} deg (the bow a little to windward: the hull's drift moment outweighs the wind's, docs/INTERFACE.md); "
           f"plot {p2}")
     return {"still": still, "drift": drift, "calm": calm, "beam": beam, "plots": (p1, p2)}
 

@@ -8,10 +8,10 @@ roll models: the 35° and 10° turning circles (advance at 90°, tactical diamet
 rudder (a one-point spiral: held until r and U are steady). Prints sohn_kim, son_nomoto and the
 difference sohn_kim − son_nomoto: in percent of son_nomoto, for heel in degrees. `--quick`: GM
 0.3 m only and four manoeuvres (35° and 10° turns, 10°/10° zigzag, 1° rudder); `--markdown`: the
-table as in the README; `--coupling`: instead, why they differ (each model's heel-dependent yaw
+table as in docs/VALIDATION.md; `--coupling`: instead, why they differ (each model's heel-dependent yaw
 moment at sohn_kim's steady turns, as a share of the hull's sway-yaw moment). The default FMU is
 the native one (`shipfmu build --native`): ~35x faster than dist/ship.fmu with the same physics;
-the whole table takes about 20 s with it.
+the whole table takes 27 s with it (measured 2026-12-23, two cores, docs/VALIDATION.md).
 """
 from __future__ import annotations
 
@@ -135,7 +135,7 @@ def text_table(rows: list) -> str:
 
 
 def markdown_table(rows: list) -> str:
-    """The README table: one row per manoeuvre and quantity, one column per GM, each cell
+    """The table of docs/VALIDATION.md: one row per manoeuvre and quantity, one column per GM, each cell
     'sohn_kim / son_nomoto (difference)'."""
     gms = sorted({r["GM"] for r in rows})
     by = {(r["kind"], r["key"], r["GM"]): r for r in rows}
@@ -171,7 +171,7 @@ def main(argv=None) -> list:
                    "(default 0.3,0.5,1,3; with --quick 0.3)")
     p.add_argument("--quick", action="store_true", help="GM 0.3 m (unless --gm) and four manoeuvres: "
                    + ", ".join(MANOEUVRES[k][0] for k in QUICK))
-    p.add_argument("--markdown", action="store_true", help="print the README table")
+    p.add_argument("--markdown", action="store_true", help="print the table of docs/VALIDATION.md")
     p.add_argument("--coupling", action="store_true", help="instead: each model's heel-dependent yaw moment at "
                    "sohn_kim's steady turns (1°, 10°, 35° rudder), as a share of the hull's sway-yaw moment")
     a = p.parse_args(argv)

@@ -12,7 +12,7 @@ import pytest
 DATA = Path(__file__).parent / "data" / "reference"
 
 
-# Two tiers (README "Two commands"). The quick tier, the default, touches every part (both FMUs through
+# Two tiers (README "Tests", docs/DEVELOPING.md). The quick tier, the default, touches every part (both FMUs through
 # fmpy, twin agreement on a sample, the reference runs, hostile calls, CLI errors) in minutes; the full
 # tier (`bash tools/run test --full`, what CI runs) adds what FULL_TIER names, each with why it waits for
 # the full tier. A test file or test named on the command line (tests/x.py, tests/x.py::name) runs whatever
@@ -25,7 +25,7 @@ FULL_TIER = {
     "test_native_tools.py::test_a_stale_native_fmu_is_rebuilt_native": "rebuilds the native FMU",
     "test_packaging.py::test_an_installed_wheel_builds_the_native_fmu": "pip installs a wheel into a new venv",
     "test_packaging.py::test_pip_install_without_a_c_compiler": "pip installs into a new venv",
-    "test_readme_commands.py": "every README command in a fresh directory (~2 min)",
+    "test_readme_commands.py": "every command of the README and docs/ in a fresh directory (435 s at load 2, 2026-12-23)",
     # third-party consumers and hosts
     "test_bench_gpsd.py": "gpsd reads the bench (a consumer)",
     "test_bench_signalk.py": "Signal K reads the bench (a consumer)",
@@ -275,7 +275,7 @@ def check_metrics(ours: dict, ref: dict, rel: float) -> int:
 
 
 # pythonfmu 0.7.0 writes into freed heap memory at process exit whenever its binary created an
-# instance and pyState was not reset (README "Known pythonfmu exit crash"): its static
+# instance and pyState was not reset (docs/HOSTS.md, the pythonfmu exit crash): its static
 # shared_ptr<PyState> is released by its C++ static destructor and again by the library destructor.
 # shipfmu.tools.drivers.release (our drivers, tests/fmihost.py) resets it, but tests that call fmpy directly
 # do not, and glibc may then abort the process after all its output was written ("corrupted

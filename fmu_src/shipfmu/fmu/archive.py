@@ -22,7 +22,7 @@ from .variables import ENUMERATIONS, VARIABLES
 NATIVE_IDENTIFIER = "ShipNative"
 
 
-#: what was measured about the host's CPython (README "Hosts"): one sentence, in the FMU's documentation
+#: what was measured about the host's CPython (docs/HOSTS.md): one sentence, in the FMU's documentation
 MEASURED_HOSTS = ("measured on Linux x86_64, FMUs built under CPython 3.9 and 3.11 run by a C host with libpython "
                   "3.8.18, 3.9.18, 3.10.13, 3.11.7, 3.12.1 and 3.13.0 gave the same results to the bit (a 600 s "
                   "turn); not measured on Windows")
