@@ -145,6 +145,32 @@ static void hold_inputs_into(const Instance *inst, Simulator *sim) {
 
 void ship_hold_inputs(Instance *inst) { hold_inputs_into(inst, &inst->sim); }
 
+/* the inputs a Simulator holds over a step, and its clock: saved and restored around an evaluation of the current
+   inputs on the instance's own simulator (a copy of it would cost its 50 KB of wave components every call) */
+typedef struct {
+    double rudder, rpm, GM, loads[N_LOADS], env_inputs[4], env[N_ENV], t;
+} Held;
+
+static void save_held(const Simulator *s, Held *h) {
+    h->rudder = s->rudder;
+    h->rpm = s->rpm;
+    h->GM = s->GM;
+    memcpy(h->loads, s->loads, sizeof h->loads);
+    memcpy(h->env_inputs, s->env_inputs, sizeof h->env_inputs);
+    memcpy(h->env, s->env, sizeof h->env);
+    h->t = s->t;
+}
+
+static void restore_held(Simulator *s, const Held *h) {
+    s->rudder = h->rudder;
+    s->rpm = h->rpm;
+    s->GM = h->GM;
+    memcpy(s->loads, h->loads, sizeof h->loads);
+    memcpy(s->env_inputs, h->env_inputs, sizeof h->env_inputs);
+    memcpy(s->env, h->env, sizeof h->env);
+    s->t = h->t;
+}
+
 /* outputs; in initialization mode those of the values set so far (when they are valid). Model Exchange: of the
    current states and the current inputs (an input set, or states set, since the last event or completed
    integrator step shows at the next fmi2GetReal: the wind and current outputs depend on the inputs directly, as
@@ -152,10 +178,12 @@ void ship_hold_inputs(Instance *inst) { hold_inputs_into(inst, &inst->sim); }
    the state at the communication point and the inputs held over the step that led there. */
 static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
     if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok(inst->values)) {
-        Simulator now = inst->sim;
-        hold_inputs_into(inst, &now);
-        now.t = inst->time;
-        ship_simulator_outputs(&now, out, waves);
+        Held held;
+        save_held(&inst->sim, &held);
+        hold_inputs_into(inst, &inst->sim);
+        inst->sim.t = inst->time;
+        ship_simulator_outputs(&inst->sim, out, waves);
+        restore_held(&inst->sim, &held);
         return;
     }
     if (inst->state & (S_INSTANTIATED | S_INIT)) {
@@ -172,33 +200,46 @@ static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
     ship_simulator_outputs(&inst->sim, out, waves);
 }
 
+/* the derivatives of simulator s with the instance's current inputs at its time, the wave loads exact there
+   (Simulator.loads_now); the free-surface factors at the current Fn (continuous in the state; the 2e-5 dead band
+   of the Co-Simulation stepping is a property of its fixed-step loop) */
+static void derivatives_of(Instance *inst, Simulator *s, double dx[N_STATES]) {
+    double loads[N_LOADS];
+    hold_inputs_into(inst, s);
+    s->t = inst->time;
+    if (s->sea.n)
+        ship_simulator_loads_now(s, loads);
+    else
+        memcpy(loads, s->loads, sizeof loads);
+    ship_derivatives(&s->model, s->state, s->rudder, s->rpm, s->GM, loads, NULL, s->env, dx);
+}
+
 /* the state derivatives at the current state and inputs (during initialisation: of the values set so
    far), checked like any output: 0, or -1 with the reason logged. Nothing of the instance changes. */
 int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
     char errs[MSG] = "";
-    Simulator s = inst->sim;
     if (inst->failed) {
         ship_log(inst, fmi2Error, "%s: cannot evaluate the derivatives: %s", fn, inst->failed_msg);
         return -1;
     }
     if (inst->state & (S_INSTANTIATED | S_INIT)) {
+        Simulator s;
         ship_value_errors(inst->values, 1, 1, errs, sizeof errs);
         if (!errs[0] && ship_make_simulator(inst->values, &s) != 0) snprintf(errs, sizeof errs, "no model for these values");
+        if (!errs[0]) derivatives_of(inst, &s, dx);
     } else {
         ship_input_errors(inst->values, errs, sizeof errs);
+        if (!errs[0]) {
+            Held held;
+            save_held(&inst->sim, &held);
+            derivatives_of(inst, &inst->sim, dx);
+            restore_held(&inst->sim, &held);
+        }
     }
     if (errs[0]) {
         ship_log(inst, fmi2Error, "%s: derivatives refused: %s", fn, errs);
         return -1;
     }
-    hold_inputs_into(inst, &s);
-    /* Model Exchange: the free-surface factors at the current Fn (continuous in the state); the
-       2e-5 dead band of the Co-Simulation stepping is a property of its fixed-step loop */
-    if (s.sea.n) { /* the wave loads at this time and state, exactly (Simulator.loads_now) */
-        s.t = inst->time;
-        ship_simulator_loads_now(&s, s.loads);
-    }
-    ship_derivatives(&s.model, s.state, s.rudder, s.rpm, s.GM, s.loads, NULL, s.env, dx);
     for (int i = 0; i < N_STATES; i++) {
         if (!isfinite(dx[i])) {
             ship_log(inst, fmi2Error, "%s: the derivatives are not finite at this state", fn);
