@@ -19,6 +19,7 @@ from shipfmu.model.waves import S_jonswap, elevation, sea_components
 
 DEG = math.pi / 180.0
 G = SR108.g
+trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy 2 renamed it
 
 
 def bits(x: float) -> int:
@@ -59,7 +60,7 @@ def test_jonswap_holds_Hs(gamma):
     within DNV's stated 1-2 % for γ up to 7 (γ = 1, Pierson–Moskowitz: exactly)."""
     Hs, Tp = 4.0, 10.0
     w = np.linspace(0.05, 12.0, 200_001)
-    m0 = np.trapezoid([S_jonswap(x, Hs, Tp, gamma) for x in w], w)
+    m0 = trapezoid([S_jonswap(x, Hs, Tp, gamma) for x in w], w)
     assert m0 == pytest.approx(Hs * Hs / 16, rel=0.002 if gamma == 1.0 else 0.02)
 
 
@@ -212,7 +213,7 @@ def test_elevation_statistics_through_the_native_fmu(tmp_path_factory):
     assert fp == pytest.approx(1 / Tp, rel=0.03)
     band = (f > 0.8 / Tp) & (f < 1.25 / Tp)
     want = np.array([2 * math.pi * S_jonswap(2 * math.pi * x, Hs, Tp, 3.3) for x in f[band]])
-    assert np.trapezoid(P[band], f[band]) == pytest.approx(np.trapezoid(want, f[band]), rel=0.10)
+    assert trapezoid(P[band], f[band]) == pytest.approx(trapezoid(want, f[band]), rel=0.10)
 
 
 VR = {v.name: i for i, v in enumerate(VARIABLES)}
@@ -320,10 +321,10 @@ def drift_integral(Hs, Tp, gamma, beta, q=9):
     wp = 2 * math.pi / Tp
     w = np.linspace(0.5 * wp, 4.0 * wp, 20001)
     S = np.array([S_jonswap(x, Hs, Tp, gamma) for x in w])
-    S *= (Hs * Hs / 16) / np.trapezoid(S, w)
+    S *= (Hs * Hs / 16) / trapezoid(S, w)
     j = int(round(beta / tab.dbeta))
     D = np.interp(w, tab.omega, [c[q] for c in tab.rows[j]])
-    return 2 * np.trapezoid(S * D, w)
+    return 2 * trapezoid(S * D, w)
 
 
 def test_mean_sway_drift_in_beam_seas_is_the_spectral_integral(tmp_path_factory):
