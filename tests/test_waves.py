@@ -296,6 +296,55 @@ def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     assert got == pytest.approx(abs(want), rel=0.03), (got, abs(want))
 
 
+def beam_sea_roll(f, T: float, H: float, GM: float, rpm: float, duration: float = 600.0, h: float = 0.1):
+    """The roll amplitude [rad] at the wave frequency in regular beam waves from port (the ship held beam-on as in
+    the test above), and the elevation amplitude the ship meets."""
+    omega = 2 * math.pi / T
+    host = Host(f, dict(wave_spectrum=0, wave_Hs=H, wave_Tp=T, wave_direction=270 * DEG, rpm=rpm, GM=GM))
+    rows, psi_f, r_f = [], 0.0, 0.0
+    try:
+        for _ in range(int(duration / h)):
+            Yd, Nd, psi, r = host.s.getReal([VR["Y_drift"], VR["N_drift"], VR["psi"], VR["r"]])
+            psi_f += (psi - psi_f) * h / 30.0
+            r_f += (r - r_f) * h / 30.0
+            host.set("Y_ext", -Yd)
+            host.set("N_ext", max(-2e9, min(2e9, -Nd - 1e9 * psi_f - 1e11 * r_f)))
+            host.step(h)
+            rows.append(host.s.getReal([VR["phi"], VR["wave_elevation"], VR["psi"]]))
+    finally:
+        host.close()
+    rows = np.array(rows)
+    t = h * np.arange(1, len(rows) + 1)
+    assert abs(rows[:, 2]).max() < 5 * DEG
+    keep = t > duration / 3
+    z = rows[:, 1]
+    zq = np.gradient(z, h) / omega
+    cols = [z, zq, np.ones_like(t)]
+    for wn in np.linspace(0.15, 0.7, 12):  # soak up the free roll at the natural frequency, wherever it is
+        cols += [np.cos(wn * t), np.sin(wn * t)]
+    c, *_ = np.linalg.lstsq(np.column_stack(cols)[keep], rows[keep, 0], rcond=None)
+    return math.hypot(c[0], c[1]) * (H / 2), np.abs(z[keep]).max()
+
+
+@pytest.mark.parametrize("GM, T", [(3.0, 30.0), (1.0, 30.0), (3.0, 20.0)])
+def test_roll_in_long_beam_waves_follows_the_wave_slope(tmp_path_factory, GM, T):
+    """In waves much longer than the ship a floating body heels with the wave slope: the roll amplitude is the slope
+    ka times the one-degree-of-freedom dynamic factor 1/(1 − (ω/ω_φ)²), ω_φ² = ρg∇GM/(I_x + J_x), within 10 %.
+    This holds only because the database's diffraction is given the manoeuvring model's own added masses (the
+    model's roll-sway coupling m_y l_y is four times the hull's: without the correction the roll was 2.6 times the
+    slope at GM 3 m, T 30 s; docs/MODEL.md §14.3)."""
+    from shipfmu.model.data import SR108_COEFFICIENTS as c
+    H = 2.0
+    omega = 2 * math.pi / T
+    k = omega * omega / G
+    I = (c.I_x + c.J_x) * 0.5 * SR108.rho * SR108.L ** 5
+    w_phi2 = SR108.rho * G * SR108.nabla * GM / I
+    want = k * (H / 2) / abs(1.0 - omega * omega / w_phi2)
+    got, zeta = beam_sea_roll(native(tmp_path_factory), T, H, GM, rpm=70.0)
+    assert zeta == pytest.approx(H / 2, rel=0.02)
+    assert got == pytest.approx(want, rel=0.10), (math.degrees(got), math.degrees(want))
+
+
 def autopilot_run(f, params, hours: float, h: float = 0.5, psi_ref: float = 0.0):
     """Steer psi_ref with a PID autopilot (δ = −2 e − 40 s·r − 0.01/s ∫e, e = ψ − ψ_ref, ±35°); the outputs at
     every step."""

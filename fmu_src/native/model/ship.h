@@ -103,7 +103,7 @@ enum { SPECTRUM_REGULAR = 0, SPECTRUM_JONSWAP = 1, SPECTRUM_PM = 2 };
 #define WAVE_OMEGA_LO 0.5
 #define WAVE_OMEGA_HI 4.0
 #define WAVE_SPREAD_TRIES 10000
-#define WAVE_NQ 15 /* the quantities of a table row (waves.Q_NAMES) */
+#define WAVE_NQ 19 /* the quantities of a table row (waves.Q_NAMES) */
 #define WAVE_NL 11 /* ... of which the loads' and the drift's */
 #define WAVE_PSI_QUANTUM (0.5 * (SHIP_PI / 180.0)) /* waves.PSI_QUANTUM, math.radians(0.5) */
 typedef struct {
@@ -111,14 +111,17 @@ typedef struct {
     double omega[WAVE_MAX_COMPONENTS], a[WAVE_MAX_COMPONENTS], kc[WAVE_MAX_COMPONENTS], ks[WAVE_MAX_COMPONENTS];
     double chi[WAVE_MAX_COMPONENTS], eps[WAVE_MAX_COMPONENTS], ww[WAVE_MAX_COMPONENTS];
     int iw[WAVE_MAX_COMPONENTS], cut[WAVE_MAX_COMPONENTS];
+    /* the model's added masses less the database's at omega (waves.added_mass_correction) */
+    double cX[WAVE_MAX_COMPONENTS], cY[WAVE_MAX_COMPONENTS], cK[WAVE_MAX_COMPONENTS], cN[WAVE_MAX_COMPONENTS];
 } Sea;
+void ship_model_added_mass(double Am[4]);
 double ship_S_jonswap(double omega, double Hs, double Tp, double gamma);
 int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
                         long seed, int n, double g);
 void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]);
 double ship_wave_elevation(const Sea *sea, double t, double x, double y);
 double ship_wave_quantized(double psi);
-void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]);
+void ship_wave_rows(const Sea *sea, double psi, double arm, double (*H)[WAVE_NL]);
 #define WAVE_SMALL_PHASE 0.1 /* waves.SMALL_PHASE */
 #define WAVE_FAST_TRIG_MAX 1e6 /* waves.FAST_TRIG_MAX */
 void ship_wave_sincos(double th, double *sn, double *cs);
@@ -196,7 +199,7 @@ typedef struct {
     double rot_half[WAVE_MAX_COMPONENTS][2], rot_full[WAVE_MAX_COMPONENTS][2];
     double stage_loads[3][N_LOADS]; /* the loads at a substep's start, middle and end, waves included */
     int stage;
-    double H_psi; /* the quantized heading H is for (NAN: none): a pure cache */
+    double H_psi, H_arm; /* the quantized heading and roll lever H is for (NAN: none): a pure cache */
     double H[WAVE_MAX_COMPONENTS][WAVE_NL];
     double D[3]; /* the drift of H */
     double A[WAVE_MAX_COMPONENTS][2]; /* the components' phasors at the current substep (simulator_advance) */

@@ -113,7 +113,7 @@ double ship_simulator_wave_arm(const Simulator *sim) { return (sim->model.P.KM -
 void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
     double F[4], D[3], H[WAVE_MAX_COMPONENTS][WAVE_NL], A[WAVE_MAX_COMPONENTS][2];
     const double *s = sim->state;
-    ship_wave_rows(&sim->sea, s[5], H);
+    ship_wave_rows(&sim->sea, s[5], ship_simulator_wave_arm(sim), H);
     ship_wave_phasors(&sim->sea, sim->t, s[3], s[4], A);
     ship_wave_sum(&sim->sea, (const double (*)[2])A, ship_simulator_wave_arm(sim), (const double (*)[WAVE_NL])H, F);
     ship_wave_drift(&sim->sea, (const double (*)[WAVE_NL])H, D);
@@ -125,11 +125,12 @@ void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
 
 /* Simulator._rows: the components' quantities and their drift at psi rounded to WAVE_PSI_QUANTUM (a pure cache) */
 static const double (*rows(Simulator *sim, double psi))[WAVE_NL] {
-    double q = ship_wave_quantized(psi);
-    if (!(sim->H_psi == q)) {
-        ship_wave_rows(&sim->sea, q, sim->H);
+    double q = ship_wave_quantized(psi), arm = ship_simulator_wave_arm(sim);
+    if (!(sim->H_psi == q && sim->H_arm == arm)) {
+        ship_wave_rows(&sim->sea, q, arm, sim->H);
         ship_wave_drift(&sim->sea, (const double (*)[WAVE_NL])sim->H, sim->D);
         sim->H_psi = q;
+        sim->H_arm = arm;
     }
     return (const double (*)[WAVE_NL])sim->H;
 }

@@ -5,6 +5,7 @@
  * the heave and pitch of the ship from the database s175_waves.json (compiled in: s175_waves.h).
  */
 #include <math.h>
+#include <string.h>
 
 #include "ship.h"
 #include "s175_waves.h"
@@ -34,7 +35,7 @@ double ship_S_jonswap(double omega, double Hs, double Tp, double gamma) {
     return (1.0 - 0.287 * log(gamma)) * S_pm * pow(gamma, exp(-0.5 * (r * r)));
 }
 
-/* waves._bracket over the table's frequencies */
+/* waves._bracket over the table's frequencies (as omega^2 below the first one) */
 static void bracket(double w, int *iw, double *ww) {
     const int n = SHIP_WAVE_NW;
     int i = 0;
@@ -45,7 +46,23 @@ static void bracket(double w, int *iw, double *ww) {
     }
     while (SHIP_WAVE_OMEGA[i + 1] < w) i++;
     *iw = i;
+    if (i == 0) {
+        double q = w / SHIP_WAVE_OMEGA[1];
+        *ww = q * q;
+        return;
+    }
     *ww = (w - SHIP_WAVE_OMEGA[i]) / (SHIP_WAVE_OMEGA[i + 1] - SHIP_WAVE_OMEGA[i]);
+}
+
+/* waves.model_added_mass: A11, A22, A42, A62 of the manoeuvring model about G [kg, kg, kg m, kg m] */
+void ship_model_added_mass(double Am[4]) {
+    const MainParticulars P = SR108;
+    const Coefficients c = SR108_COEFFICIENTS;
+    double q3 = 0.5 * P.rho * P.L * P.L * P.L, q4 = q3 * P.L;
+    Am[0] = c.m_x * q3;
+    Am[1] = c.m_y * q3;
+    Am[2] = -(c.m_y * c.l_y) * q4;
+    Am[3] = (c.m_y * c.alpha_y) * q4;
 }
 
 /* waves._sea: component i travelling towards chi = direction + pi */
@@ -60,6 +77,18 @@ static void put_component(Sea *sea, int i, double w, double a, double d, double 
     sea->eps[i] = eps;
     bracket(w, &sea->iw[i], &sea->ww[i]);
     sea->cut[i] = sea->iw[i] == SHIP_WAVE_NW - 2 && sea->ww[i] == 1.0;
+    {
+        double Am[4], c[4];
+        ship_model_added_mass(Am);
+        for (int k = 0; k < 4; k++) {
+            double lo = SHIP_WAVE_A[k][sea->iw[i]], hi = SHIP_WAVE_A[k][sea->iw[i] + 1];
+            c[k] = Am[k] - (lo + sea->ww[i] * (hi - lo));
+        }
+        sea->cX[i] = c[0];
+        sea->cY[i] = c[1];
+        sea->cK[i] = c[2];
+        sea->cN[i] = c[3];
+    }
 }
 
 int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
@@ -153,8 +182,9 @@ double ship_wave_elevation(const Sea *sea, double t, double x, double y) {
 
 double ship_wave_quantized(double psi) { return floor(psi / WAVE_PSI_QUANTUM + 0.5) * WAVE_PSI_QUANTUM; }
 
-/* one component's quantities q0..q1-1 at heading psiw in [0, 2 pi) into H[q] (waves.wave_rows' loop body) */
-static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, double *H) {
+/* one component's quantities q0..q1-1 at heading psiw in [0, 2 pi) into H[q] (waves.wave_rows' loop body; with
+   q0 = 0 the loads carry waves.added_mass_correction for the lever arm) */
+static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, double *H, double arm) {
     const int nbm = SHIP_WAVE_NB - 2;
     double b = sea->chi[i] - psiw, sign = 1.0, jb, wb, ww = sea->ww[i];
     int j, q, iw = sea->iw[i];
@@ -179,14 +209,39 @@ static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, d
     }
     if (q0 == 0) {
         static const int odd[8] = {2, 3, 4, 5, 6, 7, 9, 10};
+        const double inv = 1.0 / (SR108.rho * SHIP_WAVE_VOLUME);
+        double F[4], Am[4], ax_re, ax_im, ay_re, ay_im, cK;
+        for (q = 15; q < 19; q++) {
+            double lo = r00[q] + ww * (r01[q] - r00[q]);
+            double hi = r10[q] + ww * (r11[q] - r10[q]);
+            F[q - 15] = lo + wb * (hi - lo);
+        }
         for (q = 0; q < 8; q++) H[odd[q]] = sign * H[odd[q]];
+        ship_model_added_mass(Am);
+        ax_re = F[0] * inv;
+        ax_im = F[1] * inv;
+        ay_re = sign * (F[2] * inv);
+        ay_im = sign * (F[3] * inv);
+        cK = sea->cK[i] + arm * Am[1];
+        H[0] += sea->cX[i] * ax_re;
+        H[1] += sea->cX[i] * ax_im;
+        H[2] += sea->cY[i] * ay_re;
+        H[3] += sea->cY[i] * ay_im;
+        H[4] += cK * ay_re;
+        H[5] += cK * ay_im;
+        H[6] += sea->cN[i] * ay_re;
+        H[7] += sea->cN[i] * ay_im;
     }
 }
 
 /* waves.wave_rows(sea, psi): the loads' and drift's 11 quantities of each component at its relative heading */
-void ship_wave_rows(const Sea *sea, double psi, double (*H)[WAVE_NL]) {
+void ship_wave_rows(const Sea *sea, double psi, double arm, double (*H)[WAVE_NL]) {
     const double psiw = ship_py_mod(psi, TWO_PI);
-    for (int i = 0; i < sea->n; i++) component_rows(sea, i, psiw, 0, WAVE_NL, H[i]);
+    for (int i = 0; i < sea->n; i++) {
+        double Q[WAVE_NQ];
+        component_rows(sea, i, psiw, 0, WAVE_NL, Q, arm);
+        memcpy(H[i], Q, sizeof H[i]);
+    }
 }
 
 /* waves.phasors: a e^{i theta} of each component at (x, y) at t; (0, 0) beyond the cut-off */
@@ -306,7 +361,7 @@ void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi,
         sincos_fast(th, &sn, &cs);
         Ar = a * cs;
         Ai = a * sn;
-        component_rows(sea, i, psiw, 11, 15, Q);
+        component_rows(sea, i, psiw, 11, 15, Q, 0.0);
         zeta += Ar;
         heave += Ar * Q[11] - Ai * Q[12];
         pitch += Ar * Q[13] - Ai * Q[14];

@@ -218,6 +218,10 @@ def s175_waves_header(path: Path = PKG / "model" / "s175_waves.json") -> str:
          "#ifndef S175_WAVES_H", "#define S175_WAVES_H",
          f"#define SHIP_WAVE_NB {nb}", f"#define SHIP_WAVE_NW {nw}", f"#define SHIP_WAVE_DBETA {_c(tab.dbeta)} /* [rad] */",
          f"static const double SHIP_WAVE_OMEGA[{nw}] = {{" + ", ".join(_c(w) for w in tab.omega) + "};",
+         f"#define SHIP_WAVE_VOLUME {_c(tab.volume)} /* the mesh's [m^3] */",
+         f"static const double SHIP_WAVE_A[4][{nw}] = {{ /* A11, A22, A42, A62 [kg, kg m] */"]
+    L += ["    {" + ", ".join(_c(x) for x in a) + "}," for a in tab.added_mass]
+    L += ["};",
          f"static const double SHIP_WAVE_ROWS[{nb}][{nw}][{NQ}] = {{"]
     for row in tab.rows:
         L.append("    {")

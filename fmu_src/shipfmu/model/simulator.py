@@ -166,7 +166,7 @@ class Simulator:
         if self.sea is None:
             return tuple(self.loads)
         x = self.state
-        H = wave_rows(self.sea, x[5])
+        H = wave_rows(self.sea, x[5], self.wave_arm())
         F, = wave_sum(self.sea, phasors(self.sea, self.t, x[3], x[4]), self.wave_arm(), (), H)
         D = wave_drift(self.sea, H)
         Xe, Ye, Ke, Ne = self.loads
@@ -174,10 +174,10 @@ class Simulator:
 
     def _rows(self, psi: float) -> list:
         """The components' table quantities at ψ rounded to waves.PSI_QUANTUM (Co-Simulation's heading)."""
-        q = quantized(psi)
-        if self._H[0] != q:
-            H = wave_rows(self.sea, q)
-            self._H = (q, H, wave_drift(self.sea, H))
+        q, arm = quantized(psi), self.wave_arm()
+        if self._H[0] != (q, arm):
+            H = wave_rows(self.sea, q, arm)
+            self._H = ((q, arm), H, wave_drift(self.sea, H))
         return self._H[1]
 
     def _wave_stages(self, A: Sequence, x: Sequence[float], h: float) -> None:

@@ -24,6 +24,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
+from .data import SR108, SR108_COEFFICIENTS
+
 TABLE_FILE = Path(__file__).with_name("s175_waves.json")
 
 SPECTRUM_REGULAR, SPECTRUM_JONSWAP, SPECTRUM_PM = 0, 1, 2
@@ -38,7 +40,7 @@ MASK64 = (1 << 64) - 1
 
 # the quantities of a table row, in order (Y, K, N and their drift change sign in the mirror)
 Q_NAMES = ("X_re", "X_im", "Y_re", "Y_im", "K_re", "K_im", "N_re", "N_im", "DX", "DY", "DN",
-           "heave_re", "heave_im", "pitch_re", "pitch_im")
+           "heave_re", "heave_im", "pitch_re", "pitch_im", "XFK_re", "XFK_im", "YFK_re", "YFK_im")
 NQ = len(Q_NAMES)
 
 
@@ -83,6 +85,10 @@ class Sea:
     iw: tuple
     ww: tuple
     cut: tuple  #: beyond the table's cut-off frequency: no first-order load or motion, drift only
+    cX: tuple  #: the model's surge added mass less the database's at ω [kg] (added_mass_correction)
+    cY: tuple  #: ... sway [kg]
+    cK: tuple  #: the model's roll-sway coupling about G less the database's about O at ω [kg·m]
+    cN: tuple  #: ... yaw-sway [kg·m]
 
 
 def sea_components(spectrum: int, Hs: float, Tp: float, gamma: float, direction: float, spreading: float,
@@ -146,7 +152,24 @@ def _sea(ws: Sequence[float], amps: Sequence[float], dirs: Sequence[float], eps:
         wws.append(ww)
     last = len(omega_tab) - 2
     cut = tuple(iw == last and ww == 1.0 for iw, ww in zip(iws, wws))
-    return Sea(tuple(ws), tuple(amps), tuple(kcs), tuple(kss), tuple(chis), tuple(eps), tuple(iws), tuple(wws), cut)
+    Am = model_added_mass()
+    c = [[], [], [], []]
+    for iw, ww in zip(iws, wws):
+        for k in range(4):  # A11, A22, A42, A62 at ω, linear between the table's frequencies
+            lo, hi = tab.added_mass[k][iw], tab.added_mass[k][iw + 1]
+            c[k].append(Am[k] - (lo + ww * (hi - lo)))
+    return Sea(tuple(ws), tuple(amps), tuple(kcs), tuple(kss), tuple(chis), tuple(eps), tuple(iws), tuple(wws), cut,
+               tuple(c[0]), tuple(c[1]), tuple(c[2]), tuple(c[3]))
+
+
+def model_added_mass() -> tuple:
+    """The manoeuvring model's own added masses in the database's sense (F = −A ẍ), dimensional, about G: surge
+    A11 = m_x, sway A22 = m_y [kg] (× ½ρL³), the roll and yaw moments per sway acceleration A42 = −m_y l_y,
+    A62 = m_y α_y [kg·m] (× ½ρL⁴): the off-diagonal terms of the mass matrix of docs/MODEL.md §3."""
+    c = SR108_COEFFICIENTS
+    q3 = 0.5 * SR108.rho * SR108.L * SR108.L * SR108.L
+    q4 = q3 * SR108.L
+    return (c.m_x * q3, c.m_y * q3, -(c.m_y * c.l_y) * q4, (c.m_y * c.alpha_y) * q4)
 
 
 def _bracket(grid: Sequence[float], w: float) -> tuple[int, float]:
@@ -158,6 +181,9 @@ def _bracket(grid: Sequence[float], w: float) -> tuple[int, float]:
     i = 0
     while grid[i + 1] < w:
         i += 1
+    if i == 0:  # from ω = 0 to the first frequency as ω² ∝ k: the long-wave loads, RAO deviations, FK grow as k
+        q = w / grid[1]
+        return 0, q * q
     return i, (w - grid[i]) / (grid[i + 1] - grid[i])
 
 
@@ -211,6 +237,8 @@ class WaveTable:
     omega: tuple
     dbeta: float
     rows: tuple  #: [beta][omega][NQ]
+    added_mass: tuple  #: (A11, A22, A42, A62) [omega] (constant beyond the database's frequencies)
+    volume: float  #: the mesh's displaced volume [m³]: the Froude–Krylov force / (ρ ∇) is the mean fluid acceleration
 
 
 OMEGA_CUT = 1.5  #: the first-order loads and motions fall linearly to 0 from ω_max to 1.5 ω_max
@@ -231,7 +259,7 @@ def table_of(d: dict) -> WaveTable:
     dbeta = math.radians(betas[1] - betas[0])
     if betas[0] != 0.0 or betas[-1] != 180.0 or any(abs(b - i * (betas[1] - betas[0])) > 1e-9 for i, b in enumerate(betas)):
         raise ValueError("s175_waves.json: beta_deg must be an even grid from 0 to 180")
-    ex, dr, mo = d["excitation"], d["drift"], d["motion"]
+    ex, dr, mo, fk = d["excitation"], d["drift"], d["motion"], d["froude_krylov"]
     rows = []
     for j in range(nb):
         cols = [[0.0] * NQ]
@@ -241,13 +269,16 @@ def table_of(d: dict) -> WaveTable:
                          ex["K"]["re"][j][i], ex["K"]["im"][j][i], ex["N"]["re"][j][i], ex["N"]["im"][j][i],
                          dr["X"][j][i], dr["Y"][j][i], dr["N"][j][i],
                          mo["heave"]["re"][j][i], mo["heave"]["im"][j][i], mo["pitch"]["re"][j][i],
-                         mo["pitch"]["im"][j][i]])
+                         mo["pitch"]["im"][j][i], fk["X"]["re"][j][i], fk["X"]["im"][j][i], fk["Y"]["re"][j][i],
+                         fk["Y"]["im"][j][i]])
         last = list(cols[-1])
-        cut = [0.0] * 8 + last[8:11] + [0.0] * 4
+        cut = [0.0] * 8 + last[8:11] + [0.0] * 8
         cols.append(cut)
         rows.append(tuple(tuple(float(v) for v in c) for c in cols))
     grid = (0.0,) + tuple(omega) + (OMEGA_CUT * omega[-1],)
-    return WaveTable(grid, dbeta, tuple(rows))
+    am = d["added_mass"]
+    added = tuple(tuple(float(v) for v in (am[k][0], *am[k], am[k][-1])) for k in ("A11", "A22", "A42", "A62"))
+    return WaveTable(grid, dbeta, tuple(rows), added, float(d["provenance"]["mesh"]["volume_m3"]))
 
 
 # ------------------------------------------------------------------------------------------------ the loads
@@ -267,13 +298,16 @@ def rotations(sea: Sea, dt: float) -> tuple:
     return tuple((math.cos(w * dt), math.sin(w * dt)) for w in sea.omega)
 
 
-def wave_rows(sea: Sea, psi: float, q0: int = 0, q1: int = 11) -> list:
+def wave_rows(sea: Sea, psi: float, arm: float = 0.0, q0: int = 0, q1: int = 11) -> list:
     """Each component's table quantities q0..q1-1 (Q_NAMES: 0..10 the loads and drift, 11..14 heave and pitch) at
     its relative heading β = χ − ψ, interpolated bilinearly in (ω, β), mirrored for β in (π, 2π) (Y, K, N and
-    their drift change sign); element q of a row is quantity q (those below q0 are 0)."""
+    their drift change sign); element q of a row is quantity q (those below q0 are 0). With q0 = 0 the loads
+    carry the added-mass correction (added_mass_correction) for the roll lever arm = KG − d [m]."""
     tab = table()
     rows, dbeta, nbm = tab.rows, tab.dbeta, len(tab.rows) - 2
     psiw = psi % TWO_PI
+    inv = 1.0 / (SR108.rho * tab.volume)
+    A22m = model_added_mass()[1]
     out = []
     for i in range(len(sea.omega)):
         b = sea.chi[i] - psiw
@@ -296,8 +330,15 @@ def wave_rows(sea: Sea, psi: float, q0: int = 0, q1: int = 11) -> list:
             hi = r10[q] + ww * (r11[q] - r10[q])
             H[q] = lo + wb * (hi - lo)
         if q0 == 0:
+            F = [0.0] * 4
+            for n, q in enumerate(range(15, 19)):
+                lo = r00[q] + ww * (r01[q] - r00[q])
+                hi = r10[q] + ww * (r11[q] - r10[q])
+                F[n] = lo + wb * (hi - lo)
             for q in (2, 3, 4, 5, 6, 7, 9, 10):
                 H[q] = sign * H[q]
+            added_mass_correction(H, F[0] * inv, F[1] * inv, sign * (F[2] * inv), sign * (F[3] * inv),
+                                  sea.cX[i], sea.cY[i], sea.cK[i] + arm * A22m, sea.cN[i])
         out.append(H)
     return out
 
@@ -347,6 +388,26 @@ def advance_phasors(sea: Sea, A: Sequence, rot: Sequence, dx: float, dy: float, 
     return out
 
 
+def added_mass_correction(H: list, ax_re: float, ax_im: float, ay_re: float, ay_im: float, cX: float, cY: float,
+                          cK: float, cN: float) -> None:
+    """Make the database's first-order loads H (in place) those the manoeuvring model needs: its equations carry
+    their own added masses (−A_model ẍ, docs/MODEL.md §3), so the diffraction's reaction to the fluid's
+    acceleration must be the model's, not the database's (docs/MODEL.md §14.3):
+        X += (A11_model − A11(ω))·ā_x,  Y += (A22_model − A22(ω))·ā_y,
+        K_O += (A42_model,G − A42_O(ω) + (KG − d)·A22_model)·ā_y,  N += (A62_model − A62(ω))·ā_y,
+    ā = F_FK/(ρ∇) the volume-mean acceleration of the incident flow (Gauss), complex per unit amplitude; cK comes in
+    with the lever term added. In long waves a ship following the water then feels what the database's ship
+    feels: K_G = −ρg∇·GM·slope, heel = slope."""
+    H[0] += cX * ax_re
+    H[1] += cX * ax_im
+    H[2] += cY * ay_re
+    H[3] += cY * ay_im
+    H[4] += cK * ay_re
+    H[5] += cK * ay_im
+    H[6] += cN * ay_re
+    H[7] += cN * ay_im
+
+
 def wave_drift(sea: Sea, H: Sequence) -> tuple:
     """The mean drift (X [N], Y [N], N [N·m]) = Σ a²·D of the components with their table quantities H."""
     DX = DY = DN = 0.0
@@ -394,7 +455,7 @@ def wave_sum(sea: Sea, A: Sequence, arm: float, rots: Sequence, H: Sequence) -> 
 def wave_motions(sea: Sea, t: float, x: float, y: float, psi: float) -> tuple:
     """(ζ [m] up, heave [m] up, pitch [rad] bow up) at the ship at (x, y) [m], heading ψ [rad], time t [s]:
     the elevation and the motion RAOs at the exact heading."""
-    H = wave_rows(sea, psi, 11, 15)
+    H = wave_rows(sea, psi, 0.0, 11, 15)
     zeta = heave = pitch = 0.0
     for i in range(len(sea.omega)):
         a = sea.a[i]
