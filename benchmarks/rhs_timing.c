@@ -36,7 +36,7 @@ int main(int argc, char **argv) {
     Setup setup;
     Simulator sim;
     ship_setup_defaults(&setup);
-    if (ship_simulator_init(&sim, &setup, 70.0, 0.6109, 0.3) != 0) return 1;
+    if (ship_simulator_init(&sim, &setup, 70.0, 0.6109, 0.3, NULL) != 0) return 1;
     advance_us(&sim, 0.1, 3000); /* into the steady turn */
     double best_rhs = 1e300, best01 = 1e300, best001 = 1e300, sink = 0.0;
     for (int rep = 0; rep < 5; rep++) {
@@ -58,11 +58,12 @@ int main(int argc, char **argv) {
     /* the same turn in a JONSWAP sea of 200 components (Hs 4 m, Tp 10 s, short-crested): a 0.1 s advance and
        the outputs after it (those of bench_native's getReal: no wave output), as a host's doStep + getReal */
     Simulator wsim;
+    static Waves waves; /* the sea's storage (50 KB: not on the stack) */
     double best_w = 1e300, out[N_OUTPUTS];
     setup.wave_Hs = 4.0;
     setup.wave_spreading = 4.0;
     setup.wave_components = 200;
-    if (ship_simulator_init(&wsim, &setup, 70.0, 0.6109, 0.3) != 0) return 1;
+    if (ship_simulator_init(&wsim, &setup, 70.0, 0.6109, 0.3, &waves) != 0) return 1;
     for (int rep = 0; rep < 5; rep++) {
         char msg[SIM_MSG];
         int warnings;

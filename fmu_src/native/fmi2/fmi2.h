@@ -93,6 +93,8 @@ typedef struct {
     const void *freed[FREED_RING]; /* a ring of freed states' addresses, compared, never dereferenced */
     unsigned freed_next;
     Simulator sim;
+    Waves *waves[2]; /* the seaway's storage (allocated when a sea is first set up, freed with the instance): [0] the
+                        instance's simulator's, [1] a scratch one's (initialisation previews, a state being restored) */
 } Instance;
 
 /* a NULL or freed instance (its tag cleared before release) cannot log: fmi2Error, nothing done */
@@ -132,7 +134,10 @@ void ship_value_errors(const double *v, int params, int inputs, char *errs, size
 int ship_inputs_ok(const double *v);
 void ship_parameter_errors(const double *v, char *errs, size_t size);
 void ship_input_errors(const double *v, char *errs, size_t size);
-int ship_make_simulator(const double *v, Simulator *sim);
+/* the simulator of values v into sim, its seaway (if any) in the instance's storage `which` (0 its own, 1 scratch):
+   0, or -1 (no model, or no memory for the sea) */
+int ship_make_simulator(Instance *inst, const double *v, Simulator *sim, int which);
+Waves *ship_waves(Instance *inst, int which); /* the storage, allocated the first time; NULL when out of memory */
 void ship_hold_inputs(Instance *inst);
 int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]);
 

@@ -135,8 +135,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->state = S_INSTANTIATED;
     inst->stop_time = HUGE_VAL;
     ship_reset_values(inst);
-    ship_make_simulator(inst->values, &inst->sim);
+    ship_make_simulator(inst, inst->values, &inst->sim, 0); /* the defaults: calm water, nothing to allocate */
     return inst;
+}
+
+Waves *ship_waves(Instance *inst, int which) {
+    if (!inst->waves[which]) inst->waves[which] = (Waves *)ship_alloc(inst, sizeof(Waves));
+    return inst->waves[which];
 }
 
 void ship_free_state(const Instance *inst, StateBox *box) {
@@ -152,6 +157,8 @@ void fmi2FreeInstance(fmi2Component c) {
         ship_free_state(inst, b);
     }
     inst->tag = TAG_FREED;
+    for (int k = 0; k < 2; k++)
+        if (inst->waves[k]) ship_release(inst, inst->waves[k]);
     ship_release(inst, inst->name);
     ship_release(inst, inst);
 }
@@ -202,7 +209,12 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     }
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
-    ship_make_simulator(inst->values, &inst->sim);
+    if (ship_make_simulator(inst, inst->values, &inst->sim, 0) != 0) {
+        inst->failed = 1;
+        snprintf(inst->failed_msg, sizeof inst->failed_msg, "no memory for the sea (%zu bytes)", sizeof(Waves));
+        ship_log(inst, fmi2Error, "initialisation refused, every doStep will be refused: %s", inst->failed_msg);
+        return fmi2Error;
+    }
     return fmi2OK;
 }
 
@@ -222,6 +234,6 @@ fmi2Status fmi2Reset(fmi2Component c) {
     inst->terminated = 0;
     inst->repeats = 0;
     ship_reset_values(inst);
-    ship_make_simulator(inst->values, &inst->sim);
+    ship_make_simulator(inst, inst->values, &inst->sim, 0); /* the defaults: calm water */
     return fmi2OK;
 }

@@ -210,7 +210,13 @@ static int deserialize(Instance *inst, const char *fn, const unsigned char *buf,
         memcpy(keep + N_STATES + 3, s->loads, sizeof(double) * N_LOADS);
         keep[N_STATES + 3 + N_LOADS] = s->Fn_lin;
         st.start_steady = 0; /* the state is restored: no steady-speed search */
-        ship_simulator_init(&fresh, &st, keep[N_STATES + 1], keep[N_STATES], keep[N_STATES + 2]);
+        /* the sea (if any) in the scratch storage: restore() makes it the instance's, a refusal leaves it */
+        Waves *store = st.wave_Hs != 0.0 ? ship_waves(inst, 1) : NULL;
+        if ((st.wave_Hs != 0.0 && !store) ||
+            ship_simulator_init(&fresh, &st, keep[N_STATES + 1], keep[N_STATES], keep[N_STATES + 2], store) != 0) {
+            ship_log(inst, fmi2Error, "%s: FMU state refused, current state kept: no memory for its sea", fn);
+            return -1;
+        }
         memcpy(fresh.state, keep, sizeof(double) * N_STATES);
         memcpy(fresh.loads, keep + N_STATES + 3, sizeof(double) * N_LOADS);
         fresh.Fn_lin = keep[N_STATES + 3 + N_LOADS];
@@ -248,7 +254,13 @@ static fmi2Status restore(Instance *inst, const char *fn, const unsigned char *b
                  pre_now ? " (only in the instantiated state, before fmi2EnterInitializationMode)" : "");
         return fmi2Error;
     }
-    if (!pre_blob) inst->sim = tmp.sim;
+    if (!pre_blob) {
+        inst->sim = tmp.sim;
+        if (inst->sim.w && inst->sim.w == inst->waves[1]) { /* its sea was built in the scratch storage */
+            inst->waves[1] = inst->waves[0];
+            inst->waves[0] = inst->sim.w;
+        }
+    }
     memcpy(inst->values, tmp.values, sizeof inst->values);
     inst->time = tmp.time;
     inst->stop_time = tmp.stop_time;

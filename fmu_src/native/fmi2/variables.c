@@ -123,9 +123,11 @@ void ship_parameter_errors(const double *v, char *errs, size_t size) { ship_valu
 void ship_input_errors(const double *v, char *errs, size_t size) { ship_value_errors(v, 0, 1, errs, size); }
 
 /* the simulator of the current values (initialisation; the steady start speed is found here) */
-int ship_make_simulator(const double *v, Simulator *sim) {
+int ship_make_simulator(Instance *inst, const double *v, Simulator *sim, int which) {
     Setup s = ship_setup_of(v);
-    if (ship_simulator_init(sim, &s, v[VR_rpm], v[VR_rudder], v[VR_GM]) != 0) return -1;
+    Waves *store = NULL;
+    if (s.wave_Hs != 0.0 && (store = ship_waves(inst, which)) == NULL) return -1;
+    if (ship_simulator_init(sim, &s, v[VR_rpm], v[VR_rudder], v[VR_GM], store) != 0) return -1;
     /* the outputs at initialisation see the environment's start values (the wind loads, sog, cog) */
     ship_simulator_set_environment(sim, v[VR_current_speed], v[VR_current_direction], v[VR_wind_speed], v[VR_wind_direction]);
     return 0;
@@ -182,7 +184,7 @@ static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
         save_held(&inst->sim, &held);
         hold_inputs_into(inst, &inst->sim);
         inst->sim.t = inst->time;
-        ship_simulator_outputs(&inst->sim, out, waves);
+        ship_simulator_outputs(&inst->sim, out, waves ? 2 : 0);
         restore_held(&inst->sim, &held);
         return;
     }
@@ -190,7 +192,7 @@ static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
         char errs[MSG] = "";
         Simulator preview;
         ship_value_errors(inst->values, 1, 1, errs, sizeof errs);
-        if (!errs[0] && ship_make_simulator(inst->values, &preview) == 0) {
+        if (!errs[0] && ship_make_simulator(inst, inst->values, &preview, 1) == 0) {
             preview.t = inst->time;
             ship_simulator_outputs(&preview, out, waves);
             return;
@@ -207,7 +209,7 @@ static void derivatives_of(Instance *inst, Simulator *s, double dx[N_STATES]) {
     double loads[N_LOADS];
     hold_inputs_into(inst, s);
     s->t = inst->time;
-    if (s->sea.n)
+    if (s->w)
         ship_simulator_loads_now(s, loads);
     else
         memcpy(loads, s->loads, sizeof loads);
@@ -225,7 +227,8 @@ int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
     if (inst->state & (S_INSTANTIATED | S_INIT)) {
         Simulator s;
         ship_value_errors(inst->values, 1, 1, errs, sizeof errs);
-        if (!errs[0] && ship_make_simulator(inst->values, &s) != 0) snprintf(errs, sizeof errs, "no model for these values");
+        if (!errs[0] && ship_make_simulator(inst, inst->values, &s, 1) != 0)
+            snprintf(errs, sizeof errs, "no model for these values (or no memory for the sea)");
         if (!errs[0]) derivatives_of(inst, &s, dx);
     } else {
         ship_input_errors(inst->values, errs, sizeof errs);

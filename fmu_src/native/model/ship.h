@@ -182,6 +182,19 @@ typedef struct {
     int wave_components;
 } Setup;
 
+/* the seaway of a simulator and its caches (50 KB at 256 components): held by pointer, so that a Simulator stays
+   small on the stack (hosts' threads may have 64 KB) and calm water costs nothing */
+typedef struct {
+    Sea sea;
+    double rot_h; /* the substep rot_half and rot_full are for (-1: none yet) */
+    double rot_half[WAVE_MAX_COMPONENTS][2], rot_full[WAVE_MAX_COMPONENTS][2];
+    double H_psi, H_arm; /* the quantized heading and roll lever H is for (NAN: none): a pure cache */
+    double H[WAVE_MAX_COMPONENTS][WAVE_NL];
+    double D[3];                              /* the drift of H */
+    double A[WAVE_MAX_COMPONENTS][2];         /* the components' phasors at the current substep (simulator_advance) */
+    double Hx[WAVE_MAX_COMPONENTS][WAVE_NL];  /* scratch: the quantities at the exact heading (loads_now) */
+} Waves;
+
 typedef struct {
     Setup setup;
     ShipModel model;
@@ -194,22 +207,18 @@ typedef struct {
     double lin[4]; /* (Y_v, Y_r, N_v, N_r) of the current internal step */
     double Fn_lin; /* the Froude number lin was evaluated at (free surface on) */
     double t;      /* the time of state [s]: the waves' clock */
-    Sea sea;       /* sea.n = 0: calm water */
-    double rot_h;  /* the substep rot_half and rot_full are for (-1: none yet) */
-    double rot_half[WAVE_MAX_COMPONENTS][2], rot_full[WAVE_MAX_COMPONENTS][2];
+    Waves *w;      /* the seaway, in storage the caller owns (ship_simulator_init); NULL: calm water */
     double stage_loads[3][N_LOADS]; /* the loads at a substep's start, middle and end, waves included */
     int stage;
-    double H_psi, H_arm; /* the quantized heading and roll lever H is for (NAN: none): a pure cache */
-    double H[WAVE_MAX_COMPONENTS][WAVE_NL];
-    double D[3]; /* the drift of H */
-    double A[WAVE_MAX_COMPONENTS][2]; /* the components' phasors at the current substep (simulator_advance) */
 } Simulator;
 
 enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };
 #define SIM_MSG 512
 
 void ship_setup_defaults(Setup *s);
-int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM);
+/* waves: the storage of the seaway when setup->wave_Hs != 0 (the caller's; sim->w points at it), else unused;
+   -1 when the setup has no model, or waves but no storage */
+int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM, Waves *waves);
 void ship_simulator_rhs(void *sim, const double x[N_STATES], double dx[N_STATES]);
 double ship_simulator_wave_arm(const Simulator *sim);
 void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]); /* external + waves at sim->t */
@@ -228,7 +237,8 @@ enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_an
        OUT_wind_speed_rel, OUT_wind_angle_rel, OUT_wave_elevation, OUT_X_wave, OUT_Y_wave, OUT_K_wave, OUT_N_wave,
        OUT_X_drift, OUT_Y_drift, OUT_N_drift, OUT_heave, OUT_pitch, N_OUTPUTS };
 /* waves: also the wave outputs (wave_elevation ... pitch; else they are left 0: a host that reads none of them
-   does not pay for them) */
+   does not pay for them): 1 with the loads of the Co-Simulation stepping (the heading quantized), 2 at the exact
+   heading (Model Exchange, as its derivatives) */
 void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int waves);
 
 #if defined(__GNUC__) && !defined(_WIN32)

@@ -71,7 +71,7 @@ static int setup_model(const Setup *s, ShipModel *m) {
 }
 
 /* initial state from the setup: steady straight running at rpm when start_steady, else u0 */
-int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM) {
+int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double rudder, double GM, Waves *waves) {
     memset(sim, 0, sizeof *sim);
     sim->setup = *setup;
     if (setup_model(setup, &sim->model) != 0) return -1;
@@ -86,14 +86,17 @@ int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double r
     memcpy(sim->lin, sim->model.base_linear, sizeof sim->lin);
     sim->Fn_lin = -1.0;
     sim->t = 0.0;
-    sim->rot_h = -1.0;
-    sim->H_psi = NAN;
-    sim->sea.n = 0;
-    if (setup->wave_Hs != 0.0 &&
-        ship_sea_components(&sim->sea, setup->wave_spectrum, setup->wave_Hs, setup->wave_Tp, setup->wave_gamma,
-                            setup->wave_direction, setup->wave_spreading, setup->wave_seed, setup->wave_components,
-                            sim->model.P.g) != 0)
-        return -1;
+    sim->w = NULL;
+    if (setup->wave_Hs != 0.0) {
+        if (!waves) return -1;
+        waves->rot_h = -1.0;
+        waves->H_psi = NAN;
+        if (ship_sea_components(&waves->sea, setup->wave_spectrum, setup->wave_Hs, setup->wave_Tp, setup->wave_gamma,
+                                setup->wave_direction, setup->wave_spreading, setup->wave_seed, setup->wave_components,
+                                sim->model.P.g) != 0)
+            return -1;
+        sim->w = waves;
+    }
     return 0;
 }
 
@@ -103,20 +106,22 @@ static const int STAGE_NODE[4] = {0, 1, 1, 2};
 void ship_simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]) {
     Simulator *sim = (Simulator *)ctx;
     const double *loads = sim->loads;
-    if (sim->sea.n) loads = sim->stage_loads[STAGE_NODE[sim->stage++]]; /* this RK stage's, waves included */
+    if (sim->w) loads = sim->stage_loads[STAGE_NODE[sim->stage++]]; /* this RK stage's, waves included */
     ship_derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, loads, sim->lin, sim->env, dx);
 }
 
 double ship_simulator_wave_arm(const Simulator *sim) { return (sim->model.P.KM - sim->GM) - sim->model.P.d; }
 
-/* Simulator.loads_now: the external loads plus the wave loads at the state's time and place, exactly */
+/* Simulator.loads_now: the external loads plus the wave loads at the state's time and place, exactly (the
+   quantities at the exact heading in the scratch Hx, the phasors in A: neither is kept) */
 void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
-    double F[4], D[3], H[WAVE_MAX_COMPONENTS][WAVE_NL], A[WAVE_MAX_COMPONENTS][2];
+    Waves *w = sim->w;
+    double F[4], D[3];
     const double *s = sim->state;
-    ship_wave_rows(&sim->sea, s[5], ship_simulator_wave_arm(sim), H);
-    ship_wave_phasors(&sim->sea, sim->t, s[3], s[4], A);
-    ship_wave_sum(&sim->sea, (const double (*)[2])A, ship_simulator_wave_arm(sim), (const double (*)[WAVE_NL])H, F);
-    ship_wave_drift(&sim->sea, (const double (*)[WAVE_NL])H, D);
+    ship_wave_rows(&w->sea, s[5], ship_simulator_wave_arm(sim), w->Hx);
+    ship_wave_phasors(&w->sea, sim->t, s[3], s[4], w->A);
+    ship_wave_sum(&w->sea, (const double (*)[2])w->A, ship_simulator_wave_arm(sim), (const double (*)[WAVE_NL])w->Hx, F);
+    ship_wave_drift(&w->sea, (const double (*)[WAVE_NL])w->Hx, D);
     loads[0] = sim->loads[0] + (F[0] + D[0]);
     loads[1] = sim->loads[1] + (F[1] + D[1]);
     loads[2] = sim->loads[2] + F[2];
@@ -124,29 +129,31 @@ void ship_simulator_loads_now(const Simulator *sim, double loads[N_LOADS]) {
 }
 
 /* Simulator._rows: the components' quantities and their drift at psi rounded to WAVE_PSI_QUANTUM (a pure cache) */
-static const double (*rows(Simulator *sim, double psi))[WAVE_NL] {
+static const double (*rows(const Simulator *sim, double psi))[WAVE_NL] {
+    Waves *w = sim->w;
     double q = ship_wave_quantized(psi), arm = ship_simulator_wave_arm(sim);
-    if (!(sim->H_psi == q && sim->H_arm == arm)) {
-        ship_wave_rows(&sim->sea, q, arm, sim->H);
-        ship_wave_drift(&sim->sea, (const double (*)[WAVE_NL])sim->H, sim->D);
-        sim->H_psi = q;
-        sim->H_arm = arm;
+    if (!(w->H_psi == q && w->H_arm == arm)) {
+        ship_wave_rows(&w->sea, q, arm, w->H);
+        ship_wave_drift(&w->sea, (const double (*)[WAVE_NL])w->H, w->D);
+        w->H_psi = q;
+        w->H_arm = arm;
     }
-    return (const double (*)[WAVE_NL])sim->H;
+    return (const double (*)[WAVE_NL])w->H;
 }
 
 /* Simulator._wave_stages (with the phasors a substep on when `advance`, Simulator.advance): the loads at t, t + h/2,
    t + h of a substep from x, position and heading held */
 static void wave_stages(Simulator *sim, const double x[N_STATES], int advance, double dx, double dy, double t) {
+    Waves *w = sim->w;
     double F[12];
     const double (*H)[WAVE_NL] = rows(sim, x[5]);
-    ship_wave_stage_sums(&sim->sea, sim->A, advance, dx, dy, t, x[3], x[4], ship_simulator_wave_arm(sim),
-                         (const double (*)[2])sim->rot_half, (const double (*)[2])sim->rot_full, H, F);
+    ship_wave_stage_sums(&w->sea, w->A, advance, dx, dy, t, x[3], x[4], ship_simulator_wave_arm(sim),
+                         (const double (*)[2])w->rot_half, (const double (*)[2])w->rot_full, H, F);
     for (int k = 0; k < 3; k++) {
-        sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + sim->D[0]);
-        sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + sim->D[1]);
+        sim->stage_loads[k][0] = sim->loads[0] + (F[4 * k] + w->D[0]);
+        sim->stage_loads[k][1] = sim->loads[1] + (F[4 * k + 1] + w->D[1]);
         sim->stage_loads[k][2] = sim->loads[2] + F[4 * k + 2];
-        sim->stage_loads[k][3] = sim->loads[3] + (F[4 * k + 3] + sim->D[2]);
+        sim->stage_loads[k][3] = sim->loads[3] + (F[4 * k + 3] + w->D[2]);
     }
     sim->stage = 0;
 }
@@ -250,14 +257,15 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
     }
     memcpy(x, sim->state, sizeof x);
     const double t0 = sim->t;
-    if (sim->sea.n) {
+    if (sim->w) {
+        Waves *w = sim->w;
         double px = 0.0, py = 0.0;
-        if (sim->rot_h != h) {
-            sim->rot_h = h;
-            ship_wave_rotations(&sim->sea, 0.5 * h, sim->rot_half);
-            ship_wave_rotations(&sim->sea, h, sim->rot_full);
+        if (w->rot_h != h) {
+            w->rot_h = h;
+            ship_wave_rotations(&w->sea, 0.5 * h, w->rot_half);
+            ship_wave_rotations(&w->sea, h, w->rot_full);
         }
-        ship_wave_phasors(&sim->sea, t0, x[3], x[4], sim->A);
+        ship_wave_phasors(&w->sea, t0, x[3], x[4], w->A);
         for (i = 0; i < n; i++) {
             if (sim->model.free_surface) {
                 double Fn = ship_froude(&sim->model, x);
@@ -349,11 +357,20 @@ void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int wav
     out[OUT_wind_speed_rel] = ship_py_hypot(u_rw, v_rw);
     out[OUT_wind_angle_rel] = (u_rw != 0.0 || v_rw != 0.0) ? atan2(v_rw, u_rw) : 0.0;
     for (int k = OUT_wave_elevation; k <= OUT_pitch; k++) out[k] = 0.0;
-    if (sim->sea.n && waves) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
-        double F[4], M[3];
-        const double *D = ((Simulator *)sim)->D;
-        ship_wave_motions(&sim->sea, sim->t, s[3], s[4], psi, M, ship_simulator_wave_arm(sim),
-                          rows((Simulator *)sim, psi), F);
+    if (sim->w && waves) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
+        Waves *w = sim->w;
+        double F[4], M[3], Dx[3];
+        const double *D = w->D;
+        const double (*H)[WAVE_NL];
+        if (waves == 2) { /* Model Exchange: the quantities at the exact heading, as its derivatives */
+            ship_wave_rows(&w->sea, psi, ship_simulator_wave_arm(sim), w->Hx);
+            H = (const double (*)[WAVE_NL])w->Hx;
+            ship_wave_drift(&w->sea, H, Dx);
+            D = Dx;
+        } else {
+            H = rows(sim, psi);
+        }
+        ship_wave_motions(&w->sea, sim->t, s[3], s[4], psi, M, ship_simulator_wave_arm(sim), H, F);
         out[OUT_wave_elevation] = M[0];
         out[OUT_X_wave] = F[0] + D[0];
         out[OUT_Y_wave] = F[1] + D[1];
