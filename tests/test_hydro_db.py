@@ -170,3 +170,67 @@ def test_phase_and_sign_of_the_long_wave_excitation(t):
         assert np.sign(H.imag) == sign, (q, H)
         if lo is not None:
             assert lo < abs(H) / (m * w * w) < hi, (q, H)
+
+
+def test_froude_krylov_part(t):
+    """froude_krylov X, Y: the incident-pressure part of the excitation, same axes and phase. In long beam seas
+    Y_FK = ρ∇ a_y with the volume-mean fluid acceleration (Gauss): +i ρ∇ ω² e^{−k z_B} at β 90°; zero at 0 and
+    180° by symmetry; in head seas X_FK is −i (the acceleration aft), following seas +i."""
+    n, m = len(t["beta_deg"]), len(t["omega"])
+    for q in ("X", "Y"):
+        assert cplx(t["froude_krylov"][q]).shape == (n, m)
+    c = t["condition"]
+    rho_nabla = c["rho"] * c["nabla_mesh"]
+    w = np.array(t["omega"])
+    k = w ** 2 / G
+    zb = c["draught"] - t["provenance"]["mesh"]["KB_m"]  # depth of the centre of buoyancy
+    Y = cplx(t["froude_krylov"]["Y"])
+    r = Y[9, :2] / (1j * rho_nabla * w[:2] ** 2)
+    assert np.all(np.abs(r - np.exp(-k[:2] * zb)) < 2e-3), r
+    assert np.abs(Y[[0, -1]]).max() <= 3e-4 * np.abs(Y).max()
+    X = cplx(t["froude_krylov"]["X"])
+    for j, sign in ((18, -1), (0, 1)):
+        assert abs(X[j, 0].real) < 0.03 * abs(X[j, 0]) and np.sign(X[j, 0].imag) == sign
+    # the diffraction part (excitation - FK) is smaller than the FK part in long waves, of the same phase in sway
+    D = cplx(t["excitation"]["Y"]) - Y
+    assert abs(D[9, 0].real) < 0.01 * abs(D[9, 0]) and D[9, 0].imag > 0
+
+
+def test_added_mass(t):
+    """added_mass A11, A22, A42, A62 per ω, our axes, F_i = −A_ij ẍ_j, checked against the long-wave diffraction
+    loads at β = 90° (a fixed body in a uniform accelerating flow a feels F_diff = A a; a_y = Y_FK / (ρ∇)):
+    (i) Y_diff ≈ A22 a_y, the total Y ≈ (1 + A22/(ρ∇)) Y_FK; (ii) A42 = −z_c A22 with the centre of the sway
+    added-mass force z_c slightly above the waterline (z down: z_c < 0; 0.34 m above at the lowest ω, as a
+    referee estimated, 0.3 m); (iii) K_diff ≈ A42 a_y (the sign of A42 independently of its derivation), and
+    N_diff ≈ A62 a_y. The ratios tend to 1 like k (0.91 for K at the lowest ω; 0.99 extrapolated to ω → 0)."""
+    am = {q: np.array(v) for q, v in t["added_mass"].items()}
+    m = len(t["omega"])
+    assert all(v.shape == (m,) for v in am.values()) and set(am) == {"A11", "A22", "A42", "A62"}
+    assert np.all(am["A11"] > 0) and np.all(am["A22"] > 0)
+    assert t["conventions"]["units"]["A42"] == "kg m" and "F_i = -A_ij" in t["conventions"]["added_mass"]
+    c = t["condition"]
+    rho_nabla = c["rho"] * c["nabla_mesh"]
+    assert 0.01 < am["A11"][0] / rho_nabla < 0.1  # a slender ship: small surge added mass
+    assert 0.7 < am["A22"][0] / rho_nabla < 1.3
+    # (i) from the table's arrays
+    Yfk = cplx(t["froude_krylov"]["Y"])[9]
+    Ytot = cplx(t["excitation"]["Y"])[9]
+    ay = Yfk / rho_nabla
+    r = (Ytot - Yfk)[0] / (am["A22"][0] * ay[0])
+    assert abs(r - 1.0) < 0.015, r
+    assert abs(abs(Ytot[0] / Yfk[0]) / (1.0 + am["A22"][0] / rho_nabla) - 1.0) < 0.01
+    e = t["checks"]["e_added_mass"]
+    assert abs(e["i_Y_diff_over_A22_ay"]["extrapolated_to_omega_0"] - 1.0) < 0.005
+    # (ii) the centre of the sway added-mass force in long waves: slightly above the waterline
+    zc = -am["A42"] / am["A22"]
+    assert -0.6 < zc[0] < -0.1, zc[0]
+    assert e["ii_z_c_m"]["lowest_omega"] == pytest.approx(zc[0], abs=2e-3)
+    assert np.all(np.abs(zc) < 1.0)  # within a metre of the waterline at every omega
+    # (iii) the diffraction roll moment (K_FK is not stored: from the checks) and yaw moment
+    for q, lo in (("iii_K_diff_over_A42_ay", 0.85), ("N_diff_over_A62_ay", 0.97)):
+        re, im = e[q]["at_omega"][0]
+        assert lo < re < 1.03 and abs(im) < 0.01, (q, re, im)
+        assert abs(e[q]["extrapolated_to_omega_0"] - 1.0) < 0.02, q
+    # A is symmetric up to the discretisation; the coarse mesh agrees
+    assert all(v < 0.02 for v in e["symmetry_A24_A42_A26_A62"].values())
+    assert all(v < (0.06 if q == "A42" else 0.03) for q, v in e["coarse_mesh_relative_difference"].items())

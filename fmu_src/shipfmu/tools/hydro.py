@@ -5,7 +5,13 @@ Writes model/s175_waves.json: at zero speed, deep water, for wave frequencies ω
   * the mean second-order drift force X, Y, N per unit amplitude squared, far field (Maruo 1960 for X, Y from
     the Kochin function, Newman 1967 for the yaw moment), of the ship free in surge, heave and pitch (sway,
     roll, yaw held: GM-independent; the all-free, heave-pitch and restrained variants are kept in the checks);
-  * the heave and pitch motion RAOs at midship of the freely floating ship.
+  * the heave and pitch motion RAOs at midship of the freely floating ship;
+  * (tool version 2) the Froude–Krylov part alone of the surge and sway excitation X_FK, Y_FK per unit amplitude
+    (complex, the same conversion as the total excitation), and the radiation added mass A11, A22, A42, A62 per
+    ω in our axes (F_i = −A_ij ẍ_j; A42 = the roll moment about the x axis through O, A62 the yaw moment about
+    the z axis through O, per unit sway acceleration): A_ours = S A_capytaine S with S = diag(1, −1, −1, 1, −1,
+    −1) (our dof i = S_i × Capytaine's), so A11 = A_11, A22 = A_22, A42 = −A_42, A62 = +A_62 of Capytaine
+    (A_ij: influenced i, radiating j; checked against the long-wave diffraction loads, checks.e_added_mass).
 
 Method (Capytaine 3, Ancellin & Dias 2019; linear potential flow, constant-strength panels, Delhommeau's
 deep-water Green function, indirect (source) method, the xOz symmetry of the hull used to halve the systems,
@@ -57,7 +63,8 @@ from typing import Dict, Sequence
 
 import numpy as np
 
-TOOL_VERSION = "1"
+TOOL_VERSION = "2"  #: 2: + froude_krylov (X, Y) and added_mass (A11, A22, A42, A62), post-processing only
+CACHE_VERSION = "1"  #: the key of the BEM cache: changes only when the BEM results would
 HERE = Path(__file__).resolve().parent
 OFFSETS = HERE / "data" / "s175_offsets.json"
 TABLE = HERE.parent / "model" / "s175_waves.json"
@@ -278,7 +285,7 @@ def compute(offsets: dict, T: float, h: float, omegas: Sequence[float], beta_deg
     """The BEM results over the frequencies (stacked along a first axis), with the mesh statistics; cached in
     cache_dir (an .npz keyed by the draught, the panel size, the frequencies and the headings)."""
     key = hashlib.sha256(json.dumps([T, h, list(map(float, omegas)), list(map(float, beta_deg)),
-                                     TOOL_VERSION]).encode()).hexdigest()[:12]
+                                     CACHE_VERSION]).encode()).hexdigest()[:12]
     path = Path(cache_dir) / f"hydro_T{T}_h{h}_{key}.npz" if cache_dir else None
     if path is not None and path.is_file():
         z = np.load(path, allow_pickle=False)
@@ -429,6 +436,71 @@ def excitation_ours(F: np.ndarray) -> Dict[str, np.ndarray]:
     """X, Y, K, N [..., ] in our axes and phase convention from Capytaine's [..., 6]."""
     c = np.conj(F)
     return {"X": c[..., 0], "Y": -c[..., 1], "K": c[..., 3], "N": -c[..., 5]}
+
+
+#: our dof i = S_i × Capytaine's dof i (x forward both; our y, z = −its y, z; roll about the same x axis; pitch
+#: and yaw about our y, z = −its): forces and motions transform alike, so F = −A ẍ gives A_ours = S A_capy S
+AXES_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
+
+
+def added_mass_ours(A: np.ndarray) -> np.ndarray:
+    """Added mass [..., 6, 6] in our axes (x forward, y starboard, z down; about O) from Capytaine's
+    (influenced, radiating): A_ours = S A S, S = AXES_SIGN (A11 = A_11, A22 = A_22, A42 = −A_42, A62 = +A_62)."""
+    return AXES_SIGN[:, None] * np.asarray(A) * AXES_SIGN[None, :]
+
+
+def added_mass_checks(fine: dict, coarse: dict) -> dict:
+    """checks.e_added_mass: the sway, roll and yaw added masses against the long-wave diffraction loads at
+    β = 90° (a fixed body in a uniform accelerating flow a: F_diff,i = A_ij a_j, the Froude–Krylov part ρ∇ a by
+    Gauss, so a_y = Y_FK / (ρ∇_mesh)), the centre of the sway added-mass force, the symmetry of A and the
+    coarse mesh. The ratios tend to 1 like k (the flow's variation over the section, k T = 0.02 at the lowest
+    ω): given at the two lowest ω and extrapolated linearly in k to ω → 0."""
+    om = fine["omega"]
+    k = om ** 2 / G
+    vol = fine["mesh"]["volume_m3"]
+    m = RHO * vol
+    A = added_mass_ours(fine["A"])
+    j = BETA_DEG.index(90)
+    fk = excitation_ours(fine["FK"][:, j, :])
+    dif = excitation_ours(fine["diffraction"][:, j, :])
+    ay = fk["Y"] / m
+    out = {"what": "long-wave checks of added_mass (our axes) at beta 90 deg: a_y = Y_FK / (rho nabla_mesh) is the "
+                   "volume-mean fluid acceleration (Gauss); a fixed body in a uniform accelerating flow feels "
+                   "F_diff = A a: Y_diff ~ A22 a_y, K_diff ~ A42 a_y, N_diff ~ A62 a_y. Ratios (complex: re, im) at "
+                   "the two lowest omega and their linear extrapolation in k to omega -> 0; z_c = -A42/A22 = the "
+                   "height (z down) of the centre of the sway added-mass force, x_c = A62/A22 its x",
+           "omega": [float(om[0]), float(om[1])], "rho_nabla_mesh": _r(m)}
+
+    def pair(num, den):
+        r = num[:2] / den[:2]
+        ext = r[0] - (r[1] - r[0]) * k[0] / (k[1] - k[0])
+        return {"at_omega": [[round(float(v.real), 4), round(float(v.imag), 4)] for v in r],
+                "extrapolated_to_omega_0": round(float(ext.real), 4)}
+
+    out["A11_over_rho_nabla"] = round(float(A[0, 0, 0] / m), 4)
+    out["A22_over_rho_nabla"] = [round(float(v), 4) for v in A[:2, 1, 1] / m]
+    out["Y_FK_over_i_rho_nabla_omega2"] = [[round(float(v.real), 4), round(float(v.imag), 4)]
+                                           for v in fk["Y"][:2] / (1j * m * om[:2] ** 2)]
+    out["i_Y_diff_over_A22_ay"] = pair(dif["Y"], A[:, 1, 1] * ay)
+    tot = fk["Y"] + dif["Y"]
+    out["i_Y_total_over_Y_FK_vs_1_plus_A22_over_rho_nabla"] = [
+        [round(float(abs(tot[i] / fk["Y"][i])), 4), round(float(1.0 + A[i, 1, 1] / m), 4)] for i in (0, 1)]
+    out["iii_K_diff_over_A42_ay"] = pair(dif["K"], A[:, 3, 1] * ay)
+    out["N_diff_over_A62_ay"] = pair(dif["N"], A[:, 5, 1] * ay)
+    zc = -A[:, 3, 1] / A[:, 1, 1]
+    xc = A[:, 5, 1] / A[:, 1, 1]
+    out["ii_z_c_m"] = {"lowest_omega": round(float(zc[0]), 3), "min": round(float(zc.min()), 3),
+                       "max": round(float(zc.max()), 3), "note": "z down: negative = above the calm waterline"}
+    out["x_c_m"] = {"lowest_omega": round(float(xc[0]), 3), "min": round(float(xc.min()), 3),
+                    "max": round(float(xc.max()), 3)}
+    out["symmetry_A24_A42_A26_A62"] = {
+        q: round(float(np.max(np.abs(A[:, a, b] - A[:, b, a])) / np.max(np.abs(A[:, b, a]))), 4)
+        for q, a, b in (("A24_vs_A42", 1, 3), ("A26_vs_A62", 1, 5))}
+    Ac = added_mass_ours(coarse["A"])
+    out["coarse_mesh_relative_difference"] = {
+        q: round(_rel(A[:, a, b], np.interp(om, coarse["omega"], Ac[:, a, b]), np.max(np.abs(A[:, a, b]))), 4)
+        for q, a, b in (("A11", 0, 0), ("A22", 1, 1), ("A42", 3, 1), ("A62", 5, 1))}
+    return out
 
 
 def _r(v) -> float:
@@ -737,6 +809,7 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
             seq[f"{w}_{b}"] = {q: [_r(dc["drift"][ic, j, c]), _r(df["drift"][ia, j, c]), _r(dx[i, jb, c])]
                                for q, c in (("X", 0), ("Y", 1), ("N", 2))}
     ck["b_short_wave_drift_three_meshes"] = seq
+    ck["e_added_mass"] = added_mass_checks(fine, coarse)
     ck["roll"] = {"omega_roll": round(df["roll"]["omega_roll"], 4), "B44_viscous": _r(df["roll"]["B44_viscous"]),
                   "zeta44": ZETA44, "k_xx": K_XX, "k_zz": K_ZZ}
     # (a) MSS at T 9.5 m
@@ -761,7 +834,11 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
                        "pairs_ours_mss": pairs}
     desc = ("Hydrodynamic database for waves of the S-175 (SR-108) hull at zero speed, deep water: first-order "
             "excitation X, Y, K, N, mean drift X, Y, N (far field; free in surge, heave, pitch) and heave/pitch RAOs, "
-            "from the 3-D panel code Capytaine (linear potential flow). Arrays [beta][omega].")
+            "the Froude-Krylov part of the surge and sway excitation (froude_krylov) and the radiation added mass "
+            "A11, A22, A42, A62 (added_mass, per omega), from the 3-D panel code Capytaine (linear potential flow). "
+            "Arrays [beta][omega].")
+    fk = excitation_ours(fine["FK"][:, :nb, :])
+    Am = added_mass_ours(fine["A"])
     table = {
         "description": desc,
         "provenance": {"tool": "shipfmu.tools.hydro", "tool_version": TOOL_VERSION, "capytaine": capytaine.__version__,
@@ -789,9 +866,18 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
                        "(positive bow to starboard); K at G: K_G = K_O - (KG - d) Y",
             "drift": "mean force per unit amplitude squared, F = a^2 D (second order; same axes)",
             "motion": "heave positive UP [m/m], pitch positive bow UP [rad/m], at O, the ship floating freely",
+            "froude_krylov": "X, Y: the Froude-Krylov part alone (incident-wave pressure on the hull) of the excitation "
+                             "X, Y [beta][omega], same axes and phase; excitation - froude_krylov = the diffraction part",
+            "added_mass": "[omega], our axes, radiation force F_i = -A_ij d2x_j/dt2 (+ damping): A11 surge force per "
+                          "surge acceleration, A22 sway force per sway acceleration (sway to starboard), A42 roll "
+                          "moment about the x axis through O per sway acceleration, A62 yaw moment about the z axis "
+                          "through O per sway acceleration; A42 = -z_c A22 and A62 = x_c A22 with (x_c, z_c) the "
+                          "centre of the sway added-mass force (z_c < 0 above the waterline); from Capytaine: A11, A22 "
+                          "equal, A42 = -A42_capytaine, A62 = +A62_capytaine",
             "units": {"omega": "rad/s (wave frequency, deep water k = omega^2/g; zero speed: encounter = wave)",
                       "X": "N/m", "Y": "N/m", "K": "N m/m", "N": "N m/m", "drift_X": "N/m^2", "drift_Y": "N/m^2",
-                      "drift_N": "N m/m^2", "heave": "m/m", "pitch": "rad/m"}},
+                      "drift_N": "N m/m^2", "heave": "m/m", "pitch": "rad/m",
+                      "A11": "kg", "A22": "kg", "A42": "kg m", "A62": "kg m"}},
         "condition": {"L": L_PP, "B": 25.4, "draught": DRAUGHT, "trim": 0.0, "nabla": NABLA_SR108,
                       "nabla_mesh": ms["volume_m3"], "mass": "rho * nabla_mesh", "rho": RHO, "g": G,
                       "KG": KG, "GM": GM, "x_G": ms["x_B_m"], "k_xx": K_XX, "k_yy": K_YY, "k_zz": K_ZZ,
@@ -806,6 +892,9 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
         "drift": {q: _rl(df["drift"][..., c].T) for q, c in (("X", 0), ("Y", 1), ("N", 2))},
         "motion": {"heave": {"re": _rl(df["heave"].real.T), "im": _rl(df["heave"].imag.T)},
                    "pitch": {"re": _rl(df["pitch"].real.T), "im": _rl(df["pitch"].imag.T)}},
+        "froude_krylov": {q: {"re": _rl(fk[q].real.T), "im": _rl(fk[q].imag.T)} for q in ("X", "Y")},
+        "added_mass": {q: [_r(v) for v in Am[:, a, b]] for q, a, b in (("A11", 0, 0), ("A22", 1, 1), ("A42", 3, 1),
+                                                                      ("A62", 5, 1))},
         "checks": ck,
     }
     return _jsonable(table)
