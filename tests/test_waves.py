@@ -532,3 +532,38 @@ def test_own_sine_and_cosine_are_libms_to_one_ulp():
         s, c = waves.sincos(x)
         assert abs(s - math.sin(x)) <= 2.3e-16 and abs(c - math.cos(x)) <= 2.3e-16, x
     assert waves.sincos(3e6) == (math.sin(3e6), math.cos(3e6))
+
+
+def test_a_second_pythonfmu_instance_in_one_process_has_its_waves(fmu):
+    """fmpy unpacks each run's FMU into a folder of its own and deletes it after the run; a second pythonfmu
+    instance in the same process runs the first one's imported modules. The wave table is read when the module is
+    imported, so a calm run followed by a wave run still gets its waves (it read a deleted folder and silently
+    ran calm water, a newcomer found)."""
+    from fmpy import simulate_fmu
+    calm = simulate_fmu(str(fmu), stop_time=10.0, output_interval=1.0, output=["x", "wave_elevation"])
+    sea = simulate_fmu(str(fmu), stop_time=10.0, output_interval=1.0, start_values=dict(wave_Hs=3.0, wave_Tp=9.0),
+                       output=["x", "wave_elevation"])
+    assert abs(calm["wave_elevation"]).max() == 0.0
+    assert abs(sea["wave_elevation"]).max() > 0.1
+    assert sea["x"][-1] != calm["x"][-1]
+
+
+def test_a_refused_setup_experiment_refuses_the_run_in_both_fmus(any_fmu):
+    """fmi2SetupExperiment refused (startTime beyond 1e10 s): the exit from initialisation is refused with its
+    reason and no step runs, in both FMUs alike (the native one went on from t = 0, a hostile host found)."""
+    h = Host(any_fmu, init=False)
+    try:
+        try:
+            h.s.setupExperiment(startTime=2e10)
+        except Exception:
+            pass
+        h.s.enterInitializationMode()
+        try:
+            h.s.exitInitializationMode()
+        except Exception:
+            pass
+        with pytest.raises(Exception):
+            h.s.doStep(0.0, 0.5)
+        assert any("startTime = 20000000000.0 s is beyond +-1e+10 s" in m for m in h.errors()), h.errors()
+    finally:
+        h.close()

@@ -85,6 +85,8 @@ typedef struct {
     double values[N_VARIABLES]; /* inputs and parameters (outputs are computed from the state) */
     double time, stop_time;     /* stop_time: HUGE_VAL when fmi2SetupExperiment gave none */
     int failed;                 /* a parameter or start value was refused at initialisation */
+    char setup_error[256];      /* why the last fmi2SetupExperiment was refused ("": it was not); refuses the exit
+                                   from initialisation as the pythonfmu FMU does */
     char failed_msg[1024];
     int terminated;             /* the last doStep was refused: fmi2Terminated */
     uint64_t refusal;           /* the refused step (time, size, inputs) and how often it came again */

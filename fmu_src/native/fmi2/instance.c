@@ -168,18 +168,19 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)toleranceDefined; (void)tolerance;
     BEGIN("fmi2SetupExperiment", S_INSTANTIATED);
     char r[40], a[40];
-    if (!isfinite(startTime)) {
-        ship_log(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s s is not finite", ship_py_repr(startTime, r, sizeof r));
-        return fmi2Error;
-    }
-    if (!(fabs(startTime) <= TIME_MAX)) { /* a step would not advance the clock (1e300 + 0.1 == 1e300) */
-        ship_log(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s s is beyond +-%g s", ship_py_repr(startTime, r, sizeof r),
-              TIME_MAX);
-        return fmi2Error;
-    }
-    if (stopTimeDefined && !(startTime <= stopTime && stopTime <= TIME_MAX)) {
-        ship_log(inst, fmi2Error, "fmi2SetupExperiment: stopTime = %s s must be >= startTime = %s s and at most %g s",
-              ship_py_repr(stopTime, r, sizeof r), ship_py_repr(startTime, a, sizeof a), TIME_MAX);
+    char *e = inst->setup_error; /* each call replaces the last one's reason */
+    e[0] = '\0';
+    if (!isfinite(startTime))
+        snprintf(e, sizeof inst->setup_error, "fmi2SetupExperiment: startTime = %s s is not finite",
+                 ship_py_repr(startTime, r, sizeof r));
+    else if (!(fabs(startTime) <= TIME_MAX)) /* a step would not advance the clock (1e300 + 0.1 == 1e300) */
+        snprintf(e, sizeof inst->setup_error, "fmi2SetupExperiment: startTime = %s s is beyond +-%g s",
+                 ship_py_repr(startTime, r, sizeof r), TIME_MAX);
+    else if (stopTimeDefined && !(startTime <= stopTime && stopTime <= TIME_MAX))
+        snprintf(e, sizeof inst->setup_error, "fmi2SetupExperiment: stopTime = %s s must be >= startTime = %s s and at "
+                 "most %g s", ship_py_repr(stopTime, r, sizeof r), ship_py_repr(startTime, a, sizeof a), TIME_MAX);
+    if (e[0]) {
+        ship_log(inst, fmi2Error, "%s", e);
         return fmi2Error;
     }
     inst->time = startTime;
@@ -196,6 +197,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     BEGIN("fmi2ExitInitializationMode", S_INIT);
     char errs[MSG] = "";
+    if (inst->setup_error[0]) ship_append(errs, sizeof errs, inst->setup_error);
     ship_value_errors(inst->values, 1, 1, errs, sizeof errs);
     inst->state = inst->type == fmi2CoSimulation ? S_STEP_COMPLETE : S_EVENT;
     if (errs[0]) {
@@ -231,6 +233,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     inst->stop_time = HUGE_VAL;
     inst->failed = 0;
     inst->failed_msg[0] = '\0';
+    inst->setup_error[0] = '\0';
     inst->terminated = 0;
     inst->repeats = 0;
     ship_reset_values(inst);

@@ -411,8 +411,12 @@ class Ship(Fmi2Slave):
             self.failed = "; ".join(errs)
             self._error(f"initialisation refused, every doStep will be refused: {self.failed}")
             return
+        # refused until the simulator is built: an exception on the way (caught by _entry, logged as an internal
+        # error) leaves every doStep refused, never a run on the preview's simulator
+        self.failed = "the simulator could not be built at initialisation (see the internal error logged then)"
         self.sim = self._new_simulator()
         self.out = self.sim.outputs()
+        self.failed = None
         self._stale = False
 
     @_entry(_none)

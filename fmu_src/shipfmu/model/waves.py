@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
@@ -244,11 +243,14 @@ class WaveTable:
 OMEGA_CUT = 1.5  #: the first-order loads and motions fall linearly to 0 from ω_max to 1.5 ω_max
 
 
-@lru_cache(maxsize=1)
-def table(path: Path = TABLE_FILE) -> WaveTable:
+def load_table(path: Path = TABLE_FILE) -> WaveTable:
     """The database s175_waves.json as a WaveTable (see its "conventions")."""
-    d = json.loads(path.read_text(encoding="utf-8"))
-    return table_of(d)
+    return table_of(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+def table() -> WaveTable:
+    """The SR-108's wave database (S175_WAVES)."""
+    return S175_WAVES
 
 
 def table_of(d: dict) -> WaveTable:
@@ -279,6 +281,11 @@ def table_of(d: dict) -> WaveTable:
     am = d["added_mass"]
     added = tuple(tuple(float(v) for v in (am[k][0], *am[k], am[k][-1])) for k in ("A11", "A22", "A42", "A62"))
     return WaveTable(grid, dbeta, tuple(rows), added, float(d["provenance"]["mesh"]["volume_m3"]))
+
+
+#: read when the module is imported, as restoring's cross curves: a pythonfmu FMU's resources folder (where this
+#: file lies) may be gone by the time a later instance in the same process first needs the table
+S175_WAVES = load_table()
 
 
 # ------------------------------------------------------------------------------------------------ the loads
