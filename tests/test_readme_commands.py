@@ -35,7 +35,7 @@ COMMANDS = {
     "bash tools/run test": ("skip", "this suite"),
     "bash tools/run test --full": ("skip", "this suite"),
     "source .venv/bin/activate": ("skip", "this test puts this interpreter's bin (.venv/bin) first on PATH"),
-    "shipfmu build --native": ("run", None, ""),
+    "shipfmu build --native --platform linux64": ("run", None, ""),
     "shipfmu demo --rudder 20 --gm 0.5 --roll-model son_nomoto": ("run", None, ""),
     "shipfmu report -o out/report.html": ("run", f"shipfmu report -o out/report.html {NATIVE}", "eleven trials"),
     "fmpy validate dist/ship.fmu": ("run", None, ""),
