@@ -263,34 +263,9 @@ def test_roll_in_regular_beam_waves_is_the_linear_response(tmp_path_factory, T):
     (Y_ext = −Y_drift) and a slow yaw moment steers (N_ext = −N_drift − 1e9 ψ_f − 1e11 r_f, ψ_f and r_f the
     heading and yaw rate low-passed over 30 s, SR-108 being course-unstable)."""
     H, GM, rpm = 1.0, 0.5, 30.0
-    omega = 2 * math.pi / T
-    want, eig = linear_roll_response(omega, 90 * DEG, H, GM, rpm)
-    w_n = max(abs(e.imag) for e in eig)  # the roll mode
-    host = Host(native(tmp_path_factory), dict(wave_spectrum=0, wave_Hs=H, wave_Tp=T, wave_direction=270 * DEG,
-                                               rpm=rpm, GM=GM))
-    h = 0.1
-    rows = []
-    try:
-        psi_f = r_f = 0.0
-        for _ in range(int(600 / h)):
-            Yd, Nd, psi, r = host.s.getReal([VR["Y_drift"], VR["N_drift"], VR["psi"], VR["r"]])
-            psi_f += (psi - psi_f) * h / 30.0
-            r_f += (r - r_f) * h / 30.0
-            host.set("Y_ext", -Yd)
-            host.set("N_ext", max(-2e9, min(2e9, -Nd - 1e9 * psi_f - 1e11 * r_f)))
-            host.step(h)
-            rows.append(host.s.getReal([VR["phi"], VR["wave_elevation"], VR["psi"]]))
-    finally:
-        host.close()
-    rows = np.array(rows)
-    t = h * np.arange(1, len(rows) + 1)
-    assert abs(rows[:, 2]).max() < 5 * DEG  # the relative heading stays beam-on
-    keep = t > 200.0
-    z = rows[:, 1]
-    zq = np.gradient(z, h) / omega  # the elevation's quadrature: ζ = a cos θ, ζ'/ω = −a sin θ
-    M = np.column_stack([z, zq, np.cos(w_n * t), np.sin(w_n * t), np.ones_like(t)])[keep]
-    c, *_ = np.linalg.lstsq(M, rows[keep, 0], rcond=None)
-    got = math.hypot(c[0], c[1]) * (H / 2)
+    want, _ = linear_roll_response(2 * math.pi / T, 90 * DEG, H, GM, rpm)
+    got, zeta = beam_sea_roll(native(tmp_path_factory), T, H, GM, rpm)
+    assert zeta == pytest.approx(H / 2, rel=0.02)
     assert got == pytest.approx(abs(want), rel=0.10), (got, abs(want))
 
 
