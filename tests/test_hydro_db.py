@@ -24,9 +24,14 @@ def cplx(d):
     return np.array(d["re"]) + 1j * np.array(d["im"])
 
 
+def jb(t, beta):
+    """The row of the heading beta [deg]."""
+    return t["beta_deg"].index(beta)
+
+
 def test_shape_axes_and_units(t):
     om, beta = t["omega"], t["beta_deg"]
-    assert beta == list(range(0, 181, 10))
+    assert beta == list(range(0, 181, 5))  # tool version 3: every 5 deg
     assert om == sorted(om) and om[0] <= 0.2 and om[-1] >= 2.0
     n, m = len(beta), len(om)
     for q in ("X", "Y", "K", "N"):
@@ -72,18 +77,19 @@ def test_long_wave_limits(t):
     # heave follows the wave (in phase, amplitude 1) in every heading
     assert np.all(np.abs(heave[:, 0] - 1.0) < 0.02)
     # pitch follows the wave slope: -i k cos β (bow up when the slope at O rises forward)
-    for j, b in ((0, 0), (18, 180), (4, 40), (14, 140)):
+    for b in (0, 180, 40, 140):
+        j = jb(t, b)
         ref = -1j * k[0] * math.cos(math.radians(b))
         assert abs(pitch[j, 0] - ref) < 0.02 * abs(ref), b
-    assert np.all(np.abs(pitch[9, 0]) < 0.1 * k[0])  # beam seas: no slope along x
+    assert np.all(np.abs(pitch[jb(t, 90), 0]) < 0.1 * k[0])  # beam seas: no slope along x
     # heave Froude-Krylov -> rho g A_wp
     ck = t["checks"]["d_limits"]
     # (1 - k nabla / A_wp to first order: 1.6 % below 1 at the lowest omega)
     assert all(abs(v - 1.0) < 0.025 for v in ck["heave_FK_over_rho_g_Awp"])
     # horizontal excitation vanishes like k; the yaw moment faster (its Froude-Krylov O(k) term is the volume's
     # product moment, zero for a port/starboard-symmetric hull: k^1.7 between the two lowest omega)
-    for q, j in (("X", 18), ("Y", 9), ("K", 9), ("N", 12)):
-        H = np.abs(cplx(t["excitation"][q])[j])
+    for q, b in (("X", 180), ("Y", 90), ("K", 90), ("N", 120)):
+        H = np.abs(cplx(t["excitation"][q])[jb(t, b)])
         r = (H[1] / H[0]) / (k[1] / k[0])
         assert (0.8 < r < 1.25) if q != "N" else (1.2 < r < (k[1] / k[0]) * 1.05), (q, r)
     # drift -> 0 (the yaw moment slowest: the ship held in sway and yaw keeps a Munk-moment part ~ omega^2)
@@ -94,7 +100,7 @@ def test_long_wave_limits(t):
 
 def test_head_sea_surge_drift_is_added_resistance(t):
     D = np.array(t["drift"]["X"])
-    for j in (15, 16, 17, 18):  # 150..180 deg
+    for j in range(jb(t, 150), jb(t, 180) + 1):  # 150..180 deg
         big = np.abs(D[j]) > 1e-3 * np.abs(D).max()
         assert np.all(D[j][big] < 0.0), t["beta_deg"][j]
     # the short-wave end: of the order of the geometric reflection estimate of the waterline (fine bow: small);
@@ -105,10 +111,11 @@ def test_head_sea_surge_drift_is_added_resistance(t):
 
 def test_beam_sea_sway_drift_pushes_down_wave(t):
     D = np.array(t["drift"]["Y"])
-    big = np.abs(D[9]) > 1e-3 * np.abs(D).max()
-    assert big.sum() > 15 and np.all(D[9][big] > 0.0)  # β = 90: waves travel to starboard, so does the drift
+    j = jb(t, 90)
+    big = np.abs(D[j]) > 1e-3 * np.abs(D).max()
+    assert big.sum() > 15 and np.all(D[j][big] > 0.0)  # β = 90: waves travel to starboard, so does the drift
     lim = t["checks"]["d_limits"]["short_wave_reflection_limit_N_per_m2"]["90"]["Y"]
-    assert 0.5 < D[9, -1] / lim < 1.2
+    assert 0.5 < D[j, -1] / lim < 1.2
 
 
 def test_haskind(t):
@@ -164,8 +171,8 @@ def test_phase_and_sign_of_the_long_wave_excitation(t):
     to port: K ≈ −ρg(I_T + ∇ z_B) k sin ωt, i.e. +i)."""
     m = t["condition"]["rho"] * t["condition"]["nabla_mesh"]
     w = t["omega"][0]
-    for q, j, sign, lo, hi in (("X", 18, -1, 1.0, 1.1), ("X", 0, 1, 1.0, 1.1), ("Y", 9, 1, 1.5, 2.5), ("K", 9, 1, None, None)):
-        H = cplx(t["excitation"][q])[j, 0]
+    for q, b, sign, lo, hi in (("X", 180, -1, 1.0, 1.1), ("X", 0, 1, 1.0, 1.1), ("Y", 90, 1, 1.5, 2.5), ("K", 90, 1, None, None)):
+        H = cplx(t["excitation"][q])[jb(t, b), 0]
         assert abs(H.real) < 0.03 * abs(H), (q, H)
         assert np.sign(H.imag) == sign, (q, H)
         if lo is not None:
@@ -185,15 +192,16 @@ def test_froude_krylov_part(t):
     k = w ** 2 / G
     zb = c["draught"] - t["provenance"]["mesh"]["KB_m"]  # depth of the centre of buoyancy
     Y = cplx(t["froude_krylov"]["Y"])
-    r = Y[9, :2] / (1j * rho_nabla * w[:2] ** 2)
+    r = Y[jb(t, 90), :2] / (1j * rho_nabla * w[:2] ** 2)
     assert np.all(np.abs(r - np.exp(-k[:2] * zb)) < 2e-3), r
     assert np.abs(Y[[0, -1]]).max() <= 3e-4 * np.abs(Y).max()
     X = cplx(t["froude_krylov"]["X"])
-    for j, sign in ((18, -1), (0, 1)):
+    for j, sign in ((jb(t, 180), -1), (0, 1)):
         assert abs(X[j, 0].real) < 0.03 * abs(X[j, 0]) and np.sign(X[j, 0].imag) == sign
     # the diffraction part (excitation - FK) is smaller than the FK part in long waves, of the same phase in sway
     D = cplx(t["excitation"]["Y"]) - Y
-    assert abs(D[9, 0].real) < 0.01 * abs(D[9, 0]) and D[9, 0].imag > 0
+    j = jb(t, 90)
+    assert abs(D[j, 0].real) < 0.01 * abs(D[j, 0]) and D[j, 0].imag > 0
 
 
 def test_added_mass(t):
@@ -213,8 +221,8 @@ def test_added_mass(t):
     assert 0.01 < am["A11"][0] / rho_nabla < 0.1  # a slender ship: small surge added mass
     assert 0.7 < am["A22"][0] / rho_nabla < 1.3
     # (i) from the table's arrays
-    Yfk = cplx(t["froude_krylov"]["Y"])[9]
-    Ytot = cplx(t["excitation"]["Y"])[9]
+    Yfk = cplx(t["froude_krylov"]["Y"])[jb(t, 90)]
+    Ytot = cplx(t["excitation"]["Y"])[jb(t, 90)]
     ay = Yfk / rho_nabla
     r = (Ytot - Yfk)[0] / (am["A22"][0] * ay[0])
     assert abs(r - 1.0) < 0.015, r
@@ -234,3 +242,23 @@ def test_added_mass(t):
     # A is symmetric up to the discretisation; the coarse mesh agrees
     assert all(v < 0.02 for v in e["symmetry_A24_A42_A26_A62"].values())
     assert all(v < (0.06 if q == "A42" else 0.03) for q, v in e["coarse_mesh_relative_difference"].items())
+
+
+def test_heading_grid(t):
+    """The table's 5° headings (tool version 3): what the former 10° grid missed, the error of linear
+    interpolation between 10° neighbours at the odd 5° headings (checks.f_heading_grid), is small in long waves
+    and large above 0.7 rad/s, where the transfer functions oscillate in β with a period of about 2π/(kL sin β)."""
+    assert t["beta_deg"][1] - t["beta_deg"][0] == 5
+    f = t["checks"]["f_heading_grid"]
+    for q in ("X", "Y", "K", "N", "heave", "pitch", "drift_X", "drift_Y", "drift_N"):
+        assert f[q]["omega_le_0.7"] < 0.03, q
+    assert max(f[q]["omega_0.7_1.2"] for q in ("X", "Y", "K", "N")) > 0.1
+    # the 5° grid's own interpolation error, from a 2.5° run at 1.0, 1.4, 2.0 rad/s (60..120, 135..145°): a few %
+    # at 1 rad/s, up to 17 % of the maximum (N) at 2 rad/s; the motions and drift within 4 %
+    p = t["checks"]["f_heading_grid"]["probe_2_5deg"]
+    assert p["omega"] == [1.0, 1.4, 2.0]
+    assert all(p[q][0] < 0.05 for q in ("X", "Y", "K", "N", "heave", "pitch", "drift_X", "drift_Y", "drift_N"))
+    assert all(max(p[q]) < 0.05 for q in ("heave", "pitch", "drift_X", "drift_Y", "drift_N"))
+    assert all(max(p[q]) < 0.2 for q in ("X", "Y", "K", "N"))
+    # the coarse-mesh and T 9.5 m checks stay on 10°: their headings are on the table's grid
+    assert all(int(b) in t["beta_deg"] for b in t["checks"]["a_mss"]["pairs_ours_mss"])

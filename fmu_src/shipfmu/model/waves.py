@@ -251,8 +251,8 @@ def table_of(d: dict) -> WaveTable:
 
 
 # ------------------------------------------------------------------------------------------------ the loads
-#: the heading the Co-Simulation stepping reads the database at: ψ rounded to 0.5° (1/20 of the table's 10°
-#: grid: the loads err by at most 2.5 % of their change over a grid step), so that a straight run or a turn
+#: the heading the Co-Simulation stepping reads the database at: ψ rounded to 0.5° (1/10 of the table's 5°
+#: grid: the loads err by at most 5 % of their change over a grid step), so that a straight run or a turn
 #: interpolates the table every 0.5° of heading, not at every substep (docs/MODEL.md §14)
 PSI_QUANTUM = math.radians(0.5)
 

@@ -1,6 +1,7 @@
 """The hydrodynamic database for waves of the S-175 hull (issue 23), computed with the BEM solver Capytaine.
 
-Writes model/s175_waves.json: at zero speed, deep water, for wave frequencies ω and relative headings β,
+Writes model/s175_waves.json: at zero speed, deep water, for wave frequencies ω and relative headings β (every
+5° from 0 to 180° since tool version 3; the coarse-mesh and T 9.5 m checks stay on 10°),
   * the first-order wave excitation (Froude–Krylov + diffraction) X, Y, K, N per unit wave amplitude, complex;
   * the mean second-order drift force X, Y, N per unit amplitude squared, far field (Maruo 1960 for X, Y from
     the Kochin function, Newman 1967 for the yaw moment), of the ship free in surge, heave and pitch (sway,
@@ -31,7 +32,7 @@ an interior lid on the waterplane to remove the irregular frequencies):
   * 1.9 rad/s is solved but left out of the table (an irregular-frequency residue the lid does not remove).
 
 The BEM results are cached (--cache, .npz per mesh and grid): the table mesh takes about 12 min on two shared
-cores, the coarse mesh 3 min, the T 9.5 m mesh of the MSS check 8 min; post-processing takes seconds.
+cores (10° headings; the 5° grid adds about a quarter: a diffraction problem reuses the frequency's matrices), the coarse mesh 3 min, the T 9.5 m mesh of the MSS check 8 min; post-processing takes seconds.
 
 Axes: Capytaine's are x forward, y to port, z up, time factor e^{−iωt}, wave_direction = direction of
 propagation measured from +x towards +y (its airy_waves.py: φ0 = −i g/ω e^{kz} e^{ik(x cos β + y sin β)}, so the
@@ -63,7 +64,8 @@ from typing import Dict, Sequence
 
 import numpy as np
 
-TOOL_VERSION = "2"  #: 2: + froude_krylov (X, Y) and added_mass (A11, A22, A42, A62), post-processing only
+TOOL_VERSION = "3"  #: 2: + froude_krylov (X, Y) and added_mass (A11, A22, A42, A62), post-processing only;
+#: 3: the table's headings every 5° (BETA_DEG; the table mesh re-solved), the checks (a), (b) on 10° (BETA_CHECK)
 CACHE_VERSION = "1"  #: the key of the BEM cache: changes only when the BEM results would
 HERE = Path(__file__).resolve().parent
 OFFSETS = HERE / "data" / "s175_offsets.json"
@@ -81,7 +83,9 @@ ZETA44 = 0.05  #: viscous roll damping, fraction of critical (an estimate)
 DRAUGHT = 8.5  #: mean draught of SR-108 [m]; meshed at even keel
 OMEGA = tuple(round(float(v), 4) for v in np.concatenate([np.arange(0.15, 0.30, 0.05), np.arange(0.30, 1.30, 0.05),
                                                      np.arange(1.30, 2.001, 0.1)]))
-BETA_DEG = tuple(range(0, 181, 10))
+BETA_DEG = tuple(range(0, 181, 5))  #: the table's headings (tool version 3: 5°; the transfer functions oscillate in β
+#: with a period of about 2π/(kL sin β), 20° at 1 rad/s, 5° at 2 rad/s, near beam seas)
+BETA_CHECK = tuple(range(0, 181, 10))  #: the headings of the coarse-mesh (b) and T 9.5 m (a) checks (10°, cached)
 #: ω of MSS's s175.mat in 0.2..2.1 rad/s (ShipX/VERES; the T 9.5 m check is solved at these)
 MSS_OMEGA = (0.2094395, 0.2513274, 0.3141593, 0.330694, 0.3490659, 0.3695991, 0.3926991, 0.4053668, 0.418879,
              0.4333231, 0.448799, 0.4654211, 0.483322, 0.5026549, 0.5235988, 0.5463639, 0.5711987, 0.5983986,
@@ -449,6 +453,50 @@ def added_mass_ours(A: np.ndarray) -> np.ndarray:
     return AXES_SIGN[:, None] * np.asarray(A) * AXES_SIGN[None, :]
 
 
+def heading_grid_check(d: dict, om: np.ndarray) -> dict:
+    """checks.f_heading_grid: what a 10° grid would miss: at the odd 5° headings (5, 15, ..., 175°), the largest
+    |H(β) − (H(β − 5°) + H(β + 5°))/2| (linear interpolation between the 10° neighbours) relative to max |H| of the
+    quantity, over ω ≤ 0.7, 0.7 < ω ≤ 1.2 and ω > 1.2 rad/s."""
+    qs = {"X": d["ex"]["X"], "Y": d["ex"]["Y"], "K": d["ex"]["K"], "N": d["ex"]["N"], "heave": d["heave"],
+          "pitch": d["pitch"], "drift_X": d["drift"][..., 0], "drift_Y": d["drift"][..., 1],
+          "drift_N": d["drift"][..., 2]}
+    odd = [j for j, b in enumerate(BETA_DEG) if b % 10]
+    bands = {"omega_le_0.7": om <= 0.7 + 1e-9, "omega_0.7_1.2": (om > 0.7 + 1e-9) & (om <= 1.2 + 1e-9),
+             "omega_gt_1.2": om > 1.2 + 1e-9}
+    out = {"what": "max over the odd 5 deg headings of |H(beta) - mean of H(beta -+ 5 deg)| / max |H| (the error of "
+                   "linear interpolation on a 10 deg grid), per omega band"}
+    for q, H in qs.items():
+        H = np.asarray(H)
+        scale = np.max(np.abs(H))
+        e = np.array([np.abs(H[:, j] - 0.5 * (H[:, j - 1] + H[:, j + 1])) for j in odd]).max(axis=0) / scale
+        out[q] = {k_: round(float(e[m_].max()), 4) for k_, m_ in bands.items()}
+    return out
+
+
+#: the 2.5° probe of check f (the table's mesh at three short-wave frequencies, near beam and bow-quartering seas)
+OMEGA_PROBE = (1.0, 1.4, 2.0)
+BETA_PROBE = tuple([60.0 + 2.5 * i for i in range(25)] + [135.0, 137.5, 140.0, 142.5, 145.0])
+
+
+def heading_probe_check(res: dict, KG: float, GM: float, scales: Dict[str, float]) -> dict:
+    """checks.f_heading_grid.probe_2_5deg: the error of linear interpolation on the table's own 5° grid, from a
+    2.5° run (BETA_PROBE at OMEGA_PROBE): max over the 2.5° midpoints of |H(β) − mean of H(β ∓ 2.5°)| relative to
+    the table's max |H| of the quantity, per ω."""
+    nb = len(BETA_PROBE)
+    d = derived(res, DRAUGHT, KG, GM, K_XX, K_YY, K_ZZ, nb)
+    qs = {"X": d["ex"]["X"], "Y": d["ex"]["Y"], "K": d["ex"]["K"], "N": d["ex"]["N"], "heave": d["heave"],
+          "pitch": d["pitch"], "drift_X": d["drift"][..., 0], "drift_Y": d["drift"][..., 1],
+          "drift_N": d["drift"][..., 2]}
+    mid = [j for j, b in enumerate(BETA_PROBE) if b % 5 and 0 < j < nb - 1 and BETA_PROBE[j + 1] - BETA_PROBE[j - 1] == 5]
+    out = {"what": "2.5 deg run at beta 60..120, 135..145 deg: max over the 2.5 deg midpoints of |H(beta) - mean of "
+                   "H(beta -+ 2.5 deg)| / max |H| of the table (the error of linear interpolation on the 5 deg grid)",
+           "omega": list(OMEGA_PROBE)}
+    for q, H in qs.items():
+        e = np.array([np.abs(H[:, j] - 0.5 * (H[:, j - 1] + H[:, j + 1])) for j in mid]).max(axis=0) / scales[q]
+        out[q] = [round(float(v), 4) for v in e]
+    return out
+
+
 def added_mass_checks(fine: dict, coarse: dict) -> dict:
     """checks.e_added_mass: the sway, roll and yaw added masses against the long-wave diffraction loads at
     β = 90° (a fixed body in a uniform accelerating flow a: F_diff,i = A_ij a_j, the Froude–Krylov part ρ∇ a by
@@ -588,7 +636,7 @@ def _rel(a, b, scale) -> float:
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / scale) if scale > 0 else 0.0
 
 
-def checks_fine_coarse(fine: dict, coarse: dict, om_f, om_c, betas) -> dict:
+def checks_fine_coarse(fine: dict, coarse: dict, om_f, om_c, betas, betas_c=None) -> dict:
     """Max over ω and the headings 90, 135, 180° (0° too for X and drift X) of |fine − coarse| / max_ω |fine|,
     per quantity (coarse interpolated onto the fine ω when the grids differ)."""
     out = {}
@@ -604,14 +652,15 @@ def checks_fine_coarse(fine: dict, coarse: dict, om_f, om_c, betas) -> dict:
             if b in (0, 180) and q not in ("X", "heave", "pitch", "drift_X"):
                 continue  # zero by symmetry there
             j = list(betas).index(b)
+            jc = list(betas if betas_c is None else betas_c).index(b)
             f = qs[q][:, j]
-            c = np.interp(om_f, om_c, qc[q][:, j].real) + 1j * np.interp(om_f, om_c, np.imag(qc[q][:, j]))
+            c = np.interp(om_f, om_c, qc[q][:, jc].real) + 1j * np.interp(om_f, om_c, np.imag(qc[q][:, jc]))
             worst[str(b)] = round(_rel(f, c, np.max(np.abs(f))), 4)
         out[q] = worst
     return out
 
 
-#: headings of check (a): beam, bow-quartering (140°: 135° is on neither 10° grid), head seas
+#: headings of check (a): beam, bow-quartering (140°: 135° is not on the 10° grid of the check), head seas
 MSS_BETAS = (90, 140, 180)
 
 
@@ -706,13 +755,15 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
     offsets = load_offsets(offsets_path)
     betas = list(BETA_DEG) + [270]
     nb = len(BETA_DEG)
+    betas_c = list(BETA_CHECK) + [270]
+    nbc = len(BETA_CHECK)
     cond = condition_sr108(GM)
     KG = cond["KG"]
     fine_all = compute(offsets, DRAUGHT, H_FINE, OMEGA, betas, cache_dir, log)
-    coarse = drop_omegas(compute(offsets, DRAUGHT, H_COARSE, OMEGA, betas, cache_dir, log))
+    coarse = drop_omegas(compute(offsets, DRAUGHT, H_COARSE, OMEGA, betas_c, cache_dir, log))
     fine = drop_omegas(fine_all)
     df = derived(fine, DRAUGHT, KG, GM, K_XX, K_YY, K_ZZ, nb)
-    dc = derived(coarse, DRAUGHT, KG, GM, K_XX, K_YY, K_ZZ, nb)
+    dc = derived(coarse, DRAUGHT, KG, GM, K_XX, K_YY, K_ZZ, nbc)
     om = fine["omega"]
     k = om ** 2 / G
     ms = fine["mesh"]
@@ -720,11 +771,11 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
     # (b) mesh convergence
     ck["b_mesh_convergence"] = {
         "what": "max over omega of |fine - coarse| / max_omega |fine| at beta 90, 140 deg, and 0, 180 deg for X, "
-                "heave, pitch, drift X (the others vanish there)",
+                "heave, pitch, drift X (the others vanish there); the coarse mesh solved on the 10 deg headings",
         "fine": {k_: ms[k_] for k_ in ("panels", "lid_panels", "max_panel_size_m", "panel_size_setting_m", "volume_m3")},
         "coarse": {k_: coarse["mesh"].get(k_) for k_ in ("panels", "lid_panels", "max_panel_size_m",
                                                             "panel_size_setting_m", "volume_m3", "wall_time_s")},
-        "relative_difference": checks_fine_coarse(df, dc, om, coarse["omega"], BETA_DEG)}
+        "relative_difference": checks_fine_coarse(df, dc, om, coarse["omega"], BETA_DEG, BETA_CHECK)}
     # (c) Haskind and symmetry
     Fd = fine["FK"] + fine["diffraction"]
     Fh = fine["FK"] + fine["haskind"]
@@ -763,15 +814,16 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
                         "beta_0_180_max_abs": {q: _r(np.max(np.abs(df["ex"][q][:, [0, nb - 1]]))) for q in ("Y", "K", "N")}}
     # (d) long waves and short waves
     i0 = 0
+    J0, J90, J180 = (BETA_DEG.index(b_) for b_ in (0, 90, 180))
     F3 = fine["FK"][i0, :nb, I_HEAVE]
     ld = {"omega": float(om[i0]), "k": _r(k[i0]),
-          "heave_FK_over_rho_g_Awp": [round(float(abs(f) / (RHO * G * ms["A_wp_m2"])), 4) for f in F3[[0, 9, 18]]],
-          "heave_RAO_abs_beta_0_90_180": [round(float(abs(df["heave"][i0, j])), 4) for j in (0, 9, 18)],
-          "pitch_RAO_over_k_cos_beta_0_180": [round(float(abs(df["pitch"][i0, j]) / k[i0]), 4) for j in (0, 18)],
-          "X_over_rho_g_nabla_k_beta_180": round(float(abs(df["ex"]["X"][i0, 18]) / (RHO * G * ms["volume_m3"] * k[i0])), 4),
-          "ratio_abs_X_omega1_over_omega0_vs_k_ratio_beta_180": [round(float(abs(df["ex"]["X"][1, 18]) / abs(df["ex"]["X"][0, 18])), 4),
+          "heave_FK_over_rho_g_Awp": [round(float(abs(f) / (RHO * G * ms["A_wp_m2"])), 4) for f in F3[[J0, J90, J180]]],
+          "heave_RAO_abs_beta_0_90_180": [round(float(abs(df["heave"][i0, j])), 4) for j in (J0, J90, J180)],
+          "pitch_RAO_over_k_cos_beta_0_180": [round(float(abs(df["pitch"][i0, j]) / k[i0]), 4) for j in (J0, J180)],
+          "X_over_rho_g_nabla_k_beta_180": round(float(abs(df["ex"]["X"][i0, J180]) / (RHO * G * ms["volume_m3"] * k[i0])), 4),
+          "ratio_abs_X_omega1_over_omega0_vs_k_ratio_beta_180": [round(float(abs(df["ex"]["X"][1, J180]) / abs(df["ex"]["X"][0, J180])), 4),
                                                                  round(float(k[1] / k[0]), 4)],
-          "ratio_abs_Y_omega1_over_omega0_vs_k_ratio_beta_90": [round(float(abs(df["ex"]["Y"][1, 9]) / abs(df["ex"]["Y"][0, 9])), 4),
+          "ratio_abs_Y_omega1_over_omega0_vs_k_ratio_beta_90": [round(float(abs(df["ex"]["Y"][1, J90]) / abs(df["ex"]["Y"][0, J90])), 4),
                                                                round(float(k[1] / k[0]), 4)],
           "drift_at_lowest_omega_over_max": {q: round(float(np.max(np.abs(df["drift"][i0, :, c]))
                                                             / np.max(np.abs(df["drift"][:, :, c]))), 6)
@@ -805,24 +857,32 @@ def make_table(offsets_path: Path = OFFSETS, cache_dir: Path | None = None, mss_
     for i, w in enumerate(OMEGA_XFINE):
         ia, ic = _ix(om, w), _ix(coarse["omega"], w)
         for jb, b in enumerate(BETA_XFINE):
-            j = BETA_DEG.index(b)
-            seq[f"{w}_{b}"] = {q: [_r(dc["drift"][ic, j, c]), _r(df["drift"][ia, j, c]), _r(dx[i, jb, c])]
+            j, jc = BETA_DEG.index(b), BETA_CHECK.index(b)
+            seq[f"{w}_{b}"] = {q: [_r(dc["drift"][ic, jc, c]), _r(df["drift"][ia, j, c]), _r(dx[i, jb, c])]
                                for q, c in (("X", 0), ("Y", 1), ("N", 2))}
     ck["b_short_wave_drift_three_meshes"] = seq
     ck["e_added_mass"] = added_mass_checks(fine, coarse)
+    if BETA_DEG[1] - BETA_DEG[0] == 5:
+        ck["f_heading_grid"] = heading_grid_check(df, om)
+        pr = compute(offsets, DRAUGHT, H_FINE, OMEGA_PROBE, list(BETA_PROBE), cache_dir, log)
+        scales = {q: float(np.max(np.abs(v))) for q, v in (
+            ("X", df["ex"]["X"]), ("Y", df["ex"]["Y"]), ("K", df["ex"]["K"]), ("N", df["ex"]["N"]),
+            ("heave", df["heave"]), ("pitch", df["pitch"]), ("drift_X", df["drift"][..., 0]),
+            ("drift_Y", df["drift"][..., 1]), ("drift_N", df["drift"][..., 2]))}
+        ck["f_heading_grid"]["probe_2_5deg"] = heading_probe_check(pr, KG, GM, scales)
     ck["roll"] = {"omega_roll": round(df["roll"]["omega_roll"], 4), "B44_viscous": _r(df["roll"]["B44_viscous"]),
                   "zeta44": ZETA44, "k_xx": K_XX, "k_zz": K_ZZ}
     # (a) MSS at T 9.5 m
     if mss_path is not None and Path(mss_path).is_file():
-        rm = compute(offsets, 9.5, H_MSS, MSS_OMEGA, betas, cache_dir, log)
+        rm = compute(offsets, 9.5, H_MSS, MSS_OMEGA, betas_c, cache_dir, log)
         v = mss_load(mss_path)
         KG_m, GM_m = float(v.main.CG[2]), float(v.main.GM_T)
         kx, ky, kz = float(v.main.k44), float(v.main.k55), float(v.main.k66)
-        dm = derived(rm, 9.5, KG_m, GM_m, kx, ky, kz, nb)
+        dm = derived(rm, 9.5, KG_m, GM_m, kx, ky, kz, nbc)
         pairs = mss_compare(rm, dm, mss_path)
-        restrained_m = drift(rm, None, nb)
+        restrained_m = drift(rm, None, nbc)
         for b, rows in pairs.items():  # the restrained ship's drift beside (ShipX's beam-sea drift is close to it)
-            j = BETA_DEG.index(int(b))
+            j = BETA_CHECK.index(int(b))
             for i, row in enumerate(rows):
                 for q, c in (("drift_X", 0), ("drift_Y", 1), ("drift_N", 2)):
                     row[q + "_restrained"] = (float(restrained_m[i, j, c]), row[q][1])
