@@ -182,7 +182,8 @@ def test_readme_states_the_value_references_of_the_state_derivatives():
 
 def test_license_and_citation_agree_with_pyproject():
     """LICENSE is the MIT licence pyproject.toml names; CITATION.cff (CFF 1.2.0) parses, has the keys the format
-    requires, and its version and licence are pyproject's; every reference has a type, a title and authors."""
+    requires, and its version and licence are pyproject's; every reference has a type, a title and authors (the
+    model's papers, MSS, Capytaine and Nonaka: docs/MODEL.md's references)."""
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert project["license"] == "MIT"
     text = (ROOT / "LICENSE").read_text()
@@ -200,6 +201,6 @@ def test_license_and_citation_agree_with_pyproject():
         for ref in cff["references"]:
             assert ref["type"] and ref["title"] and ref["authors"], ref
         assert [(r["authors"][0]["family-names"], r.get("year")) for r in cff["references"]] == [
-            ("Son", 1981), ("Son", 1982), ("Sohn", None)]
+            ("Son", 1981), ("Son", 1982), ("Sohn", None), ("Fossen", None), ("Ancellin", 2019), ("Nonaka", None)]
     assert cff["cff-version"] == "1.2.0" and cff["message"] and cff["title"]
     assert str(cff["version"]) == project["version"] and cff["license"] == project["license"]
