@@ -119,12 +119,10 @@ double ship_S_jonswap(double omega, double Hs, double Tp, double gamma);
 int ship_sea_components(Sea *sea, int spectrum, double Hs, double Tp, double gamma, double direction, double spreading,
                         long seed, int n, double g);
 void ship_wave_rotations(const Sea *sea, double dt, double rot[][2]);
-double ship_wave_elevation(const Sea *sea, double t, double x, double y);
 double ship_wave_quantized(double psi);
 void ship_wave_rows(const Sea *sea, double psi, double arm, double (*H)[WAVE_NL]);
 #define WAVE_SMALL_PHASE 0.1 /* waves.SMALL_PHASE */
 #define WAVE_FAST_TRIG_MAX 1e6 /* waves.FAST_TRIG_MAX */
-void ship_wave_sincos(double th, double *sn, double *cs);
 void ship_wave_phasors(const Sea *sea, double t, double x, double y, double (*A)[2]);
 void ship_wave_drift(const Sea *sea, const double (*H)[WAVE_NL], double D[3]);
 void ship_wave_sum(const Sea *sea, const double (*A)[2], double arm, const double (*H)[WAVE_NL], double F[4]);

@@ -167,24 +167,12 @@ static inline void sincos_fast(double th, double *sn, double *cs) {
     }
 }
 
-void ship_wave_sincos(double th, double *sn, double *cs) { sincos_fast(th, sn, cs); }
-
-double ship_wave_elevation(const Sea *sea, double t, double x, double y) {
-    double z = 0.0;
-    for (int i = 0; i < sea->n; i++)
-    {
-        double sn, cs;
-        sincos_fast(sea->omega[i] * t - (sea->kc[i] * x + sea->ks[i] * y) + sea->eps[i], &sn, &cs);
-        z += sea->a[i] * cs;
-    }
-    return z;
-}
-
 double ship_wave_quantized(double psi) { return floor(psi / WAVE_PSI_QUANTUM + 0.5) * WAVE_PSI_QUANTUM; }
 
 /* one component's quantities q0..q1-1 at heading psiw in [0, 2 pi) into H[q] (waves.wave_rows' loop body; with
    q0 = 0 the loads carry waves.added_mass_correction for the lever arm) */
-static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, double *H, double arm) {
+static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, double *H, double arm,
+                           double A22m) {
     const int nbm = SHIP_WAVE_NB - 2;
     double b = sea->chi[i] - psiw, sign = 1.0, jb, wb, ww = sea->ww[i];
     int j, q, iw = sea->iw[i];
@@ -210,19 +198,18 @@ static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, d
     if (q0 == 0) {
         static const int odd[8] = {2, 3, 4, 5, 6, 7, 9, 10};
         const double inv = 1.0 / (SR108.rho * SHIP_WAVE_VOLUME);
-        double F[4], Am[4], ax_re, ax_im, ay_re, ay_im, cK;
+        double F[4], ax_re, ax_im, ay_re, ay_im, cK;
         for (q = 15; q < 19; q++) {
             double lo = r00[q] + ww * (r01[q] - r00[q]);
             double hi = r10[q] + ww * (r11[q] - r10[q]);
             F[q - 15] = lo + wb * (hi - lo);
         }
         for (q = 0; q < 8; q++) H[odd[q]] = sign * H[odd[q]];
-        ship_model_added_mass(Am);
         ax_re = F[0] * inv;
         ax_im = F[1] * inv;
         ay_re = sign * (F[2] * inv);
         ay_im = sign * (F[3] * inv);
-        cK = sea->cK[i] + arm * Am[1];
+        cK = sea->cK[i] + arm * A22m;
         H[0] += sea->cX[i] * ax_re;
         H[1] += sea->cX[i] * ax_im;
         H[2] += sea->cY[i] * ay_re;
@@ -237,9 +224,11 @@ static void component_rows(const Sea *sea, int i, double psiw, int q0, int q1, d
 /* waves.wave_rows(sea, psi): the loads' and drift's 11 quantities of each component at its relative heading */
 void ship_wave_rows(const Sea *sea, double psi, double arm, double (*H)[WAVE_NL]) {
     const double psiw = ship_py_mod(psi, TWO_PI);
+    double Am[4];
+    ship_model_added_mass(Am); /* the model's A22, once (waves.wave_rows' A22m) */
     for (int i = 0; i < sea->n; i++) {
         double Q[WAVE_NQ];
-        component_rows(sea, i, psiw, 0, WAVE_NL, Q, arm);
+        component_rows(sea, i, psiw, 0, WAVE_NL, Q, arm, Am[1]);
         memcpy(H[i], Q, sizeof H[i]);
     }
 }
@@ -361,7 +350,7 @@ void ship_wave_motions(const Sea *sea, double t, double x, double y, double psi,
         sincos_fast(th, &sn, &cs);
         Ar = a * cs;
         Ai = a * sn;
-        component_rows(sea, i, psiw, 11, 15, Q, 0.0);
+        component_rows(sea, i, psiw, 11, 15, Q, 0.0, 0.0);
         zeta += Ar;
         heave += Ar * Q[11] - Ai * Q[12];
         pitch += Ar * Q[13] - Ai * Q[14];

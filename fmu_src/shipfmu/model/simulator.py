@@ -10,9 +10,8 @@ from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 from .actuators import sat
-from .data import SR108 as _SR108
 from .data import (DEFAULT_GM, DEFAULT_LIMITS, FROZEN_ROLL, RESTORING_CROSS_CURVES, RESTORING_LINEAR,
-                   RESTORING_WALL_SIDED, SR108_COEFFICIENTS, SR108_WINDAGE, Windage)
+                   RESTORING_WALL_SIDED, SR108, SR108_COEFFICIENTS, SR108_WINDAGE, Windage)
 from .dynamics import NO_LOADS, ShipModel, derivatives, froude, steady_straight_speed
 from .integrator import RK4, rk_step, substeps
 from .restoring import phi_valid
@@ -25,7 +24,6 @@ FN_DEADBAND = 2e-5  #: Froude-number change that re-evaluates the free-surface f
 #: most internal RK4 steps in one communication step: about 1.5 s of CPU in Python, so that no single
 #: call can hang a host (600 s at h_max 0.05 s is 12 000 steps)
 MAX_SUBSTEPS = 50_000
-SR108_G = _SR108.g
 #: the RK4 stages' nodes as indices into the wave loads of a substep: at its start, middle (twice), end
 STAGE_NODE = (0, 1, 1, 2)
 WAVES_CALM = dict.fromkeys(("wave_elevation", "X_wave", "Y_wave", "K_wave", "N_wave", "X_drift", "Y_drift",
@@ -78,7 +76,7 @@ class Setup:
         if self.wave_Hs == 0.0:
             return None
         return sea_components(self.wave_spectrum, self.wave_Hs, self.wave_Tp, self.wave_gamma, self.wave_direction,
-                              self.wave_spreading, self.wave_seed, self.wave_components, SR108_G)
+                              self.wave_spreading, self.wave_seed, self.wave_components, SR108.g)
 
     def model(self) -> ShipModel:
         c = replace(SR108_COEFFICIENTS, Y_vphi=self.Y_vphi, Y_rphi=self.Y_rphi,
