@@ -1,0 +1,620 @@
+"""Linear model ẋ = A x + B u, y = C x + D u of the 4-DOF ship about a steady motion (docs/LINEARIZE.md).
+
+The operating point is a steady state of the model (dynamics.steady_state): a straight run (rudder 0) or a
+steady turn at a held rudder angle, at a shaft speed, GM, roll model, restoring, free-surface correction and
+external loads. States are the model's ten, in its order (u, v, r, x, y, psi, p, phi, rudder_angle,
+shaft_rpm); frozen_roll drops p and phi. Inputs and outputs are variables of the table (variables.py).
+
+Derivative sources: `exact`, the FMU's fmi2GetDirectionalDerivative (Model Exchange), used when its
+modelDescription says providesDirectionalDerivative="true"; `central`, central differences on the FMU in
+Model Exchange (fmi2SetContinuousStates / fmi2SetReal, then fmi2GetDerivatives and the outputs), Richardson
+extrapolated on request; `python`, central differences on the Python core (dynamics.derivatives) for A and B
+only, the cross-check of the tests.
+
+Eigen-analysis: x, y are integrators of the velocities and psi of r (in calm water nothing depends on where
+the ship is or which way it heads), so each adds an eigenvalue 0 that says nothing of stability; they are
+removed, and the modes are those of the rest (u, v, r, p, phi, rudder_angle, shaft_rpm). In a steady turn
+x, y, psi keep moving: the linear model is the one of the velocity/roll/actuator subsystem, whose operating
+point is constant; the kinematic rows of A are those at the operating point's heading psi (default 0).
+"""
+from __future__ import annotations
+
+import cmath
+import ctypes
+import math
+import shutil
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..fmu.variables import BY_NAME, value_reference
+from ..model.data import FROZEN_ROLL, RESTORING, ROLL_MODELS
+from ..model.dynamics import NO_LOADS, derivatives, steady_state
+from ..model.simulator import Setup
+from ..model.wind import NO_ENV, environment
+
+#: the model's states (dynamics.STATE_NAMES) by the names of their outputs
+STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm")
+KINEMATIC = ("x", "y", "psi")  #: neutral integrators, removed before the eigen-analysis
+LATERAL = ("v", "r", "p", "phi")  #: the sway-yaw-roll subsystem (decoupled from u, n in a straight run)
+DEFAULT_INPUTS = ("rudder", "rpm", "GM", "X_ext", "Y_ext", "K_ext", "N_ext")
+ENV_INPUTS = ("current_speed", "current_direction", "wind_speed", "wind_direction")
+DEFAULT_OUTPUTS = STATES + ("U", "beta", "sog", "cog")
+#: outputs that wrap (cog in [0, 2 pi), the relative wind angle in (-pi, pi]): differences are taken modulo 2 pi
+WRAPPED = ("cog", "wind_angle_rel")
+#: the size of a typical change of each state and input: the finite-difference steps are 1e-5 of
+#: max(|value|, scale), near eps^(1/3) for a central difference (docs/LINEARIZE.md)
+SCALE = {"u": 1.0, "v": 1.0, "r": 0.01, "x": 100.0, "y": 100.0, "psi": 0.1, "p": 0.01, "phi": 0.1,
+         "rudder_angle": 0.1, "shaft_rpm": 10.0, "rudder": 0.1, "rpm": 10.0, "GM": 0.1,
+         "X_ext": 1e5, "Y_ext": 1e5, "K_ext": 1e7, "N_ext": 1e7, "current_speed": 0.1, "current_direction": 0.1,
+         "wind_speed": 1.0, "wind_direction": 0.1}
+REL_STEP = 1e-5
+#: parameters of the FMU the operating point depends on (ME instance), with the Setup field of each
+PARAMS = ("roll_model", "restoring", "free_surface", "Fn_ref", "rudder_max", "rudder_rate_max", "U_min")
+
+
+class LinearizeError(ValueError):
+    """The operating point or the request cannot be linearised (a one-line reason)."""
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The steady motion linearised about, SI units (angles in rad)."""
+
+    rudder: float = 0.0  #: held rudder angle δ [rad] (0: a straight run)
+    rpm: float = 70.0  #: shaft speed ordered and reached [rpm]
+    GM: float = 0.3  #: [m]
+    roll_model: int = 1
+    restoring: int = 1
+    free_surface: bool = False
+    Fn_ref: float = 0.177
+    loads: tuple = NO_LOADS  #: X_ext, Y_ext [N], K_ext, N_ext [N·m]
+    psi: float = 0.0  #: heading at which the kinematic rows are taken [rad]
+    rudder_max: float = math.radians(35.0)
+    rudder_rate_max: float = math.radians(5.0)
+
+    def setup(self) -> Setup:
+        return Setup(roll_model=self.roll_model, restoring=self.restoring, free_surface=self.free_surface,
+                     Fn_ref=self.Fn_ref, rudder_max=self.rudder_max, rudder_rate_max=self.rudder_rate_max)
+
+    def check(self) -> None:
+        if self.roll_model not in ROLL_MODELS:
+            raise LinearizeError(f"roll_model = {self.roll_model!r} must be one of {sorted(ROLL_MODELS)}")
+        if self.restoring not in RESTORING:
+            raise LinearizeError(f"restoring = {self.restoring!r} must be one of {sorted(RESTORING)}")
+        for name in ("rudder", "rpm", "GM", "psi", "Fn_ref"):
+            if not math.isfinite(getattr(self, name)):
+                raise LinearizeError(f"{name} = {getattr(self, name)!r} is not finite")
+        if not 0.0 < self.rpm <= 160.0:
+            raise LinearizeError(f"rpm = {self.rpm!r} must be in (0, 160] rpm: the steady states are runs ahead")
+        # at the limit the steering gear's saturation has no derivative: a one-sided difference would halve it
+        if abs(self.rudder) >= self.rudder_max - 1e-4:
+            raise LinearizeError(f"rudder = {math.degrees(self.rudder):g} deg must be inside the rudder limit "
+                                 f"+-{math.degrees(self.rudder_max):g} deg (at the limit the steering gear saturates: "
+                                 "no derivative)")
+        if self.roll_model != FROZEN_ROLL and not 0.0 < self.GM <= 10.0:
+            raise LinearizeError(f"GM = {self.GM!r} m must be in (0, 10] m with roll")
+
+    def state(self) -> list:
+        """The steady state [u, v, r, x, y, psi, p, phi, δ, n] (x = y = 0) from dynamics.steady_state."""
+        self.check()
+        model = self.setup().model()
+        try:
+            u, v, r, phi = steady_state(model, self.rudder, self.rpm, self.GM, self.loads, psi=self.psi)
+        except RuntimeError as e:
+            raise LinearizeError(f"no steady state at rudder {math.degrees(self.rudder):g} deg, {self.rpm:g} rpm, "
+                                 f"GM {self.GM:g} m: {e}") from None
+        return [u, v, r, 0.0, 0.0, self.psi, 0.0, phi, self.rudder, self.rpm]
+
+    def as_dict(self) -> dict:
+        return {"rudder_deg": math.degrees(self.rudder), "rpm": self.rpm, "GM_m": self.GM,
+                "roll_model": ROLL_MODELS[self.roll_model], "restoring": RESTORING[self.restoring],
+                "free_surface": self.free_surface, "Fn_ref": self.Fn_ref,
+                "loads": dict(zip(("X_ext_N", "Y_ext_N", "K_ext_Nm", "N_ext_Nm"), self.loads)),
+                "psi_deg": math.degrees(self.psi), "rudder_max_deg": math.degrees(self.rudder_max),
+                "rudder_rate_max_deg_s": math.degrees(self.rudder_rate_max)}
+
+
+@dataclass
+class Linearization:
+    """A, B, C, D about `point` (rows/columns named by states, inputs, outputs), x0, u0, y0 there."""
+
+    point: OperatingPoint
+    states: tuple
+    inputs: tuple
+    outputs: tuple
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    y0: np.ndarray
+    method: str
+    residual: float = 0.0  #: max |ẋ| of the dynamic states at x0 (0 for a steady state, to rounding)
+    notes: list = field(default_factory=list)
+
+    def block(self, rows: Sequence[str], cols: Sequence[str], which: str = "A") -> np.ndarray:
+        """Sub-matrix of A (rows, cols states), B (cols inputs), C (rows outputs) or D by names."""
+        M = getattr(self, which)
+        rn = self.states if which in "AB" else self.outputs
+        cn = self.states if which in "AC" else self.inputs
+        return M[np.ix_([rn.index(r) for r in rows], [cn.index(c) for c in cols])]
+
+    @property
+    def dynamic_states(self) -> tuple:
+        """The states without the neutral integrators x, y, psi."""
+        return tuple(s for s in self.states if s not in KINEMATIC)
+
+    def modes(self) -> list:
+        return modes(self.block(self.dynamic_states, self.dynamic_states), self.dynamic_states, self.x0_of)
+
+    @property
+    def x0_of(self) -> dict:
+        return dict(zip(self.states, self.x0))
+
+    def course_stability(self) -> dict:
+        return course_stability(self.block(self.dynamic_states, self.dynamic_states), self.dynamic_states)
+
+    def nomoto(self) -> dict:
+        return nomoto(self)
+
+    def as_dict(self) -> dict:
+        cs = self.course_stability()
+        return {"operating_point": self.point.as_dict(), "method": self.method,
+                "states": list(self.states), "inputs": list(self.inputs), "outputs": list(self.outputs),
+                "units": {n: BY_NAME[n].unit for n in set(self.states) | set(self.inputs) | set(self.outputs)},
+                "x0": self.x0.tolist(), "u0": self.u0.tolist(), "y0": self.y0.tolist(),
+                "A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
+                "residual": self.residual, "removed_for_modes": list(KINEMATIC),
+                "modes": self.modes(), "course_stability": cs, "nomoto": self.nomoto(), "notes": self.notes}
+
+
+# ---------------------------------------------------------------- the derivative sources
+
+class _MEInstance:
+    """One Model Exchange instance of the FMU in continuous-time mode; refused calls raise LinearizeError."""
+
+    def __init__(self, fmu, params: dict):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Model
+        from .drivers import FMULog
+        self.log = FMULog()
+        self.unzipdir = extract(str(fmu))
+        self.md = read_model_description(self.unzipdir, validate=False)
+        if self.md.modelExchange is None:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            raise LinearizeError(f"{fmu}: the FMU has no Model Exchange interface (the native one, "
+                                 "dist/ship-native.fmu, has)")
+        self.exact = bool(self.md.modelExchange.providesDirectionalDerivative)
+        self.m = FMU2Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                           modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName="linearize")
+        from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self.log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._cb = cb
+        self.m.instantiate(callbacks=cb, loggingOn=True)
+        self._open = True
+        self.n = self.md.numberOfContinuousStates
+        # the states and their derivatives as the modelDescription lists them (ModelStructure/Derivatives)
+        self.state_vr = [d.variable.derivative.valueReference for d in self.md.derivatives]
+        self.der_vr = [d.variable.valueReference for d in self.md.derivatives]
+        names = {v.valueReference: v.name for v in self.md.modelVariables}
+        if tuple(names[r] for r in self.state_vr) != STATES:
+            raise LinearizeError(f"{fmu}: its states are {[names[r] for r in self.state_vr]}, not {list(STATES)}")
+        self.call("setupExperiment", startTime=0.0)
+        self.call("enterInitializationMode")
+        for k, v in params.items():
+            self.set(k, v)
+        self.call("exitInitializationMode")
+        self.call("enterContinuousTimeMode")
+
+    def call(self, name, *a, **kw):
+        from fmpy.fmi1 import FMICallException
+        mark = self.log.mark()
+        try:
+            return getattr(self.m, name)(*a, **kw)
+        except FMICallException as e:
+            raise LinearizeError(f"the FMU refused {e.function}: {self.log.reason(mark)}") from None
+
+    def set(self, name, value):
+        kind, vr = BY_NAME[name].type, [value_reference(name)]
+        if kind == "Boolean":
+            self.call("setBoolean", vr, [bool(value)])
+        elif kind == "Integer":
+            self.call("setInteger", vr, [int(value)])
+        else:
+            self.call("setReal", vr, [float(value)])
+
+    def evaluate(self, x, inputs: dict, outputs) -> tuple:
+        """(ẋ, y) at state x and input values `inputs`."""
+        for k, v in inputs.items():
+            self.set(k, v)
+        self.call("setContinuousStates", (ctypes.c_double * self.n)(*x), self.n)
+        buf = (ctypes.c_double * self.n)()
+        self.call("getDerivatives", buf, self.n)
+        y = self.call("getReal", [value_reference(o) for o in outputs])
+        return np.array(list(buf)), np.array(y)
+
+    def directional(self, unknowns: list, known: int) -> np.ndarray:
+        """∂(unknowns)/∂(known) by fmi2GetDirectionalDerivative (value references)."""
+        return np.array(self.call("getDirectionalDerivative", unknowns, [known], [1.0]))
+
+    def close(self):
+        if self._open:
+            self._open = False
+            from .drivers import release
+            try:
+                release(self.m)
+            finally:
+                shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def _step(name: str, value: float) -> float:
+    return REL_STEP * max(abs(value), SCALE.get(name, 1.0))
+
+
+def _diff(fp, fm, h, wrapped_mask=None):
+    d = np.asarray(fp) - np.asarray(fm)
+    if wrapped_mask is not None and wrapped_mask.any():
+        d = np.where(wrapped_mask, (d + math.pi) % (2.0 * math.pi) - math.pi, d)
+    return d / (2.0 * h)
+
+
+def _in_range(name: str, value: float) -> bool:
+    v = BY_NAME[name]
+    return (v.min is None or value >= v.min) and (v.max is None or value <= v.max)
+
+
+def _columns(f, names, values, richardson: bool, wrapped_mask=None) -> np.ndarray:
+    """Columns ∂f/∂(names) at `values` (f(name, value) -> vector) by central differences; a one-sided
+    second-order difference (-3 f0 + 4 f1 - f2)/2h where the backward step leaves an input's range (wind_speed
+    at 0). Richardson: (4 D(h/2) - D(h))/3, error O(h^4) instead of O(h^2)."""
+    cols = []
+    for name, v0 in zip(names, values):
+        h = _step(name, v0)
+
+        def D(hh):
+            if name in BY_NAME and BY_NAME[name].causality == "input" and not _in_range(name, v0 - hh):
+                f0, f1, f2 = f(name, v0), f(name, v0 + hh), f(name, v0 + 2 * hh)
+                return _diff(4 * f1 - f2, 3 * f0, hh, None)
+            return _diff(f(name, v0 + hh), f(name, v0 - hh), hh, wrapped_mask)
+        cols.append((4.0 * D(h / 2) - D(h)) / 3.0 if richardson else D(h))
+    return np.column_stack(cols)
+
+
+def _input_values(point: OperatingPoint, inputs) -> dict:
+    base = {"rudder": point.rudder, "rpm": point.rpm, "GM": point.GM, "X_ext": point.loads[0],
+            "Y_ext": point.loads[1], "K_ext": point.loads[2], "N_ext": point.loads[3], "current_speed": 0.0,
+            "current_direction": 0.0, "wind_speed": 0.0, "wind_direction": 0.0}
+    bad = [n for n in inputs if n not in base]
+    if bad:
+        raise LinearizeError(f"inputs {bad} cannot be linearised about; choose from {sorted(base)}")
+    return {n: base[n] for n in inputs}
+
+
+def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "auto",
+              inputs: Sequence[str] = DEFAULT_INPUTS, outputs: Sequence[str] = DEFAULT_OUTPUTS,
+              richardson: bool = False) -> Linearization:
+    """A, B, C, D about `point` (default: the straight run at 70 rpm, GM 0.3 m, sohn_kim).
+
+    method: "auto" (exact when the FMU provides directional derivatives, else central), "exact", "central"
+    (both need `fmu`, an FMU with Model Exchange: dist/ship-native.fmu), or "python" (the Python core, A and B
+    only; C and D are left empty). Raises LinearizeError with the reason in one line.
+    """
+    point = point or OperatingPoint()
+    inputs, outputs = tuple(inputs), tuple(outputs)
+    if method not in ("auto", "exact", "central", "python"):
+        raise LinearizeError(f"method = {method!r} must be auto, exact, central or python")
+    for o in outputs:
+        if o not in BY_NAME or BY_NAME[o].causality != "output":
+            raise LinearizeError(f"output {o!r} is not an output of the FMU")
+    x0 = point.state()
+    u_vals = _input_values(point, inputs)
+    states = STATES if point.roll_model != FROZEN_ROLL else tuple(s for s in STATES if s not in ("p", "phi"))
+    keep = [STATES.index(s) for s in states]
+    if method == "python":
+        lin = _python(point, x0, u_vals, richardson)
+        A, B = lin
+        C, D, y0 = np.zeros((0, 10)), np.zeros((0, len(inputs))), np.zeros(0)
+        outputs = ()
+        used = "python"
+        f0 = np.array(_py_rhs(point, x0, u_vals))
+    else:
+        if fmu is None:
+            raise LinearizeError(f"method {method!r} needs an FMU with Model Exchange (dist/ship-native.fmu)")
+        params = {"roll_model": point.roll_model, "restoring": point.restoring, "free_surface": point.free_surface,
+                  "Fn_ref": point.Fn_ref, "rudder_max": point.rudder_max, "rudder_rate_max": point.rudder_rate_max,
+                  "start_steady": False, "u0": min(max(x0[0], 0.0), 20.0), "psi0": point.psi, "rpm": point.rpm,
+                  "GM": point.GM}
+        inst = _MEInstance(fmu, params)
+        try:
+            if method == "exact" and not inst.exact:
+                raise LinearizeError(f"{fmu}: the FMU does not provide directional derivatives "
+                                     "(providesDirectionalDerivative is not true); use method central")
+            used = "exact" if (method == "exact" or (method == "auto" and inst.exact)) else "central"
+            f0, y0 = inst.evaluate(x0, u_vals, outputs)
+            if used == "exact":
+                A, B, C, D = _exact(inst, x0, u_vals, outputs, inputs)
+            else:
+                A, B, C, D = _central(inst, x0, u_vals, outputs, richardson)
+        finally:
+            inst.close()
+    dyn = [i for i in keep if STATES[i] not in KINEMATIC]
+    residual = float(np.max(np.abs(np.asarray(f0)[dyn])))
+    notes = []
+    if point.rudder != 0.0 or point.loads[3] != 0.0 or abs(x0[2]) > 0:
+        notes.append("a steady turn: x, y, psi move; the model is the one of the velocity/roll/actuator "
+                     "subsystem, and the kinematic rows are taken at psi = %g deg" % math.degrees(point.psi))
+    return Linearization(point, states, inputs, tuple(outputs), A[np.ix_(keep, keep)], B[keep, :],
+                         C[:, keep] if C.size else np.zeros((0, len(keep))), D, np.array(x0)[keep],
+                         np.array(list(u_vals.values())), np.asarray(y0), used, residual, notes)
+
+
+def _central(inst: _MEInstance, x0, u_vals: dict, outputs, richardson: bool):
+    wrapped = np.array([o in WRAPPED for o in outputs] * 1)
+    n = len(x0)
+    mask = np.concatenate([np.zeros(n, bool), wrapped])
+
+    def fx(name, value):
+        x = list(x0)
+        x[STATES.index(name)] = value
+        d, y = inst.evaluate(x, u_vals, outputs)
+        return np.concatenate([d, y])
+
+    def fu(name, value):
+        try:
+            d, y = inst.evaluate(x0, {**u_vals, name: value}, outputs)
+        finally:
+            inst.set(name, u_vals[name])
+        return np.concatenate([d, y])
+    AC = _columns(fx, STATES, x0, richardson, mask)
+    BD = _columns(fu, list(u_vals), list(u_vals.values()), richardson, mask) if u_vals else np.zeros((n + len(outputs), 0))
+    return AC[:n], BD[:n], AC[n:], BD[n:]
+
+
+def _exact(inst: _MEInstance, x0, u_vals: dict, outputs, inputs):
+    inst.evaluate(x0, u_vals, outputs)
+    unknowns = inst.der_vr + [value_reference(o) for o in outputs]
+    n = len(x0)
+    AC = np.column_stack([inst.directional(unknowns, vr) for vr in inst.state_vr])
+    BD = np.column_stack([inst.directional(unknowns, value_reference(i)) for i in inputs]) if inputs \
+        else np.zeros((len(unknowns), 0))
+    return AC[:n], BD[:n], AC[n:], BD[n:]
+
+
+def _py_rhs(point: OperatingPoint, x, u: dict, model=None):
+    model = model or point.setup().model()
+    g = {"rudder": point.rudder, "rpm": point.rpm, "GM": point.GM, "X_ext": point.loads[0], "Y_ext": point.loads[1],
+         "K_ext": point.loads[2], "N_ext": point.loads[3], "current_speed": 0.0, "current_direction": 0.0,
+         "wind_speed": 0.0, "wind_direction": 0.0}
+    g.update(u)
+    env = environment(g["current_speed"], g["current_direction"], g["wind_speed"], g["wind_direction"])
+    if env == (0.0, 0.0, 0.0, 0.0):
+        env = NO_ENV
+    return derivatives(model, x, g["rudder"], g["rpm"], g["GM"], [g[k] for k in ("X_ext", "Y_ext", "K_ext", "N_ext")],
+                       env=env)
+
+
+def _python(point: OperatingPoint, x0, u_vals: dict, richardson: bool):
+    model = point.setup().model()
+
+    def fx(name, value):
+        x = list(x0)
+        x[STATES.index(name)] = value
+        return np.array(_py_rhs(point, x, u_vals, model))
+
+    def fu(name, value):
+        return np.array(_py_rhs(point, x0, {**u_vals, name: value}, model))
+    A = _columns(fx, STATES, x0, richardson)
+    B = _columns(fu, list(u_vals), list(u_vals.values()), richardson) if u_vals else np.zeros((10, 0))
+    return A, B
+
+
+# ---------------------------------------------------------------- what the eigenvalues mean
+
+def _weights(vec: np.ndarray, names: Sequence[str], x0: Optional[dict] = None) -> np.ndarray:
+    """|eigenvector| components made comparable: each divided by its state's SCALE (1 m/s of v weighs as
+    0.01 rad/s of r and 0.1 rad of phi), then normalised to the largest."""
+    w = np.abs(vec) / np.array([SCALE[n] for n in names])
+    return w / w.max()
+
+
+def modes(A: np.ndarray, names: Sequence[str], x0: Optional[dict] = None, dominant: float = 0.3) -> list:
+    """Eigenvalues of A (states `names`) with their modes: dominant components (weight >= `dominant`, the
+    weights of _weights), a name, and the time constant [s] (real: -1/λ; negative = unstable, then also the
+    doubling time ln 2/λ) or the period [s], natural frequency [rad/s] and damping ratio (complex pairs, one
+    entry per pair). Sorted slowest first."""
+    lam, V = np.linalg.eig(A)
+    out = []
+    done = set()
+    order = sorted(range(len(lam)), key=lambda i: (abs(lam[i]), -lam[i].imag))
+    for i in order:
+        if i in done:
+            continue
+        l = complex(lam[i])
+        if abs(l.imag) > 1e-12 * max(1.0, abs(l)):
+            j = min((k for k in range(len(lam)) if k not in done and k != i),
+                    key=lambda k: abs(lam[k] - l.conjugate()))
+            done.add(j)
+            l = complex(l.real, abs(l.imag))
+        done.add(i)
+        w = _weights(V[:, i], names, x0)
+        dom = [names[k] for k in np.argsort(-w) if w[k] >= dominant]
+        m = {"eigenvalue": [l.real, l.imag], "dominant": dom,
+             "weights": {names[k]: float(w[k]) for k in range(len(names))}}
+        if l.imag != 0.0:
+            wn = abs(l)
+            m.update(kind="oscillatory", period_s=2 * math.pi / l.imag, natural_frequency_rad_s=wn,
+                     damping_ratio=-l.real / wn)
+        else:
+            m.update(kind="real", time_constant_s=(-1.0 / l.real) if l.real != 0.0 else math.inf)
+            if l.real > 0:
+                m["doubling_time_s"] = math.log(2.0) / l.real
+        m["name"] = _mode_name(m, dom)
+        m["stable"] = l.real < 0.0
+        out.append(m)
+    # the slower of the two real sway-yaw roots is the course-stability one
+    sy = [m for m in out if m["name"].startswith("sway-yaw")]
+    for k, m in enumerate(sorted(sy, key=lambda m: abs(m["eigenvalue"][0]))):
+        m["name"] = "sway-yaw, course stability (1/T1)" if k == 0 else f"sway-yaw (1/T{k + 1})"
+    return out
+
+
+def _mode_name(m: dict, dom: list) -> str:
+    top = dom[0]
+    if m["kind"] == "oscillatory" and ({"p", "phi"} & set(dom[:2])):
+        return "roll"
+    if top == "rudder_angle":
+        return "steering gear"
+    if top == "shaft_rpm":
+        return "shaft"
+    if top == "u":
+        return "surge"
+    if top in ("v", "r") or m["kind"] == "real" and set(dom) <= set(LATERAL):
+        return "sway-yaw"
+    return "coupled " + "-".join(dom[:3])
+
+
+def _sway_yaw_roots(A: np.ndarray, names: Sequence[str]) -> tuple:
+    """(sub, eigenvalues of A over sub, the real ones whose eigenvector weighs more on v, r, p, phi than on
+    u), sub the states without x, y, psi and the actuators. The steering gear and the shaft are driven by
+    their orders only (their rows of A hold nothing but their own diagonal), so removing them removes just
+    their roots."""
+    sub = [n for n in names if n not in ("rudder_angle", "shaft_rpm", *KINEMATIC)]
+    idx = [list(names).index(n) for n in sub]
+    lam, V = np.linalg.eig(A[np.ix_(idx, idx)])
+    sy = []
+    for k, l in enumerate(lam):
+        if abs(l.imag) > 1e-12 * max(1.0, abs(l)):
+            continue
+        w = _weights(V[:, k], sub)
+        lat = max(w[i] for i, n in enumerate(sub) if n in LATERAL)
+        if "u" not in sub or lat > w[sub.index("u")]:
+            sy.append(l.real)
+    return sub, lam, sorted(sy, key=abs)
+
+
+def course_stability(A: np.ndarray, names: Sequence[str]) -> dict:
+    """The course-stability eigenvalue, stable when negative: of u, v, r, p, phi (x, y, psi and the actuators
+    removed, _sway_yaw_roots) the real eigenvalue nearest zero whose eigenvector weighs more on the sway-yaw-
+    roll states than on u. In a straight run v, r, p, phi are exactly decoupled from u (u is even in them,
+    they are odd), so this is the real root of the sway-yaw-roll block nearest zero: Nomoto's -1/T1.
+    Refuses when there is none."""
+    sub, lam, sy = _sway_yaw_roots(A, names)
+    if not sy:
+        raise LinearizeError(f"no real sway-yaw eigenvalue among {lam}")
+    lam1 = sy[0]
+    return {"eigenvalue_per_s": lam1, "course_stable": bool(lam1 < 0.0), "T1_s": -1.0 / lam1,
+            "subsystem": sub, "subsystem_eigenvalues": [[complex(l).real, complex(l).imag] for l in lam]}
+
+
+def nomoto(lin: Linearization) -> dict:
+    """Nomoto's r/δ of the linear model, δ the rudder angle (the steering gear's output, state rudder_angle):
+    G(s) = c (sI - A_s)^-1 b over u, v, r[, p, phi] (in a straight run u drops out: b_u = 0, decoupled).
+    K = G(0) [1/s]; the first-order equivalent T = -G'(0)/G(0) = T1 + T2 - T3 (exact for a transfer function
+    of any order: its first moment); T1, T2 = -1/λ of the two real sway-yaw roots; T3 = T1 + T2 - T (with roll,
+    the zeros and the roll pair folded into T3; without roll, also T3_from_zero_s, -1/zero of G)."""
+    sub, _, sy = _sway_yaw_roots(lin.block(lin.states, lin.states), lin.states)
+    A = lin.block(sub, sub)
+    b = lin.block(sub, ["rudder_angle"])[:, 0]
+    c = np.zeros(len(sub))
+    c[sub.index("r")] = 1.0
+    Ainv_b = np.linalg.solve(A, b)
+    K = float(-c @ Ainv_b)
+    G1 = float(-c @ np.linalg.solve(A, Ainv_b))  # G'(0) = -c A^-2 b
+    T = -G1 / K
+    out = {"K_per_s": K, "T_s": T, "states": sub}
+    if len(sy) >= 2:
+        T1, T2 = float(-1.0 / sy[0]), float(-1.0 / sy[1])
+        out.update(T1_s=T1, T2_s=T2, T3_s=T1 + T2 - T)
+    if "p" not in sub and abs(b[sub.index("u")]) == 0.0 and abs(A[sub.index("u"), sub.index("r")]) == 0.0:
+        # 3-DOF straight run: G(s) = (b_r s + a_rv b_v - a_vv b_r)/det(sI - A_vr), one zero
+        iv, ir = sub.index("v"), sub.index("r")
+        z = -(A[ir, iv] * b[iv] - A[iv, iv] * b[ir]) / b[ir]
+        out["T3_from_zero_s"] = float(-1.0 / z)
+    return out
+
+
+# ---------------------------------------------------------------- printing and files
+
+def format_table(lin: Linearization, digits: int = 4) -> str:
+    """A readable text report: the operating point, A, B, C, D, the modes, course stability, Nomoto."""
+    L = []
+    p = lin.point
+    L.append(f"linear model about rudder {math.degrees(p.rudder):+g} deg, {p.rpm:g} rpm, GM {p.GM:g} m, "
+             f"{ROLL_MODELS[p.roll_model]}, restoring {RESTORING[p.restoring]}"
+             + (", free surface" if p.free_surface else "") + f" (derivatives: {lin.method})")
+    x0 = lin.x0_of
+    L.append("operating point: " + ", ".join(f"{n} {x0[n]:.6g}" for n in lin.states)
+             + f"; residual max|xdot| {lin.residual:.2e}")
+    for n in lin.notes:
+        L.append("note: " + n)
+
+    def mat(name, M, rows, cols):
+        w = max(12, digits + 8)
+        L.append(f"\n{name}")
+        L.append(" " * 14 + "".join(f"{c[:w - 1]:>{w}}" for c in cols))
+        for r, row in zip(rows, M):
+            L.append(f"{r:<14}" + "".join(f"{v:>{w}.{digits - 1}e}" for v in row))
+    mat("A = d(xdot)/dx", lin.A, lin.states, lin.states)
+    mat("B = d(xdot)/du", lin.B, lin.states, lin.inputs)
+    if len(lin.outputs):
+        mat("C = dy/dx", lin.C, lin.outputs, lin.states)
+        mat("D = dy/du", lin.D, lin.outputs, lin.inputs)
+    L.append("\nmodes (x, y, psi removed: neutral integrators)")
+    for m in lin.modes():
+        re_, im = m["eigenvalue"]
+        ev = f"{re_:+.5f}" + (f" +-{im:.5f}i" if im else "")
+        if m["kind"] == "real":
+            what = f"T = {m['time_constant_s']:.4g} s" + (f", doubles in {m['doubling_time_s']:.4g} s"
+                                                           if "doubling_time_s" in m else "")
+        else:
+            what = (f"period {m['period_s']:.4g} s, wn {m['natural_frequency_rad_s']:.4g} rad/s, "
+                    f"zeta {m['damping_ratio']:.4g}")
+        L.append(f"  {ev:<26} {m['name']:<36} {what:<44} [{', '.join(m['dominant'])}]")
+    cs = lin.course_stability()
+    L.append(f"\ncourse stability: lambda = {cs['eigenvalue_per_s']:+.6f} 1/s (the real sway-yaw root of "
+             f"{'-'.join(cs['subsystem'])} nearest 0): {'stable' if cs['course_stable'] else 'UNSTABLE'}")
+    n = lin.nomoto()
+    t = f"Nomoto r/delta: K = {n['K_per_s']:.5g} 1/s, T = {n['T_s']:.5g} s"
+    if "T1_s" in n:
+        t += f" (T1 {n['T1_s']:.5g} s, T2 {n['T2_s']:.5g} s, T3 {n['T3_s']:.5g} s)"
+    L.append(t)
+    return "\n".join(L)
+
+
+def write_csv(lin: Linearization, directory) -> list:
+    """A.csv, B.csv, C.csv, D.csv (a header row of column names, the row name first) and modes.csv."""
+    import csv
+    from pathlib import Path
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    files = []
+    for name, M, rows, cols in (("A", lin.A, lin.states, lin.states), ("B", lin.B, lin.states, lin.inputs),
+                                ("C", lin.C, lin.outputs, lin.states), ("D", lin.D, lin.outputs, lin.inputs)):
+        f = d / f"{name}.csv"
+        with f.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow([name] + list(cols))
+            for r, row in zip(rows, M):
+                w.writerow([r] + [repr(float(v)) for v in row])
+        files.append(f)
+    f = d / "modes.csv"
+    with f.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["real_per_s", "imag_rad_s", "name", "time_constant_s", "period_s", "damping_ratio", "dominant"])
+        for m in lin.modes():
+            w.writerow([m["eigenvalue"][0], m["eigenvalue"][1], m["name"], m.get("time_constant_s", ""),
+                        m.get("period_s", ""), m.get("damping_ratio", ""), " ".join(m["dominant"])])
+    files.append(f)
+    return files
+
+
+def to_json(lin: Linearization) -> dict:
+    from ..trials.common import to_jsonable
+    return to_jsonable(lin.as_dict())
