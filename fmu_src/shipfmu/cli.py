@@ -105,6 +105,7 @@ def _main(argv=None) -> int:
     from .model.data import RESTORING
     d.add_argument("--restoring", default="linear", choices=list(RESTORING.values()),
                    help="righting arm GZ: linear GM phi (default), wall_sided, the S-175 cross_curves")
+    _linearize_parser(sub, number)
     for plugin in _plugins():
         plugin.register(sub)
     args, extra = ap.parse_known_args(argv)
@@ -138,6 +139,8 @@ def _main(argv=None) -> int:
         print(write_table(Path(args.output) if args.output else TABLE_FILE))
     elif args.cmd == "demo":
         return _demo(d, args)
+    elif args.cmd == "linearize":
+        return _linearize(args)
     return 0
 
 
@@ -183,6 +186,83 @@ def _demo(parser, args) -> int:
     except (OSError, zipfile.BadZipFile) as e:
         print(f"{parser.prog}: error: {e}", file=sys.stderr)
         return 1
+    return 0
+
+
+def _linearize_parser(sub, number) -> None:
+    """`shipfmu linearize`: A, B, C, D about a steady run or turn (shipfmu.tools.linearize, docs/LINEARIZE.md)."""
+    from .model.data import RESTORING, ROLL_MODELS
+    from .tools.linearize import DEFAULT_INPUTS, DEFAULT_OUTPUTS
+    from .trials.cli import one_line_errors
+    p = one_line_errors(sub.add_parser(
+        "linearize", help="linear model A, B, C, D about a straight run or a steady turn; modes, course stability, "
+                          "Nomoto K and T",
+        description="Linearise the 4-DOF model about a steady state (dynamics.steady_state): a straight run "
+                    "(--rudder 0) or a steady turn at a held rudder angle. Prints A, B, C, D, the eigenvalues with "
+                    "their modes, the course-stability root and Nomoto's K, T (docs/LINEARIZE.md)."))
+    p.add_argument("--fmu", default="dist/ship-native.fmu",
+                   help="the FMU with Model Exchange (built when missing or stale)")
+    p.add_argument("--method", default="auto", choices=["auto", "exact", "central", "python"],
+                   help="derivatives: auto (exact when the FMU provides directional derivatives, else central), "
+                        "exact, central (differences on the FMU), python (the Python core; A and B only)")
+    p.add_argument("--richardson", action="store_true", help="Richardson-extrapolated central differences")
+    p.add_argument("--rudder", type=number, default=0.0, help="held rudder angle [deg]: 0 a straight run")
+    p.add_argument("--rpm", type=number, default=70.0, help="shaft speed [rpm]")
+    p.add_argument("--gm", type=number, default=0.3, help="metacentric height [m]")
+    p.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODELS.values()), help="roll-coupling model")
+    p.add_argument("--restoring", default="linear", choices=list(RESTORING.values()), help="righting arm GZ")
+    p.add_argument("--free-surface", action="store_true", help="Nonaka's free-surface correction")
+    p.add_argument("--rudder-max", type=number, default=35.0, help="rudder limit [deg]")
+    p.add_argument("--psi", type=number, default=0.0, help="heading of the kinematic rows [deg]")
+    for k in ("X_ext", "Y_ext", "K_ext", "N_ext"):
+        p.add_argument(f"--{k.lower().replace('_', '-')}", type=number, default=0.0, dest=k,
+                       help=f"external load {k} [{'N' if k[0] in 'XY' else 'N.m'}]")
+    p.add_argument("--inputs", default=",".join(DEFAULT_INPUTS),
+                   help="comma-separated inputs (also current_speed, current_direction, wind_speed, wind_direction)")
+    p.add_argument("--outputs", default=",".join(DEFAULT_OUTPUTS), help="comma-separated outputs")
+    p.add_argument("--json", default=None, help="write the linear model, modes and checks as JSON here")
+    p.add_argument("--csv-dir", default=None, help="write A.csv, B.csv, C.csv, D.csv, modes.csv here")
+    p.set_defaults(func=_linearize)
+
+
+def _linearize(args) -> int:
+    import json
+    import math
+    from .model.data import RESTORING, ROLL_MODELS
+    from .tools.linearize import LinearizeError, OperatingPoint, format_table, linearize, to_json, write_csv
+    rm = {v: k for k, v in ROLL_MODELS.items()}[args.roll_model]
+    gz = {v: k for k, v in RESTORING.items()}[args.restoring]
+    prog = "shipfmu linearize"
+    try:
+        point = OperatingPoint(rudder=math.radians(args.rudder), rpm=args.rpm, GM=args.gm, roll_model=rm,
+                               restoring=gz, free_surface=args.free_surface, psi=math.radians(args.psi),
+                               loads=(args.X_ext, args.Y_ext, args.K_ext, args.N_ext),
+                               rudder_max=math.radians(args.rudder_max))
+        fmu = None
+        if args.method != "python":
+            from .fmu.archive import FMUPathError, fmu_kind
+            from .fmu.ensure import ensure_fmu
+            from .fmu.native import NativeBuildError
+            try:
+                fmu_kind(args.fmu)
+                fmu = ensure_fmu(args.fmu)
+            except (FMUPathError, NativeBuildError) as e:
+                print(f"{prog}: error: --fmu {e}", file=sys.stderr)
+                return 1
+        split = lambda s: tuple(x.strip() for x in s.split(",") if x.strip())  # noqa: E731
+        lin = linearize(point, fmu, method=args.method, inputs=split(args.inputs),
+                        outputs=() if args.method == "python" else split(args.outputs), richardson=args.richardson)
+    except LinearizeError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return 1
+    print(format_table(lin))
+    if args.json:
+        out = Path(args.json)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(to_json(lin), indent=1), encoding="utf-8")
+        print("json:", out)
+    if args.csv_dir:
+        print("csv:", ", ".join(str(f) for f in write_csv(lin, args.csv_dir)))
     return 0
 
 
