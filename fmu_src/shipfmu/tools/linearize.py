@@ -70,7 +70,11 @@ class OperatingPoint:
     free_surface: bool = False
     Fn_ref: float = 0.177
     loads: tuple = NO_LOADS  #: X_ext, Y_ext [N], K_ext, N_ext [N·m]
-    psi: float = 0.0  #: heading at which the kinematic rows are taken [rad]
+    psi: float = 0.0  #: heading [rad]: of the kinematic rows; with wind, of the steady run (the loads depend on it)
+    current_speed: float = 0.0  #: [m/s], towards current_direction [rad] (adds to the track only)
+    current_direction: float = 0.0
+    wind_speed: float = 0.0  #: true wind [m/s], from wind_direction [rad]
+    wind_direction: float = 0.0
     rudder_max: float = math.radians(35.0)
     rudder_rate_max: float = math.radians(5.0)
 
@@ -101,18 +105,26 @@ class OperatingPoint:
         self.check()
         model = self.setup().model()
         try:
-            u, v, r, phi = steady_state(model, self.rudder, self.rpm, self.GM, self.loads, psi=self.psi)
+            u, v, r, phi = steady_state(model, self.rudder, self.rpm, self.GM, self.loads, psi=self.psi,
+                                        env=self.env())
         except RuntimeError as e:
             raise LinearizeError(f"no steady state at rudder {math.degrees(self.rudder):g} deg, {self.rpm:g} rpm, "
                                  f"GM {self.GM:g} m: {e}") from None
         return [u, v, r, 0.0, 0.0, self.psi, 0.0, phi, self.rudder, self.rpm]
+
+    def env(self) -> tuple:
+        """The environment tuple of dynamics.derivatives (NO_ENV in calm water, as the FMU passes it)."""
+        e = environment(self.current_speed, self.current_direction, self.wind_speed, self.wind_direction)
+        return NO_ENV if e == (0.0, 0.0, 0.0, 0.0) else e
 
     def as_dict(self) -> dict:
         return {"rudder_deg": math.degrees(self.rudder), "rpm": self.rpm, "GM_m": self.GM,
                 "roll_model": ROLL_MODELS[self.roll_model], "restoring": RESTORING[self.restoring],
                 "free_surface": self.free_surface, "Fn_ref": self.Fn_ref,
                 "loads": dict(zip(("X_ext_N", "Y_ext_N", "K_ext_Nm", "N_ext_Nm"), self.loads)),
-                "psi_deg": math.degrees(self.psi), "rudder_max_deg": math.degrees(self.rudder_max),
+                "psi_deg": math.degrees(self.psi), "current_speed_m_s": self.current_speed,
+                "current_direction_deg": math.degrees(self.current_direction), "wind_speed_m_s": self.wind_speed,
+                "wind_direction_deg": math.degrees(self.wind_direction), "rudder_max_deg": math.degrees(self.rudder_max),
                 "rudder_rate_max_deg_s": math.degrees(self.rudder_rate_max)}
 
 
@@ -143,9 +155,17 @@ class Linearization:
         return M[np.ix_([rn.index(r) for r in rows], [cn.index(c) for c in cols])]
 
     @property
+    def removed(self) -> tuple:
+        """The neutral integrators: x, y always (nothing depends on where the ship is), psi unless a dynamic state
+        depends on it (with wind: the loads turn with the heading)."""
+        rest = [i for i, s in enumerate(self.states) if s not in KINEMATIC]
+        psi_feeds = bool(np.any(self.A[rest, self.states.index("psi")] != 0.0))
+        return ("x", "y") if psi_feeds else KINEMATIC
+
+    @property
     def dynamic_states(self) -> tuple:
-        """The states without the neutral integrators x, y, psi."""
-        return tuple(s for s in self.states if s not in KINEMATIC)
+        """The states without the neutral integrators (`removed`)."""
+        return tuple(s for s in self.states if s not in self.removed)
 
     def modes(self) -> list:
         return modes(self.block(self.dynamic_states, self.dynamic_states), self.dynamic_states, self.x0_of)
@@ -167,7 +187,7 @@ class Linearization:
                 "units": {n: BY_NAME[n].unit for n in set(self.states) | set(self.inputs) | set(self.outputs)},
                 "x0": self.x0.tolist(), "u0": self.u0.tolist(), "y0": self.y0.tolist(),
                 "A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
-                "residual": self.residual, "removed_for_modes": list(KINEMATIC),
+                "residual": self.residual, "removed_for_modes": list(self.removed),
                 "modes": self.modes(), "course_stability": cs, "nomoto": self.nomoto(), "notes": self.notes}
 
 
@@ -289,11 +309,18 @@ def _columns(f, names, values, richardson: bool, wrapped_mask=None) -> np.ndarra
 
 def _input_values(point: OperatingPoint, inputs) -> dict:
     base = {"rudder": point.rudder, "rpm": point.rpm, "GM": point.GM, "X_ext": point.loads[0],
-            "Y_ext": point.loads[1], "K_ext": point.loads[2], "N_ext": point.loads[3], "current_speed": 0.0,
-            "current_direction": 0.0, "wind_speed": 0.0, "wind_direction": 0.0}
+            "Y_ext": point.loads[1], "K_ext": point.loads[2], "N_ext": point.loads[3],
+            "current_speed": point.current_speed, "current_direction": point.current_direction,
+            "wind_speed": point.wind_speed, "wind_direction": point.wind_direction}
     bad = [n for n in inputs if n not in base]
     if bad:
         raise LinearizeError(f"inputs {bad} cannot be linearised about; choose from {sorted(base)}")
+    if "wind_speed" in inputs and point.wind_speed == 0.0:
+        # the model's wind loads switch on with the wind (dynamics.derivatives): the relative wind then holds the
+        # ship's own speed, a jump at 0 with no derivative
+        raise LinearizeError("input wind_speed has no derivative in calm air (the wind loads, relative wind "
+                             "including the ship's own speed, switch on at wind_speed > 0): linearise about a wind "
+                             "(wind_speed > 0)")
     return {n: base[n] for n in inputs}
 
 
@@ -390,8 +417,9 @@ def _exact(inst: _MEInstance, x0, u_vals: dict, outputs, inputs):
 def _py_rhs(point: OperatingPoint, x, u: dict, model=None):
     model = model or point.setup().model()
     g = {"rudder": point.rudder, "rpm": point.rpm, "GM": point.GM, "X_ext": point.loads[0], "Y_ext": point.loads[1],
-         "K_ext": point.loads[2], "N_ext": point.loads[3], "current_speed": 0.0, "current_direction": 0.0,
-         "wind_speed": 0.0, "wind_direction": 0.0}
+         "K_ext": point.loads[2], "N_ext": point.loads[3], "current_speed": point.current_speed,
+         "current_direction": point.current_direction, "wind_speed": point.wind_speed,
+         "wind_direction": point.wind_direction}
     g.update(u)
     env = environment(g["current_speed"], g["current_direction"], g["wind_speed"], g["wind_direction"])
     if env == (0.0, 0.0, 0.0, 0.0):
@@ -460,7 +488,7 @@ def modes(A: np.ndarray, names: Sequence[str], x0: Optional[dict] = None, domina
         out.append(m)
     # the slower of the two real sway-yaw roots is the course-stability one
     sy = [m for m in out if m["name"].startswith("sway-yaw")]
-    for k, m in enumerate(sorted(sy, key=lambda m: abs(m["eigenvalue"][0]))):
+    for k, m in enumerate(sorted(sy, key=lambda m: -m["eigenvalue"][0])):
         m["name"] = "sway-yaw, course stability (1/T1)" if k == 0 else f"sway-yaw (1/T{k + 1})"
     return out
 
@@ -482,10 +510,10 @@ def _mode_name(m: dict, dom: list) -> str:
 
 def _sway_yaw_roots(A: np.ndarray, names: Sequence[str]) -> tuple:
     """(sub, eigenvalues of A over sub, the real ones whose eigenvector weighs more on v, r, p, phi than on
-    u), sub the states without x, y, psi and the actuators. The steering gear and the shaft are driven by
+    u), sub the states `names` without x, y and the actuators. The steering gear and the shaft are driven by
     their orders only (their rows of A hold nothing but their own diagonal), so removing them removes just
     their roots."""
-    sub = [n for n in names if n not in ("rudder_angle", "shaft_rpm", *KINEMATIC)]
+    sub = [n for n in names if n not in ("rudder_angle", "shaft_rpm", "x", "y")]
     idx = [list(names).index(n) for n in sub]
     lam, V = np.linalg.eig(A[np.ix_(idx, idx)])
     sy = []
@@ -493,18 +521,18 @@ def _sway_yaw_roots(A: np.ndarray, names: Sequence[str]) -> tuple:
         if abs(l.imag) > 1e-12 * max(1.0, abs(l)):
             continue
         w = _weights(V[:, k], sub)
-        lat = max(w[i] for i, n in enumerate(sub) if n in LATERAL)
+        lat = max(w[i] for i, n in enumerate(sub) if n in LATERAL + ("psi",))
         if "u" not in sub or lat > w[sub.index("u")]:
             sy.append(l.real)
-    return sub, lam, sorted(sy, key=abs)
+    return sub, lam, sorted(sy, reverse=True)  # the rightmost first: nearest zero when all are stable
 
 
 def course_stability(A: np.ndarray, names: Sequence[str]) -> dict:
     """The course-stability eigenvalue, stable when negative: of u, v, r, p, phi (x, y, psi and the actuators
-    removed, _sway_yaw_roots) the real eigenvalue nearest zero whose eigenvector weighs more on the sway-yaw-
-    roll states than on u. In a straight run v, r, p, phi are exactly decoupled from u (u is even in them,
-    they are odd), so this is the real root of the sway-yaw-roll block nearest zero: Nomoto's -1/T1.
-    Refuses when there is none."""
+    removed, _sway_yaw_roots) the rightmost real eigenvalue whose eigenvector weighs more on the sway-yaw-roll
+    states than on u (the one nearest zero while all are stable). In a straight run v, r, p, phi are exactly
+    decoupled from u (u is even in them, they are odd), so this is the rightmost real root of the sway-yaw-roll
+    block: Nomoto's -1/T1. Refuses when there is none."""
     sub, lam, sy = _sway_yaw_roots(A, names)
     if not sy:
         raise LinearizeError(f"no real sway-yaw eigenvalue among {lam}")
@@ -519,7 +547,9 @@ def nomoto(lin: Linearization) -> dict:
     K = G(0) [1/s]; the first-order equivalent T = -G'(0)/G(0) = T1 + T2 - T3 (exact for a transfer function
     of any order: its first moment); T1, T2 = -1/λ of the two real sway-yaw roots; T3 = T1 + T2 - T (with roll,
     the zeros and the roll pair folded into T3; without roll, also T3_from_zero_s, -1/zero of G)."""
-    sub, _, sy = _sway_yaw_roots(lin.block(lin.states, lin.states), lin.states)
+    # Nomoto's r/δ holds no heading feedback: psi out (with wind its weathervaning moment is left out here)
+    names = tuple(n for n in lin.states if n not in KINEMATIC)
+    sub, _, sy = _sway_yaw_roots(lin.block(names, names), names)
     A = lin.block(sub, sub)
     b = lin.block(sub, ["rudder_angle"])[:, 0]
     c = np.zeros(len(sub))
@@ -566,7 +596,7 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
     if len(lin.outputs):
         mat("C = dy/dx", lin.C, lin.outputs, lin.states)
         mat("D = dy/du", lin.D, lin.outputs, lin.inputs)
-    L.append("\nmodes (x, y, psi removed: neutral integrators)")
+    L.append(f"\nmodes ({', '.join(lin.removed)} removed: neutral integrators)")
     for m in lin.modes():
         re_, im = m["eigenvalue"]
         ev = f"{re_:+.5f}" + (f" +-{im:.5f}i" if im else "")
@@ -578,8 +608,8 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
                     f"zeta {m['damping_ratio']:.4g}")
         L.append(f"  {ev:<26} {m['name']:<36} {what:<44} [{', '.join(m['dominant'])}]")
     cs = lin.course_stability()
-    L.append(f"\ncourse stability: lambda = {cs['eigenvalue_per_s']:+.6f} 1/s (the real sway-yaw root of "
-             f"{'-'.join(cs['subsystem'])} nearest 0): {'stable' if cs['course_stable'] else 'UNSTABLE'}")
+    L.append(f"\ncourse stability: lambda = {cs['eigenvalue_per_s']:+.6f} 1/s (the rightmost real sway-yaw root of "
+             f"{'-'.join(cs['subsystem'])}): {'stable' if cs['course_stable'] else 'UNSTABLE'}")
     n = lin.nomoto()
     t = f"Nomoto r/delta: K = {n['K_per_s']:.5g} 1/s, T = {n['T_s']:.5g} s"
     if "T1_s" in n:
@@ -618,3 +648,48 @@ def write_csv(lin: Linearization, directory) -> list:
 def to_json(lin: Linearization) -> dict:
     from ..trials.common import to_jsonable
     return to_jsonable(lin.as_dict())
+
+
+# ---------------------------------------------------------------- Nomoto's K and T from a run
+
+def _integrals(t, *ys):
+    from scipy.integrate import cumulative_trapezoid
+    return [cumulative_trapezoid(y, t, initial=0.0) for y in ys]
+
+
+def fit_nomoto_first_order(t, r, delta) -> dict:
+    """K [1/s], T [s] of T ṙ + r = K δ by least squares on the integrated equation
+    T (r - r(0)) + ∫r = K ∫δ (no differentiation of a sampled r), δ the rudder angle reached [rad], r [rad/s]."""
+    t, r, delta = (np.asarray(a, float) for a in (t, r, delta))
+    Ir, Id = _integrals(t, r, delta)
+    (T, K), *_ = np.linalg.lstsq(np.column_stack([r - r[0], -Id]), -Ir, rcond=None)
+    return {"K_per_s": float(K), "T_s": float(T)}
+
+
+def fit_nomoto_second_order(t, r, delta) -> dict:
+    """K, T1, T2, T3 of T1 T2 r̈ + (T1 + T2) ṙ + r = K (δ + T3 δ̇) from a run that starts steady (r = ṙ = δ = 0),
+    by least squares on the twice-integrated equation; T = T1 + T2 - T3 (Nomoto's first-order equivalent)."""
+    t, r, delta = (np.asarray(a, float) for a in (t, r, delta))
+    Ir, Id = _integrals(t, r, delta)
+    IIr, IId = _integrals(t, Ir, Id)
+    (a, b, K, e), *_ = np.linalg.lstsq(np.column_stack([r - r[0], Ir, -IId, -Id]), -IIr, rcond=None)
+    T3 = e / K
+    out = {"K_per_s": float(K), "T_s": float(b - T3), "T3_s": float(T3)}
+    disc = b * b - 4.0 * a
+    if disc >= 0.0:
+        out.update(T1_s=float((b + math.sqrt(disc)) / 2.0), T2_s=float((b - math.sqrt(disc)) / 2.0))
+    return out
+
+
+def rudder_response(lin: Linearization, t, delta) -> np.ndarray:
+    """r(t) [rad/s] of the linear model's r/δ (Nomoto's subsystem, lin.nomoto()["states"]) driven by the rudder
+    angle history δ(t) [rad], from the operating point."""
+    from scipy.signal import lsim
+    sub = lin.nomoto()["states"]
+    A = lin.block(sub, sub)
+    b = lin.block(sub, ["rudder_angle"])
+    c = np.zeros((1, len(sub)))
+    c[0, sub.index("r")] = 1.0
+    _, r, _ = lsim((A, b, c, np.zeros((1, 1))), np.asarray(delta, float) - lin.x0_of["rudder_angle"],
+                   np.asarray(t, float))
+    return lin.x0_of["r"] + np.asarray(r)

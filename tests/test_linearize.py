@@ -1,0 +1,312 @@
+"""`shipfmu linearize` (shipfmu.tools.linearize): A, B, C, D of the 4-DOF model about a steady run or turn, checked
+by hand (kinematic and actuator rows, the output rows), against the Python core, against the spiral trial's
+course-stability verdict, and Nomoto's K and T against zigzags through the native FMU (docs/LINEARIZE.md)."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from native_helpers import build_once, needs_compiler
+from shipfmu.model.data import DEFAULT_LIMITS
+from shipfmu.model.dynamics import steady_state
+from shipfmu.tools.linearize import (KINEMATIC, LinearizeError, OperatingPoint, course_stability,
+                                     fit_nomoto_first_order, fit_nomoto_second_order, linearize, rudder_response)
+from shipfmu.trials import TrialSetup, spiral_trial, zigzag_run
+
+pytestmark = needs_compiler
+ROLL = {"sohn_kim": 1, "son_nomoto": 2, "frozen_roll": 3}
+
+
+@pytest.fixture(scope="module")
+def native_fmu(tmp_path_factory):
+    return build_once(tmp_path_factory)
+
+
+POINTS = {
+    "straight": OperatingPoint(),
+    "turn10_son_nomoto_gm1": OperatingPoint(rudder=math.radians(10.0), roll_model=2, GM=1.0, psi=math.radians(30.0)),
+    "turn-20_frozen": OperatingPoint(rudder=math.radians(-20.0), roll_model=3, rpm=100.0, psi=math.radians(-120.0)),
+    "free_surface_wall_sided": OperatingPoint(rudder=math.radians(5.0), free_surface=True, restoring=2, GM=0.5),
+    "slow_shaft_loads": OperatingPoint(rpm=15.0, loads=(1e5, 2e5, 1e7, -1e7)),  # below n_Tm: T_m = 18.83 s
+}
+
+
+def _rel(a, b, floor):
+    """Largest |a - b| / max(|b|, floor) over the entries."""
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), floor)))
+
+
+@pytest.mark.parametrize("name", list(POINTS))
+def test_fmu_central_differences_are_the_python_core_and_converged(native_fmu, name):
+    """A and B through the FMU (central differences in ME) agree with those of the Python core (the twin cores
+    agree to the bit, so do their differences), and with the Richardson-extrapolated differences to 1e-6
+    relative (entries above 1e-9 of the largest in their row): the step 1e-5 of the scale is converged."""
+    p = POINTS[name]
+    fmu = linearize(p, native_fmu, method="central")
+    py = linearize(p, method="python")
+    rich = linearize(p, native_fmu, method="central", richardson=True)
+    assert fmu.residual < 1e-12, "steady state"
+    assert fmu.states == py.states
+    for M in ("A", "B"):
+        a, b, c = getattr(fmu, M), getattr(py, M), getattr(rich, M)
+        floor = 1e-9 * np.max(np.abs(c), axis=1, keepdims=True) + 1e-300
+        assert _rel(a, b, floor) <= 1e-6, M
+        assert _rel(a, c, floor) <= 1e-6, M
+
+
+@pytest.mark.parametrize("name", ["turn10_son_nomoto_gm1", "turn-20_frozen"])
+def test_kinematic_rows_are_the_kinematics(native_fmu, name):
+    """ẋ = u cos ψ - v cos φ sin ψ, ẏ = u sin ψ + v cos φ cos ψ, ψ̇ = r cos φ (docs/MODEL.md §3): their
+    rows of A, written out at the operating point (a turn, heeled, at a heading of 30° or -120°)."""
+    lin = linearize(POINTS[name], native_fmu)
+    x0 = lin.x0_of
+    u, v, r, psi = x0["u"], x0["v"], x0["r"], x0["psi"]
+    phi = x0.get("phi", 0.0)
+    want = {
+        "x": {"u": math.cos(psi), "v": -math.cos(phi) * math.sin(psi),
+              "psi": -u * math.sin(psi) - v * math.cos(phi) * math.cos(psi), "phi": v * math.sin(phi) * math.sin(psi)},
+        "y": {"u": math.sin(psi), "v": math.cos(phi) * math.cos(psi),
+              "psi": u * math.cos(psi) - v * math.cos(phi) * math.sin(psi), "phi": -v * math.sin(phi) * math.cos(psi)},
+        "psi": {"r": math.cos(phi), "phi": -r * math.sin(phi)},
+    }
+    for row, entries in want.items():
+        got = dict(zip(lin.states, lin.block([row], lin.states)[0]))
+        for col in lin.states:
+            w = entries.get(col, 0.0)
+            assert got[col] == pytest.approx(w, rel=1e-8, abs=1e-12), (row, col)
+        assert not lin.block([row], lin.inputs, "B").any(), "no input in the kinematics (calm water)"
+    if "phi" in lin.states:
+        assert abs(phi) > 0.01, "heeled: the cos phi terms are tested"
+
+
+@pytest.mark.parametrize("name", list(POINTS))
+def test_actuator_rows_are_the_steering_gear_and_shaft_data(native_fmu, name):
+    """Steering gear δ̇ = sat(sat(δ_c) - δ, rate) inside its limits: a unit time constant, A = -1, B(rudder) = 1;
+    shaft ṅ = (n_c - n)/T_m, T_m = 5.65/|n| above 0.3 rev/s, 18.83 s below (docs/MODEL.md §8, data.Limits):
+    A = -1/T_m, B(rpm) = +1/T_m. Nothing else in either row."""
+    p = POINTS[name]
+    lin = linearize(p, native_fmu)
+    n = p.rpm / 60.0
+    Tm = DEFAULT_LIMITS.Tm_k / n if n > DEFAULT_LIMITS.n_Tm else DEFAULT_LIMITS.Tm_low
+    rows = {"rudder_angle": ({"rudder_angle": -1.0}, {"rudder": 1.0}),
+            "shaft_rpm": ({"shaft_rpm": -1.0 / Tm}, {"rpm": 1.0 / Tm})}
+    for row, (a_want, b_want) in rows.items():
+        a = dict(zip(lin.states, lin.block([row], lin.states)[0]))
+        b = dict(zip(lin.inputs, lin.block([row], lin.inputs, "B")[0]))
+        for k, v in a.items():
+            assert v == pytest.approx(a_want.get(k, 0.0), rel=1e-8, abs=1e-12), (row, k)
+        for k, v in b.items():
+            assert v == pytest.approx(b_want.get(k, 0.0), rel=1e-8, abs=1e-12), (row, k)
+
+
+def test_output_rows(native_fmu):
+    """C of U = √(u² + v²), β = atan2(-v, u), and the states' own outputs (the identity); D = 0 (no output
+    depends on an input directly in calm water)."""
+    lin = linearize(POINTS["turn10_son_nomoto_gm1"], native_fmu)
+    x0 = lin.x0_of
+    u, v = x0["u"], x0["v"]
+    U2 = u * u + v * v
+    C = {o: dict(zip(lin.states, lin.block([o], lin.states, "C")[0])) for o in lin.outputs}
+    assert C["U"]["u"] == pytest.approx(u / math.sqrt(U2), rel=1e-8)
+    assert C["U"]["v"] == pytest.approx(v / math.sqrt(U2), rel=1e-8)
+    assert C["beta"]["u"] == pytest.approx(v / U2, rel=1e-7) and C["beta"]["v"] == pytest.approx(-u / U2, rel=1e-7)
+    for s in lin.states:
+        for s2 in lin.states:
+            assert C[s][s2] == pytest.approx(1.0 if s == s2 else 0.0, abs=1e-9), (s, s2)
+    assert np.max(np.abs(lin.D)) < 1e-9
+    assert abs(C["cog"]["psi"] - 1.0) < 1e-8, "cog wraps at 0/2 pi: differenced modulo 2 pi"
+
+
+# ---------------------------------------------------------------- course stability against the spiral trial
+
+SPIRAL = dict(rudders_deg=(5.0, 1.0, 0.0, -1.0, -5.0), step=2.0, progress=False, plot=False)
+CASES = [(rm, gm) for rm in ("sohn_kim", "son_nomoto") for gm in (0.3, 0.5, 1.0, 3.0)] + [("frozen_roll", 0.3)]
+
+
+def _spiral(fmu, roll_model, GM, k=0.0, **setup):
+    fb = (lambda o: {"N_ext": k * o["r"]}) if k else None
+    return spiral_trial(fmu, TrialSetup(roll_model=roll_model, GM=GM, h_max=0.1, **setup), feedback=fb,
+                        **SPIRAL).metrics
+
+
+def _with_yaw_feedback(lin, k):
+    """The dynamic states' A with N_ext = k r closed around it (k [N·m per rad/s])."""
+    dyn = lin.dynamic_states
+    A = lin.block(dyn, dyn).copy()
+    A[:, dyn.index("r")] += k * lin.block(dyn, ["N_ext"], "B")[:, 0]
+    return A, dyn
+
+
+@pytest.mark.parametrize("roll_model, GM", CASES, ids=[f"{r}-{g:g}" for r, g in CASES])
+def test_straight_run_eigenvalue_gives_the_spirals_verdict(native_fmu, roll_model, GM):
+    """At every GM and roll model: the course-stability root (the rightmost real sway-yaw root of u, v, r, p,
+    phi; x, y, psi and the actuators removed) is negative, and the direct spiral through the FMU shows no loop.
+    The linear model is the small-rudder limit of the spiral: its K is the steady turn's r/δ at 0.1° within 2 %
+    (measured at most 0.1 %, sohn_kim 1.6 % at GM 0.3 m: its |v|φ, |r|φ coupling is not smooth at midships),
+    and the spiral's slope at ±1° is the steady turn's r/δ at 1° within 0.5 % (its holds settle; 3.9 % to
+    -7.7 % from K: the nonlinear terms already count at 1°)."""
+    point = OperatingPoint(roll_model=ROLL[roll_model], GM=GM)
+    lin = linearize(point, native_fmu)
+    cs = lin.course_stability()
+    m = _spiral(native_fmu, roll_model, GM)
+    assert cs["course_stable"] is True and m["course_stable"] is True and m["all_settled"]
+    modes = {mm["name"]: mm for mm in lin.modes()}
+    one = modes["sway-yaw, course stability (1/T1)"]
+    assert one["eigenvalue"] == [cs["eigenvalue_per_s"], 0.0] and 80.0 < cs["T1_s"] < 120.0
+    assert set(one["dominant"]) <= {"v", "r", "p", "phi"}
+    K = lin.nomoto()["K_per_s"]
+    model = point.setup().model()
+
+    def rate(d_deg):
+        return steady_state(model, math.radians(d_deg), point.rpm, GM)[2] / math.radians(d_deg)
+    assert rate(0.1) == pytest.approx(K, rel=0.02)
+    assert m["dr_ddelta_small_rudder_per_s"] == pytest.approx(rate(1.0), rel=0.005)
+
+
+@pytest.mark.parametrize("factor, stable", [(0.5, True), (1.25, False), (1.6, False)])
+def test_destabilised_ship_the_linear_model_predicts_the_loop(native_fmu, factor, stable):
+    """A yaw moment N_ext = k r through the FMU's input makes the ship course-unstable beyond the k_c at which
+    the linear model's course-stability root crosses zero (found here by bisection; 2.78e9 N·m s at GM 0.3 m).
+    At 0.5 k_c the spiral shows no loop, at 1.25 and 1.6 k_c it does: the root is the one that decides. (At
+    0.8 k_c, T1 = 440 s, the spiral's holds of at most 1500 s do not settle: that trial cannot tell there.)"""
+    lin = linearize(OperatingPoint(), native_fmu)
+
+    def lam(k):
+        return course_stability(*_with_yaw_feedback(lin, k))["eigenvalue_per_s"]
+    lo, hi = 0.0, 2e10
+    assert lam(lo) < 0.0 < lam(hi)
+    while hi - lo > 1e-6 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if lam(mid) < 0.0 else (lo, mid)
+    kc = 0.5 * (lo + hi)
+    assert 2.0e9 < kc < 3.5e9
+    k = factor * kc
+    assert bool(lam(k) < 0.0) is stable
+    m = _spiral(native_fmu, "sohn_kim", 0.3, k)
+    assert m["course_stable"] is stable
+    if not stable:
+        assert m["hysteresis_width_deg"] > 0 and 0.0 in m["rudder_with_two_steady_turns_deg"]
+
+
+# ---------------------------------------------------------------- Nomoto's K and T against zigzags
+
+NOMOTO_CASES = [("sohn_kim", 0.3), ("son_nomoto", 3.0), ("frozen_roll", 0.3)]
+
+
+@pytest.mark.parametrize("roll_model, GM", NOMOTO_CASES, ids=[f"{r}-{g:g}" for r, g in NOMOTO_CASES])
+def test_nomoto_of_the_linear_model_against_zigzags(native_fmu, roll_model, GM):
+    """Nomoto from the linear model (r/δ, δ the rudder angle reached): K = G(0), T = -G'(0)/G(0) = T1 + T2 - T3.
+
+    1. The identification is right: the second-order Nomoto model fitted (least squares of the twice-integrated
+       T1 T2 r̈ + (T1 + T2) ṙ + r = K (δ + T3 δ̇)) to the linear model's own response to a 10/10 zigzag's rudder
+       gives back its K and T: to 1e-3 without roll (the model is exactly second order), 2 % with roll.
+    2. The first-order fit T ṙ + r = K δ (least squares of the integrated equation) of the FMU's zigzag, against
+       the same fit of the linear model driven by the same rudder history (so the fit's bias, the zigzag's band
+       against a first-order model, is the same on both sides): at 1°/1° within 5 % (the small-amplitude limit;
+       measured 2.5 % sohn_kim, 0.7 % frozen_roll); at 10/10 and 20/20 the FMU's K and T are smaller, more so at
+       20/20 (the nonlinear yaw damping grows with r²): K ratio 0.55-0.85 at 10/10, 0.3-0.5 at 20/20 (measured
+       0.65-0.72 and 0.38-0.39, 2026-12-24).
+    """
+    lin = linearize(OperatingPoint(roll_model=ROLL[roll_model], GM=GM), native_fmu)
+    n = lin.nomoto()
+    setup = TrialSetup(roll_model=roll_model, GM=GM)
+    ratio = {}
+    for A in (1.0, 10.0, 20.0):
+        run, rev = zigzag_run(native_fmu, setup, A, A, duration=1500.0 if A < 5 else 800.0, step=0.1)
+        assert len(rev) >= 6
+        t, d = run["time"], run["rudder_angle"]
+        r_lin = rudder_response(lin, t, d)
+        if A == 10.0:
+            f2 = fit_nomoto_second_order(t, r_lin, d)
+            tol = 1e-3 if roll_model == "frozen_roll" else 0.02
+            assert f2["K_per_s"] == pytest.approx(n["K_per_s"], rel=tol)
+            assert f2["T_s"] == pytest.approx(n["T_s"], rel=tol)
+            if roll_model == "frozen_roll":
+                for k in ("T1_s", "T2_s", "T3_s"):
+                    assert f2[k] == pytest.approx(n[k], rel=1e-3), k
+        fz, fl = fit_nomoto_first_order(t, run["r"], d), fit_nomoto_first_order(t, r_lin, d)
+        ratio[A] = (fz["K_per_s"] / fl["K_per_s"], fz["T_s"] / fl["T_s"])
+    assert ratio[1.0][0] == pytest.approx(1.0, abs=0.05) and ratio[1.0][1] == pytest.approx(1.0, abs=0.05)
+    assert 0.55 < ratio[10.0][0] < 0.85 and 0.5 < ratio[10.0][1] < 0.85
+    assert 0.3 < ratio[20.0][0] < 0.5 and 0.25 < ratio[20.0][1] < 0.45
+    assert ratio[20.0][0] < ratio[10.0][0] < ratio[1.0][0]
+
+
+def test_nomoto_three_dof_zero_is_T3(native_fmu):
+    """Without roll r/δ is K (1 + T3 s)/((1 + T1 s)(1 + T2 s)) exactly: T3 = T1 + T2 - T is the numerator's zero."""
+    n = linearize(OperatingPoint(roll_model=3), native_fmu).nomoto()
+    assert n["T3_s"] == pytest.approx(n["T3_from_zero_s"], rel=1e-9)
+    assert n["T1_s"] > n["T3_s"] > n["T2_s"] > 0 and n["K_per_s"] > 0
+
+
+# ---------------------------------------------------------------- the derivative source, the command
+
+def test_exact_method_when_the_fmu_provides_directional_derivatives(native_fmu):
+    """method exact reads fmi2GetDirectionalDerivative; refused in one line while the FMU does not provide it;
+    where it does (auto then picks it), it agrees with central differences to 1e-6 relative."""
+    from fmpy import read_model_description
+    provides = read_model_description(str(native_fmu)).modelExchange.providesDirectionalDerivative
+    p = POINTS["turn10_son_nomoto_gm1"]
+    if not provides:
+        with pytest.raises(LinearizeError, match="does not provide directional derivatives"):
+            linearize(p, native_fmu, method="exact")
+        assert linearize(p, native_fmu).method == "central"
+        pytest.skip("the native FMU does not provide directional derivatives yet")
+    ex, ce = linearize(p, native_fmu), linearize(p, native_fmu, method="central", richardson=True)
+    assert ex.method == "exact"
+    for M in "ABCD":
+        a, b = getattr(ex, M), getattr(ce, M)
+        floor = 1e-9 * np.max(np.abs(b), axis=1, keepdims=True) + 1e-300
+        assert _rel(a, b, floor) <= 1e-6, M
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(rudder=math.radians(35.0)), "inside the rudder limit"),
+    (dict(rpm=-20.0), "rpm = -20.0 must be in"),
+    (dict(GM=0.0), "GM = 0.0 m must be in"),
+    (dict(roll_model=7), "roll_model = 7"),
+])
+def test_bad_operating_points_are_refused(kw, match):
+    with pytest.raises(LinearizeError, match=match):
+        linearize(OperatingPoint(**kw), method="python")
+
+
+def test_command_prints_and_writes_json_and_csv(native_fmu, tmp_path, capsys):
+    from shipfmu.cli import main
+    j, d = tmp_path / "lin.json", tmp_path / "csv"
+    assert main(["linearize", "--fmu", str(native_fmu), "--rudder", "10", "--gm", "1", "--roll-model", "son_nomoto",
+                 "--inputs", "rudder,rpm,N_ext,current_speed", "--json", str(j), "--csv-dir", str(d)]) == 0
+    text = capsys.readouterr().out
+    assert "course stability: lambda = -" in text and "Nomoto r/delta: K = " in text and "roll" in text
+    doc = json.loads(j.read_text())
+    lin = linearize(OperatingPoint(rudder=math.radians(10.0), GM=1.0, roll_model=2), native_fmu,
+                    inputs=("rudder", "rpm", "N_ext", "current_speed"))
+    assert np.array_equal(np.array(doc["A"]), lin.A) and np.array_equal(np.array(doc["B"]), lin.B)
+    assert doc["inputs"] == ["rudder", "rpm", "N_ext", "current_speed"] and doc["removed_for_modes"] == list(KINEMATIC)
+    assert doc["course_stability"]["course_stable"] is True and len(doc["modes"]) == 6  # 7 states, one roll pair
+    B = dict(zip(doc["inputs"], np.array(doc["B"]).T))
+    assert B["current_speed"][doc["states"].index("x")] == pytest.approx(1.0, rel=1e-8), "the current flows North"
+    assert np.count_nonzero(B["current_speed"]) == 1, "a uniform current adds to the track only"
+    rows = (d / "A.csv").read_text().splitlines()
+    assert rows[0].split(",") == ["A"] + doc["states"] and len(rows) == 1 + len(doc["states"])
+    assert float(rows[2].split(",")[3]) == doc["A"][1][2]
+    assert main(["linearize", "--fmu", str(native_fmu), "--rudder", "36"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("shipfmu linearize: error: rudder = 36 deg")
+
+
+def test_wind_operating_point_keeps_the_heading(native_fmu):
+    """In a wind the loads turn with the heading: psi is no neutral integrator any more and stays in the modes;
+    wind_speed is refused about calm air (the wind loads switch on with the wind, relative to the moving ship:
+    a jump, no derivative) and has a slope about a 15 m/s beam wind; the run holds its course with rudder."""
+    with pytest.raises(LinearizeError, match="wind_speed has no derivative in calm air"):
+        linearize(OperatingPoint(), native_fmu, inputs=("wind_speed",))
+    p = OperatingPoint(wind_speed=15.0, wind_direction=math.radians(90.0), rudder=math.radians(2.0))
+    lin = linearize(p, native_fmu, inputs=("rudder", "wind_speed", "wind_direction"))
+    py = linearize(p, method="python", inputs=("rudder", "wind_speed", "wind_direction"))
+    assert lin.residual < 1e-12 and _rel(lin.A, py.A, 1e-12) <= 1e-6 and _rel(lin.B, py.B, 1e-12) <= 1e-6
+    assert lin.removed == ("x", "y") and "psi" in lin.dynamic_states
+    assert np.any(lin.block(["r"], ["psi"]) != 0.0) and np.any(lin.block(["v"], ["wind_speed"], "B") != 0.0)
