@@ -310,3 +310,37 @@ def test_wind_operating_point_keeps_the_heading(native_fmu):
     assert lin.residual < 1e-12 and _rel(lin.A, py.A, 1e-12) <= 1e-6 and _rel(lin.B, py.B, 1e-12) <= 1e-6
     assert lin.removed == ("x", "y") and "psi" in lin.dynamic_states
     assert np.any(lin.block(["r"], ["psi"]) != 0.0) and np.any(lin.block(["v"], ["wind_speed"], "B") != 0.0)
+
+
+def test_exact_method_puts_each_directional_derivative_in_its_place(native_fmu, monkeypatch):
+    """The exact path's bookkeeping, while the native FMU does not provide the call yet: with fmpy's
+    getDirectionalDerivative answering d(unknown)/d(known) = 1000 vr(unknown) + vr(known), A, B, C, D hold
+    each value at its row (der(state), output) and column (state, input) by the modelDescription's references."""
+    from fmpy.fmi2 import FMU2Model
+    from shipfmu.fmu.variables import value_reference as vr
+    from shipfmu.tools import linearize as L
+    calls = []
+
+    def fake(self, unknowns, known, dknown):
+        calls.append((tuple(unknowns), tuple(known), tuple(dknown)))
+        return [1000.0 * u + known[0] for u in unknowns]
+    init = L._MEInstance.__init__
+
+    def provides(self, *a, **kw):
+        init(self, *a, **kw)
+        self.exact = True
+    monkeypatch.setattr(FMU2Model, "getDirectionalDerivative", fake)
+    monkeypatch.setattr(L._MEInstance, "__init__", provides)
+    lin = linearize(POINTS["straight"], native_fmu, inputs=("rudder", "N_ext"), outputs=("U", "psi"))
+    assert lin.method == "exact" and all(d == (1.0,) for _, _, d in calls)
+    from fmpy import read_model_description
+    md = read_model_description(str(native_fmu))
+    der = {d.variable.derivative.name: d.variable.valueReference for d in md.derivatives}
+    for i, s in enumerate(lin.states):
+        for j, s2 in enumerate(lin.states):
+            assert lin.A[i, j] == 1000.0 * der[s] + vr(s2)
+        for j, u in enumerate(lin.inputs):
+            assert lin.B[i, j] == 1000.0 * der[s] + vr(u)
+    for k, o in enumerate(lin.outputs):
+        assert list(lin.C[k]) == [1000.0 * vr(o) + vr(s) for s in lin.states]
+        assert list(lin.D[k]) == [1000.0 * vr(o) + vr(u) for u in lin.inputs]
