@@ -344,3 +344,36 @@ def test_exact_method_puts_each_directional_derivative_in_its_place(native_fmu, 
     for k, o in enumerate(lin.outputs):
         assert list(lin.C[k]) == [1000.0 * vr(o) + vr(s) for s in lin.states]
         assert list(lin.D[k]) == [1000.0 * vr(o) + vr(u) for u in lin.inputs]
+
+
+# ---------------------------------------------------------------- the autopilot example
+
+def test_autopilot_lqr_example(native_fmu, tmp_path, capsys):
+    """examples/autopilot_lqr.py: the LQR heading autopilot designed on the linear sway-yaw-roll-rudder model,
+    flown through the native FMU on steps of +10°, -10°, +20°, -20°. Each step settles within 1° in 130 s (10°)
+    and 170 s (20°) (measured 109 s, 143 s), overshoots at most 15 % of the change (13 %), ends within 0.1°;
+    the rudder stays below 25° (17.6°: the 35° limit never reached) and its order moves slower than the
+    steering gear's 5 °/s (1.6 °/s: the linear model, which knows no rate limit, stays valid); the roll stays
+    within 8° (5.6°). The linear closed loop predicts the FMU's heading within 0.5° (0.23°), each overshoot
+    within 0.3° and each settling time within 5 s: the 20° steps' speed loss (to 6.9 m/s) is what it misses."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parent.parent / "examples" / "autopilot_lqr.py"
+    spec = importlib.util.spec_from_file_location("autopilot_lqr", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    res = mod.run(fmu=native_fmu, out=tmp_path / "ap.png")
+    assert "closed-loop eigenvalues" in capsys.readouterr().out
+    assert all(l.real < 0 for l in res["design"]["closed_loop_eigenvalues"])
+    assert res["run"]["fmu_warnings"] == []
+    for m, ml in zip(res["metrics"], res["linear_metrics"]):
+        big = abs(m["change_deg"]) > 15.0
+        assert m["settling_s"] < (170.0 if big else 130.0), m
+        assert m["overshoot_deg"] <= 0.15 * abs(m["change_deg"]), m
+        assert abs(m["final_error_deg"]) < 0.1, m
+        assert m["overshoot_deg"] == pytest.approx(ml["overshoot_deg"], abs=0.3)
+        assert m["settling_s"] == pytest.approx(ml["settling_s"], abs=5.0)
+    s = res["summary"]
+    assert s["max_rudder_deg"] < 25.0 and s["max_rudder_order_rate_deg_s"] < 5.0 and s["max_roll_deg"] < 8.0
+    assert s["max_heading_difference_to_linear_deg"] < 0.5
+    assert Path(res["plot"]).stat().st_size > 30_000
