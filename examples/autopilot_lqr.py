@@ -144,7 +144,7 @@ def step_metrics(t, psi, order, band_deg: float = 1.0) -> list:
 
 
 def run(show_plot: bool = False, fmu=None, GM: float = 0.3, roll_model: str = "sohn_kim", rpm: float = 70.0,
-        out="docs/img/autopilot_lqr.png") -> dict:
+        out="out/examples/autopilot_lqr.png") -> dict:
     """Design, fly, predict, plot; return {"design", "run", "linear", "metrics", "linear_metrics", "plot"}."""
     fmu = fmu or ensure_fmu("dist/ship-native.fmu")
     rm = {v: k for k, v in ROLL_MODELS.items()}[roll_model]
@@ -216,7 +216,7 @@ if __name__ == "__main__":
     ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
     ap.add_argument("--roll-model", default="sohn_kim", choices=["sohn_kim", "son_nomoto"])
     ap.add_argument("--rpm", type=float, default=70.0, help="shaft speed [rpm]")
-    ap.add_argument("--out", default="docs/img/autopilot_lqr.png", help="PNG to write")
+    ap.add_argument("--out", default="out/examples/autopilot_lqr.png", help="PNG to write (docs/img/autopilot_lqr.png: the manual's)")
     ap.add_argument("--fmu", default="dist/ship-native.fmu", help="an FMU with Model Exchange and Co-Simulation "
                                                                  "(the native one); built when missing or stale")
     a = ap.parse_args()

@@ -26,7 +26,7 @@ ASSIGNMENT = re.compile(r"^[A-Za-z_]\w*=(\$\(.*\)|\S*)$")
 #: the pages whose commands run, in the order they run: the README first (it builds dist/), then the manual
 PAGES = ("README.md", "docs/README.md", "docs/INTERFACE.md", "docs/FMI-BEHAVIOUR.md", "docs/HOSTS.md",
          "docs/NATIVE.md", "docs/MODEL.md", "docs/NONAKA.md", "docs/VALIDATION.md", "docs/TRIALS.md",
-         "docs/BENCH.md", "docs/SWEEPS.md", "docs/PERFORMANCE.md", "docs/DEVELOPING.md")
+         "docs/LINEARIZE.md", "docs/BENCH.md", "docs/SWEEPS.md", "docs/PERFORMANCE.md", "docs/DEVELOPING.md")
 
 #: command -> ("run", the command as run (None: as written), why a quick form) or ("skip", why)
 COMMANDS = {
@@ -58,6 +58,13 @@ COMMANDS = {
         ("run", f"shipfmu report --gm 0.3 --roll-model sohn_kim -o out/report.html {NATIVE}", "eleven trials"),
     "shipfmu report -o out/report.pdf": ("run", f"shipfmu report -o out/report.pdf {NATIVE}", "eleven trials"),
     "shipfmu trial turning --current 2,90 --wind 25,0": ("run", None, ""),
+    "shipfmu linearize --rudder 10 --json out/lin.json": ("run", None, ""),
+    "shipfmu linearize": ("run", None, ""),
+    "shipfmu linearize --rudder 10 --gm 1 --roll-model son_nomoto --json out/lin/turn10.json --csv-dir out/lin/turn10":
+        ("run", None, ""),
+    "shipfmu linearize --inputs rudder,rpm,N_ext --outputs r,psi,U,beta --richardson": ("run", None, ""),
+    "shipfmu linearize --method python --roll-model frozen_roll": ("run", None, ""),
+    "python examples/autopilot_lqr.py --out out/examples/autopilot_lqr.png": ("run", None, ""),
     "python examples/gm_study.py": ("run", f"python examples/gm_study.py --quick --no-progress {NATIVE}",
                                     "about 7 min in full"),
     "shipfmu bench": ("run", "shipfmu bench --afap --duration 5", "real time without end"),
