@@ -268,6 +268,8 @@ def test_exact_method_when_the_fmu_provides_directional_derivatives(native_fmu):
     (dict(rpm=-20.0), "rpm = -20.0 must be in"),
     (dict(GM=0.0), "GM = 0.0 m must be in"),
     (dict(roll_model=7), "roll_model = 7"),
+    (dict(loads=(2e7, 0.0, 0.0, 0.0)), r"input X_ext = 20000000.0 N must be in \[-10000000, 10000000\] N"),
+    (dict(wind_speed=-1.0), "input wind_speed = -1.0 m/s must be in"),
 ])
 def test_bad_operating_points_are_refused(kw, match):
     with pytest.raises(LinearizeError, match=match):

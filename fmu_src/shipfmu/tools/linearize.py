@@ -28,7 +28,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..fmu.variables import BY_NAME, value_reference
+from ..fmu.variables import BY_NAME, range_error, value_reference
 from ..model.data import FROZEN_ROLL, RESTORING, ROLL_MODELS
 from ..model.dynamics import NO_LOADS, derivatives, steady_state
 from ..model.simulator import Setup
@@ -97,6 +97,13 @@ class OperatingPoint:
             raise LinearizeError(f"rudder = {math.degrees(self.rudder):g} deg must be inside the rudder limit "
                                  f"+-{math.degrees(self.rudder_max):g} deg (at the limit the steering gear saturates: "
                                  "no derivative)")
+        # the inputs' ranges as the FMU checks them (the variable table's)
+        vals = dict(zip(("X_ext", "Y_ext", "K_ext", "N_ext"), self.loads), current_speed=self.current_speed,
+                    current_direction=self.current_direction, wind_speed=self.wind_speed,
+                    wind_direction=self.wind_direction)
+        errs = [e for e in (range_error(BY_NAME[k], float(v)) for k, v in vals.items()) if e]
+        if errs:
+            raise LinearizeError("; ".join(errs))
         if self.roll_model != FROZEN_ROLL and not 0.0 < self.GM <= 10.0:
             raise LinearizeError(f"GM = {self.GM!r} m must be in (0, 10] m with roll")
 
@@ -168,7 +175,7 @@ class Linearization:
         return tuple(s for s in self.states if s not in self.removed)
 
     def modes(self) -> list:
-        return modes(self.block(self.dynamic_states, self.dynamic_states), self.dynamic_states, self.x0_of)
+        return modes(self.block(self.dynamic_states, self.dynamic_states), self.dynamic_states)
 
     @property
     def x0_of(self) -> dict:
@@ -198,7 +205,6 @@ class _MEInstance:
 
     def __init__(self, fmu, params: dict):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Model
         from .drivers import FMULog
         self.log = FMULog()
         self.unzipdir = extract(str(fmu))
@@ -208,6 +214,15 @@ class _MEInstance:
             raise LinearizeError(f"{fmu}: the FMU has no Model Exchange interface (the native one, "
                                  "dist/ship-native.fmu, has)")
         self.exact = bool(self.md.modelExchange.providesDirectionalDerivative)
+        self._open = False
+        try:
+            self._start(fmu, params)
+        except BaseException:
+            self.close()
+            raise
+
+    def _start(self, fmu, params: dict):
+        from fmpy.fmi2 import FMU2Model
         self.m = FMU2Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
                            modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName="linearize")
         from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -265,13 +280,13 @@ class _MEInstance:
         return np.array(self.call("getDirectionalDerivative", unknowns, [known], [1.0]))
 
     def close(self):
-        if self._open:
-            self._open = False
-            from .drivers import release
-            try:
+        try:
+            if self._open:
+                self._open = False
+                from .drivers import release
                 release(self.m)
-            finally:
-                shutil.rmtree(self.unzipdir, ignore_errors=True)
+        finally:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
 def _step(name: str, value: float) -> float:
@@ -374,7 +389,7 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
     dyn = [i for i in keep if STATES[i] not in KINEMATIC]
     residual = float(np.max(np.abs(np.asarray(f0)[dyn])))
     notes = []
-    if point.rudder != 0.0 or point.loads[3] != 0.0 or abs(x0[2]) > 0:
+    if x0[2] != 0.0:  # r
         notes.append("a steady turn: x, y, psi move; the model is the one of the velocity/roll/actuator "
                      "subsystem, and the kinematic rows are taken at psi = %g deg" % math.degrees(point.psi))
     return Linearization(point, states, inputs, tuple(outputs), A[np.ix_(keep, keep)], B[keep, :],
@@ -383,9 +398,8 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
 
 
 def _central(inst: _MEInstance, x0, u_vals: dict, outputs, richardson: bool):
-    wrapped = np.array([o in WRAPPED for o in outputs] * 1)
     n = len(x0)
-    mask = np.concatenate([np.zeros(n, bool), wrapped])
+    mask = np.concatenate([np.zeros(n, bool), [o in WRAPPED for o in outputs]])
 
     def fx(name, value):
         x = list(x0)
@@ -445,14 +459,14 @@ def _python(point: OperatingPoint, x0, u_vals: dict, richardson: bool):
 
 # ---------------------------------------------------------------- what the eigenvalues mean
 
-def _weights(vec: np.ndarray, names: Sequence[str], x0: Optional[dict] = None) -> np.ndarray:
+def _weights(vec: np.ndarray, names: Sequence[str]) -> np.ndarray:
     """|eigenvector| components made comparable: each divided by its state's SCALE (1 m/s of v weighs as
     0.01 rad/s of r and 0.1 rad of phi), then normalised to the largest."""
     w = np.abs(vec) / np.array([SCALE[n] for n in names])
     return w / w.max()
 
 
-def modes(A: np.ndarray, names: Sequence[str], x0: Optional[dict] = None, dominant: float = 0.3) -> list:
+def modes(A: np.ndarray, names: Sequence[str], dominant: float = 0.3) -> list:
     """Eigenvalues of A (states `names`) with their modes: dominant components (weight >= `dominant`, the
     weights of _weights), a name, and the time constant [s] (real: -1/λ; negative = unstable, then also the
     doubling time ln 2/λ) or the period [s], natural frequency [rad/s] and damping ratio (complex pairs, one
@@ -471,7 +485,7 @@ def modes(A: np.ndarray, names: Sequence[str], x0: Optional[dict] = None, domina
             done.add(j)
             l = complex(l.real, abs(l.imag))
         done.add(i)
-        w = _weights(V[:, i], names, x0)
+        w = _weights(V[:, i], names)
         dom = [names[k] for k in np.argsort(-w) if w[k] >= dominant]
         m = {"eigenvalue": [l.real, l.imag], "dominant": dom,
              "weights": {names[k]: float(w[k]) for k in range(len(names))}}
