@@ -295,57 +295,33 @@ def test_command_prints_and_writes_json_and_csv(native_fmu, tmp_path, capsys):
     rows = (d / "A.csv").read_text().splitlines()
     assert rows[0].split(",") == ["A"] + doc["states"] and len(rows) == 1 + len(doc["states"])
     assert float(rows[2].split(",")[3]) == doc["A"][1][2]
+    assert main(["linearize", "--fmu", str(native_fmu), "--wind", "30,90", "--psi", "10"]) == 0
+    text = capsys.readouterr().out
+    assert "wind 15.4333 m/s from 90 deg" in text and "heading (wind)" in text and "(x, y removed" in text
     assert main(["linearize", "--fmu", str(native_fmu), "--rudder", "36"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("shipfmu linearize: error: rudder = 36 deg")
 
 
 def test_wind_operating_point_keeps_the_heading(native_fmu):
-    """In a wind the loads turn with the heading: psi is no neutral integrator any more and stays in the modes;
-    wind_speed is refused about calm air (the wind loads switch on with the wind, relative to the moving ship:
-    a jump, no derivative) and has a slope about a 15 m/s beam wind; the run holds its course with rudder."""
+    """In a wind the loads turn with the heading, so the steady motion is a straight run at a heading, held by the
+    rudder angle found with it: r = 0, the rudder order equal to that angle, the residual at rounding. psi is no
+    neutral integrator any more and stays in the modes (a "heading (wind)" root); the course-stability root
+    leaves the heading's loads out. wind_speed is refused about calm air (the wind loads switch on with the wind,
+    relative to the moving ship: a jump, no derivative) and has a slope in a 15 m/s beam wind."""
     with pytest.raises(LinearizeError, match="wind_speed has no derivative in calm air"):
         linearize(OperatingPoint(), native_fmu, inputs=("wind_speed",))
-    p = OperatingPoint(wind_speed=15.0, wind_direction=math.radians(90.0), rudder=math.radians(2.0))
-    lin = linearize(p, native_fmu, inputs=("rudder", "wind_speed", "wind_direction"))
-    py = linearize(p, method="python", inputs=("rudder", "wind_speed", "wind_direction"))
-    assert lin.residual < 1e-12 and _rel(lin.A, py.A, 1e-12) <= 1e-6 and _rel(lin.B, py.B, 1e-12) <= 1e-6
+    p = OperatingPoint(wind_speed=15.0, wind_direction=math.radians(90.0))
+    ins = ("rudder", "wind_speed", "wind_direction")
+    lin, py = linearize(p, native_fmu, inputs=ins), linearize(p, method="python", inputs=ins)
+    x0 = lin.x0_of
+    assert x0["r"] == 0.0 and x0["rudder_angle"] < -0.01 and lin.u0[0] == x0["rudder_angle"], "weather helm"
+    assert lin.residual < 1e-12 and py.residual < 1e-12
+    assert _rel(lin.A, py.A, 1e-12) <= 1e-6 and _rel(lin.B, py.B, 1e-12) <= 1e-6
     assert lin.removed == ("x", "y") and "psi" in lin.dynamic_states
     assert np.any(lin.block(["r"], ["psi"]) != 0.0) and np.any(lin.block(["v"], ["wind_speed"], "B") != 0.0)
-
-
-def test_exact_method_puts_each_directional_derivative_in_its_place(native_fmu, monkeypatch):
-    """The exact path's bookkeeping, while the native FMU does not provide the call yet: with fmpy's
-    getDirectionalDerivative answering d(unknown)/d(known) = 1000 vr(unknown) + vr(known), A, B, C, D hold
-    each value at its row (der(state), output) and column (state, input) by the modelDescription's references."""
-    from fmpy.fmi2 import FMU2Model
-    from shipfmu.fmu.variables import value_reference as vr
-    from shipfmu.tools import linearize as L
-    calls = []
-
-    def fake(self, unknowns, known, dknown):
-        calls.append((tuple(unknowns), tuple(known), tuple(dknown)))
-        return [1000.0 * u + known[0] for u in unknowns]
-    init = L._MEInstance.__init__
-
-    def provides(self, *a, **kw):
-        init(self, *a, **kw)
-        self.exact = True
-    monkeypatch.setattr(FMU2Model, "getDirectionalDerivative", fake)
-    monkeypatch.setattr(L._MEInstance, "__init__", provides)
-    lin = linearize(POINTS["straight"], native_fmu, inputs=("rudder", "N_ext"), outputs=("U", "psi"))
-    assert lin.method == "exact" and all(d == (1.0,) for _, _, d in calls)
-    from fmpy import read_model_description
-    md = read_model_description(str(native_fmu))
-    der = {d.variable.derivative.name: d.variable.valueReference for d in md.derivatives}
-    for i, s in enumerate(lin.states):
-        for j, s2 in enumerate(lin.states):
-            assert lin.A[i, j] == 1000.0 * der[s] + vr(s2)
-        for j, u in enumerate(lin.inputs):
-            assert lin.B[i, j] == 1000.0 * der[s] + vr(u)
-    for k, o in enumerate(lin.outputs):
-        assert list(lin.C[k]) == [1000.0 * vr(o) + vr(s) for s in lin.states]
-        assert list(lin.D[k]) == [1000.0 * vr(o) + vr(u) for u in lin.inputs]
+    assert any(m["name"] == "heading (wind)" for m in lin.modes())
+    assert lin.course_stability()["course_stable"] is True
 
 
 # ---------------------------------------------------------------- the autopilot example

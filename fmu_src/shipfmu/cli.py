@@ -213,7 +213,14 @@ def _linearize_parser(sub, number) -> None:
     p.add_argument("--restoring", default="linear", choices=list(RESTORING.values()), help="righting arm GZ")
     p.add_argument("--free-surface", action="store_true", help="Nonaka's free-surface correction")
     p.add_argument("--rudder-max", type=number, default=35.0, help="rudder limit [deg]")
-    p.add_argument("--psi", type=number, default=0.0, help="heading of the kinematic rows [deg]")
+    p.add_argument("--psi", type=number, default=0.0, help="heading [deg]: of the kinematic rows; with --wind, of "
+                                                           "the steady run")
+    from .trials.cli import CURRENT_HELP, WIND_HELP
+    from .trials.environment import option_type, parse_speed_dir
+    p.add_argument("--current", type=option_type(parse_speed_dir, "current"), default=None, metavar="SPEED,DIR",
+                   help=CURRENT_HELP.replace("held over the run", "at the operating point"))
+    p.add_argument("--wind", type=option_type(parse_speed_dir, "wind"), default=None, metavar="SPEED,DIR",
+                   help=WIND_HELP.replace("held over the run", "at the operating point"))
     for k in ("X_ext", "Y_ext", "K_ext", "N_ext"):
         p.add_argument(f"--{k.lower().replace('_', '-')}", type=number, default=0.0, dest=k,
                        help=f"external load {k} [{'N' if k[0] in 'XY' else 'N.m'}]")
@@ -237,7 +244,10 @@ def _linearize(args) -> int:
         point = OperatingPoint(rudder=math.radians(args.rudder), rpm=args.rpm, GM=args.gm, roll_model=rm,
                                restoring=gz, free_surface=args.free_surface, psi=math.radians(args.psi),
                                loads=(args.X_ext, args.Y_ext, args.K_ext, args.N_ext),
-                               rudder_max=math.radians(args.rudder_max))
+                               rudder_max=math.radians(args.rudder_max),
+                               **{f"{k}_{f}": (v.speed if f == "speed" else math.radians(v.direction))
+                                  for k, v in (("current", args.current), ("wind", args.wind)) if v is not None
+                                  for f in ("speed", "direction")})
         fmu = None
         if args.method != "python":
             from .fmu.archive import FMUPathError, fmu_kind

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..fmu.variables import BY_NAME, range_error, value_reference
 from ..model.data import FROZEN_ROLL, RESTORING, ROLL_MODELS
-from ..model.dynamics import NO_LOADS, derivatives, steady_state
+from ..model.dynamics import NO_LOADS, derivatives, steady_state, steady_straight_speed
 from ..model.simulator import Setup
 from ..model.wind import NO_ENV, environment
 
@@ -62,7 +62,7 @@ class LinearizeError(ValueError):
 class OperatingPoint:
     """The steady motion linearised about, SI units (angles in rad)."""
 
-    rudder: float = 0.0  #: held rudder angle δ [rad] (0: a straight run)
+    rudder: float = 0.0  #: held rudder angle δ [rad] (0: a straight run); in a wind the first guess of the one found
     rpm: float = 70.0  #: shaft speed ordered and reached [rpm]
     GM: float = 0.3  #: [m]
     roll_model: int = 1
@@ -111,6 +111,8 @@ class OperatingPoint:
         """The steady state [u, v, r, x, y, psi, p, phi, δ, n] (x = y = 0) from dynamics.steady_state."""
         self.check()
         model = self.setup().model()
+        if self.wind_speed > 0.0:
+            return self._straight_in_wind(model)
         try:
             u, v, r, phi = steady_state(model, self.rudder, self.rpm, self.GM, self.loads, psi=self.psi,
                                         env=self.env())
@@ -118,6 +120,35 @@ class OperatingPoint:
             raise LinearizeError(f"no steady state at rudder {math.degrees(self.rudder):g} deg, {self.rpm:g} rpm, "
                                  f"GM {self.GM:g} m: {e}") from None
         return [u, v, r, 0.0, 0.0, self.psi, 0.0, phi, self.rudder, self.rpm]
+
+    def _straight_in_wind(self, model) -> list:
+        """In a wind the loads turn with the heading, so the steady motion is a straight run (r = 0) at heading psi,
+        held by the rudder angle that balances the wind's yaw moment: Newton on (u, v, δ[, phi]) for u̇ = v̇ = ṙ
+        [= ṗ] = 0, with `rudder` the first guess."""
+        frozen = self.roll_model == FROZEN_ROLL
+        env = self.env()
+
+        def state(z):
+            return [z[0], z[1], 0.0, 0.0, 0.0, self.psi, 0.0, 0.0 if frozen else z[3], z[2], self.rpm]
+
+        def F(z):
+            d = derivatives(model, state(z), z[2], self.rpm, self.GM, self.loads, env=env)
+            return np.array([d[0], d[1], d[2]] + ([] if frozen else [d[6]]))
+        z = np.array([steady_straight_speed(model, self.rpm) or 1.0, 0.0, self.rudder] + ([] if frozen else [0.0]))
+        for _ in range(60):
+            f = F(z)
+            if np.max(np.abs(f)) < 1e-13:
+                break
+            J = np.column_stack([(F(z + h * e) - f) / h for h, e in
+                                 ((1e-7 * max(1.0, abs(zj)), np.eye(len(z))[j]) for j, zj in enumerate(z))])
+            z = z - np.linalg.solve(J, f)
+        else:
+            raise LinearizeError(f"no straight run at heading {math.degrees(self.psi):g} deg in a "
+                                 f"{self.wind_speed:g} m/s wind (residual {np.max(np.abs(F(z))):.3g})")
+        if abs(z[2]) >= self.rudder_max - 1e-4:
+            raise LinearizeError(f"the rudder that holds heading {math.degrees(self.psi):g} deg in this wind, "
+                                 f"{math.degrees(z[2]):.3g} deg, is at its limit: no derivative")
+        return [float(a) for a in state(z)]
 
     def env(self) -> tuple:
         """The environment tuple of dynamics.derivatives (NO_ENV in calm water, as the FMU passes it)."""
@@ -323,6 +354,7 @@ def _columns(f, names, values, richardson: bool, wrapped_mask=None) -> np.ndarra
 
 
 def _input_values(point: OperatingPoint, inputs) -> dict:
+    """The values of `inputs` at the operating point (all of them for none), refusing what has no derivative."""
     base = {"rudder": point.rudder, "rpm": point.rpm, "GM": point.GM, "X_ext": point.loads[0],
             "Y_ext": point.loads[1], "K_ext": point.loads[2], "N_ext": point.loads[3],
             "current_speed": point.current_speed, "current_direction": point.current_direction,
@@ -336,7 +368,7 @@ def _input_values(point: OperatingPoint, inputs) -> dict:
         raise LinearizeError("input wind_speed has no derivative in calm air (the wind loads, relative wind "
                              "including the ship's own speed, switch on at wind_speed > 0): linearise about a wind "
                              "(wind_speed > 0)")
-    return {n: base[n] for n in inputs}
+    return {n: base[n] for n in inputs} if inputs else base
 
 
 def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "auto",
@@ -356,23 +388,24 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
         if o not in BY_NAME or BY_NAME[o].causality != "output":
             raise LinearizeError(f"output {o!r} is not an output of the FMU")
     x0 = point.state()
-    u_vals = _input_values(point, inputs)
+    u_vals = _input_values(point, inputs)  # its refusals first
+    every = {**_input_values(point, ()), "rudder": x0[8]}  # in a wind δ is solved for
+    u_vals = {n: every[n] for n in u_vals}
     states = STATES if point.roll_model != FROZEN_ROLL else tuple(s for s in STATES if s not in ("p", "phi"))
     keep = [STATES.index(s) for s in states]
     if method == "python":
-        lin = _python(point, x0, u_vals, richardson)
+        lin = _python(point, x0, every, u_vals, richardson)
         A, B = lin
         C, D, y0 = np.zeros((0, 10)), np.zeros((0, len(inputs))), np.zeros(0)
         outputs = ()
         used = "python"
-        f0 = np.array(_py_rhs(point, x0, u_vals))
+        f0 = np.array(_py_rhs(point, x0, every))
     else:
         if fmu is None:
             raise LinearizeError(f"method {method!r} needs an FMU with Model Exchange (dist/ship-native.fmu)")
         params = {"roll_model": point.roll_model, "restoring": point.restoring, "free_surface": point.free_surface,
                   "Fn_ref": point.Fn_ref, "rudder_max": point.rudder_max, "rudder_rate_max": point.rudder_rate_max,
-                  "start_steady": False, "u0": min(max(x0[0], 0.0), 20.0), "psi0": point.psi, "rpm": point.rpm,
-                  "GM": point.GM}
+                  "start_steady": False, "u0": min(max(x0[0], 0.0), 20.0), "psi0": point.psi, **every}
         inst = _MEInstance(fmu, params)
         try:
             if method == "exact" and not inst.exact:
@@ -428,13 +461,9 @@ def _exact(inst: _MEInstance, x0, u_vals: dict, outputs, inputs):
     return AC[:n], BD[:n], AC[n:], BD[n:]
 
 
-def _py_rhs(point: OperatingPoint, x, u: dict, model=None):
+def _py_rhs(point: OperatingPoint, x, g: dict, model=None):
+    """dynamics.derivatives at state x with every input's value in g."""
     model = model or point.setup().model()
-    g = {"rudder": point.rudder, "rpm": point.rpm, "GM": point.GM, "X_ext": point.loads[0], "Y_ext": point.loads[1],
-         "K_ext": point.loads[2], "N_ext": point.loads[3], "current_speed": point.current_speed,
-         "current_direction": point.current_direction, "wind_speed": point.wind_speed,
-         "wind_direction": point.wind_direction}
-    g.update(u)
     env = environment(g["current_speed"], g["current_direction"], g["wind_speed"], g["wind_direction"])
     if env == (0.0, 0.0, 0.0, 0.0):
         env = NO_ENV
@@ -442,16 +471,16 @@ def _py_rhs(point: OperatingPoint, x, u: dict, model=None):
                        env=env)
 
 
-def _python(point: OperatingPoint, x0, u_vals: dict, richardson: bool):
+def _python(point: OperatingPoint, x0, every: dict, u_vals: dict, richardson: bool):
     model = point.setup().model()
 
     def fx(name, value):
         x = list(x0)
         x[STATES.index(name)] = value
-        return np.array(_py_rhs(point, x, u_vals, model))
+        return np.array(_py_rhs(point, x, every, model))
 
     def fu(name, value):
-        return np.array(_py_rhs(point, x0, {**u_vals, name: value}, model))
+        return np.array(_py_rhs(point, x0, {**every, name: value}, model))
     A = _columns(fx, STATES, x0, richardson)
     B = _columns(fu, list(u_vals), list(u_vals.values()), richardson) if u_vals else np.zeros((10, 0))
     return A, B
@@ -500,15 +529,21 @@ def modes(A: np.ndarray, names: Sequence[str], dominant: float = 0.3) -> list:
         m["name"] = _mode_name(m, dom)
         m["stable"] = l.real < 0.0
         out.append(m)
-    # the slower of the two real sway-yaw roots is the course-stability one
-    sy = [m for m in out if m["name"].startswith("sway-yaw")]
-    for k, m in enumerate(sorted(sy, key=lambda m: -m["eigenvalue"][0])):
-        m["name"] = "sway-yaw, course stability (1/T1)" if k == 0 else f"sway-yaw (1/T{k + 1})"
+    # the roots _sway_yaw_roots finds, by name, where psi is not among the states (with it they are other roots)
+    if "psi" not in names:
+        _, _, surge, sy = _sway_yaw_roots(A, names)
+        named = ([(surge, "surge")] if surge is not None else []) + [
+            (l, "sway-yaw, course stability (1/T1)" if k == 0 else f"sway-yaw (1/T{k + 1})") for k, l in enumerate(sy)]
+        for l, name in named:
+            m = min((m for m in out if m["kind"] == "real"), key=lambda m: abs(m["eigenvalue"][0] - l))
+            m["name"] = name
     return out
 
 
 def _mode_name(m: dict, dom: list) -> str:
     top = dom[0]
+    if top == "psi":
+        return "heading (wind)"
     if m["kind"] == "oscillatory" and ({"p", "phi"} & set(dom[:2])):
         return "roll"
     if top == "rudder_angle":
@@ -523,31 +558,30 @@ def _mode_name(m: dict, dom: list) -> str:
 
 
 def _sway_yaw_roots(A: np.ndarray, names: Sequence[str]) -> tuple:
-    """(sub, eigenvalues of A over sub, the real ones whose eigenvector weighs more on v, r, p, phi than on
-    u), sub the states `names` without x, y and the actuators. The steering gear and the shaft are driven by
-    their orders only (their rows of A hold nothing but their own diagonal), so removing them removes just
-    their roots."""
-    sub = [n for n in names if n not in ("rudder_angle", "shaft_rpm", "x", "y")]
+    """(sub, eigenvalues of A over sub, the surge root, the sway-yaw roots rightmost first). sub is `names`
+    without x, y, psi and the actuators. The steering gear and the shaft are driven by their orders only (their
+    rows of A hold nothing but their own diagonal), so removing them removes just their roots. The surge root is
+    the real root whose eigenvector weighs most on u (in a straight run in calm water its eigenvector is u
+    alone); the other real roots are the sway-yaw ones."""
+    sub = [n for n in names if n not in ("rudder_angle", "shaft_rpm", *KINEMATIC)]
     idx = [list(names).index(n) for n in sub]
     lam, V = np.linalg.eig(A[np.ix_(idx, idx)])
-    sy = []
-    for k, l in enumerate(lam):
-        if abs(l.imag) > 1e-12 * max(1.0, abs(l)):
-            continue
-        w = _weights(V[:, k], sub)
-        lat = max(w[i] for i, n in enumerate(sub) if n in LATERAL + ("psi",))
-        if "u" not in sub or lat > w[sub.index("u")]:
-            sy.append(l.real)
-    return sub, lam, sorted(sy, reverse=True)  # the rightmost first: nearest zero when all are stable
+    real = [k for k, l in enumerate(lam) if abs(l.imag) <= 1e-12 * max(1.0, abs(l))]
+    surge = None
+    if "u" in sub and real:
+        surge = max(real, key=lambda k: _weights(V[:, k], sub)[sub.index("u")])
+        real.remove(surge)
+        surge = float(lam[surge].real)
+    return sub, lam, surge, sorted((float(lam[k].real) for k in real), reverse=True)
 
 
 def course_stability(A: np.ndarray, names: Sequence[str]) -> dict:
     """The course-stability eigenvalue, stable when negative: of u, v, r, p, phi (x, y, psi and the actuators
-    removed, _sway_yaw_roots) the rightmost real eigenvalue whose eigenvector weighs more on the sway-yaw-roll
-    states than on u (the one nearest zero while all are stable). In a straight run v, r, p, phi are exactly
+    removed; in a wind the loads' dependence on the heading is left out: straight-line stability) the rightmost
+    real root but the surge root (_sway_yaw_roots). In a straight run in calm water v, r, p, phi are exactly
     decoupled from u (u is even in them, they are odd), so this is the rightmost real root of the sway-yaw-roll
     block: Nomoto's -1/T1. Refuses when there is none."""
-    sub, lam, sy = _sway_yaw_roots(A, names)
+    sub, lam, _, sy = _sway_yaw_roots(A, names)
     if not sy:
         raise LinearizeError(f"no real sway-yaw eigenvalue among {lam}")
     lam1 = sy[0]
@@ -563,7 +597,7 @@ def nomoto(lin: Linearization) -> dict:
     the zeros and the roll pair folded into T3; without roll, also T3_from_zero_s, -1/zero of G)."""
     # Nomoto's r/δ holds no heading feedback: psi out (with wind its weathervaning moment is left out here)
     names = tuple(n for n in lin.states if n not in KINEMATIC)
-    sub, _, sy = _sway_yaw_roots(lin.block(names, names), names)
+    sub, _, _, sy = _sway_yaw_roots(lin.block(names, names), names)
     A = lin.block(sub, sub)
     b = lin.block(sub, ["rudder_angle"])[:, 0]
     c = np.zeros(len(sub))
@@ -590,9 +624,11 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
     """A readable text report: the operating point, A, B, C, D, the modes, course stability, Nomoto."""
     L = []
     p = lin.point
-    L.append(f"linear model about rudder {math.degrees(p.rudder):+g} deg, {p.rpm:g} rpm, GM {p.GM:g} m, "
+    wind = f", wind {p.wind_speed:g} m/s from {math.degrees(p.wind_direction):g} deg" if p.wind_speed else ""
+    cur = f", current {p.current_speed:g} m/s towards {math.degrees(p.current_direction):g} deg" if p.current_speed else ""
+    L.append(f"linear model about rudder {math.degrees(lin.x0_of['rudder_angle']):+.6g} deg, {p.rpm:g} rpm, GM {p.GM:g} m, "
              f"{ROLL_MODELS[p.roll_model]}, restoring {RESTORING[p.restoring]}"
-             + (", free surface" if p.free_surface else "") + f" (derivatives: {lin.method})")
+             + (", free surface" if p.free_surface else "") + wind + cur + f" (derivatives: {lin.method})")
     x0 = lin.x0_of
     L.append("operating point: " + ", ".join(f"{n} {x0[n]:.6g}" for n in lin.states)
              + f"; residual max|xdot| {lin.residual:.2e}")
