@@ -216,7 +216,8 @@ if __name__ == "__main__":
     ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
     ap.add_argument("--roll-model", default="sohn_kim", choices=["sohn_kim", "son_nomoto"])
     ap.add_argument("--rpm", type=float, default=70.0, help="shaft speed [rpm]")
-    ap.add_argument("--out", default="out/examples/autopilot_lqr.png", help="PNG to write (docs/img/autopilot_lqr.png: the manual's)")
+    ap.add_argument("--out", default="out/examples/autopilot_lqr.png",
+                    help="PNG to write (docs/img/autopilot_lqr.png: the manual's figure)")
     ap.add_argument("--fmu", default="dist/ship-native.fmu", help="an FMU with Model Exchange and Co-Simulation "
                                                                  "(the native one); built when missing or stale")
     a = ap.parse_args()

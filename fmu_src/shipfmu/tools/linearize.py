@@ -19,7 +19,6 @@ point is constant; the kinematic rows of A are those at the operating point's he
 """
 from __future__ import annotations
 
-import cmath
 import ctypes
 import math
 import shutil
@@ -162,7 +161,8 @@ class OperatingPoint:
                 "loads": dict(zip(("X_ext_N", "Y_ext_N", "K_ext_Nm", "N_ext_Nm"), self.loads)),
                 "psi_deg": math.degrees(self.psi), "current_speed_m_s": self.current_speed,
                 "current_direction_deg": math.degrees(self.current_direction), "wind_speed_m_s": self.wind_speed,
-                "wind_direction_deg": math.degrees(self.wind_direction), "rudder_max_deg": math.degrees(self.rudder_max),
+                "wind_direction_deg": math.degrees(self.wind_direction),
+                "rudder_max_deg": math.degrees(self.rudder_max),
                 "rudder_rate_max_deg_s": math.degrees(self.rudder_rate_max)}
 
 
@@ -447,7 +447,8 @@ def _central(inst: _MEInstance, x0, u_vals: dict, outputs, richardson: bool):
             inst.set(name, u_vals[name])
         return np.concatenate([d, y])
     AC = _columns(fx, STATES, x0, richardson, mask)
-    BD = _columns(fu, list(u_vals), list(u_vals.values()), richardson, mask) if u_vals else np.zeros((n + len(outputs), 0))
+    BD = _columns(fu, list(u_vals), list(u_vals.values()), richardson, mask) if u_vals \
+        else np.zeros((n + len(outputs), 0))
     return AC[:n], BD[:n], AC[n:], BD[n:]
 
 
@@ -625,8 +626,10 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
     L = []
     p = lin.point
     wind = f", wind {p.wind_speed:g} m/s from {math.degrees(p.wind_direction):g} deg" if p.wind_speed else ""
-    cur = f", current {p.current_speed:g} m/s towards {math.degrees(p.current_direction):g} deg" if p.current_speed else ""
-    L.append(f"linear model about rudder {math.degrees(lin.x0_of['rudder_angle']):+.6g} deg, {p.rpm:g} rpm, GM {p.GM:g} m, "
+    cur = (f", current {p.current_speed:g} m/s towards {math.degrees(p.current_direction):g} deg"
+           if p.current_speed else "")
+    L.append(f"linear model about rudder {math.degrees(lin.x0_of['rudder_angle']):+.6g} deg, {p.rpm:g} rpm, "
+             f"GM {p.GM:g} m, "
              f"{ROLL_MODELS[p.roll_model]}, restoring {RESTORING[p.restoring]}"
              + (", free surface" if p.free_surface else "") + wind + cur + f" (derivatives: {lin.method})")
     x0 = lin.x0_of
@@ -717,7 +720,7 @@ def fit_nomoto_first_order(t, r, delta) -> dict:
 
 
 def fit_nomoto_second_order(t, r, delta) -> dict:
-    """K, T1, T2, T3 of T1 T2 r̈ + (T1 + T2) ṙ + r = K (δ + T3 δ̇) from a run that starts steady (r = ṙ = δ = 0),
+    """K, T1, T2, T3 of T1 T2 r̈ + (T1 + T2) ṙ + r = K (δ + T3 δ̇) from a run that starts steady (r = ṙ = δ = 0)
     by least squares on the twice-integrated equation; T = T1 + T2 - T3 (Nomoto's first-order equivalent)."""
     t, r, delta = (np.asarray(a, float) for a in (t, r, delta))
     Ir, Id = _integrals(t, r, delta)
