@@ -49,6 +49,7 @@ def test_fmu_central_differences_are_the_python_core_and_converged(native_fmu, n
     py = linearize(p, method="python")
     rich = linearize(p, native_fmu, method="central", richardson=True)
     assert fmu.residual < 1e-12, "steady state"
+    assert fmu.kinks == [] and py.kinks == [], "smooth here"
     assert fmu.states == py.states
     for M in ("A", "B"):
         a, b, c = getattr(fmu, M), getattr(py, M), getattr(rich, M)
@@ -246,7 +247,9 @@ def test_nomoto_three_dof_zero_is_T3(native_fmu):
 
 def test_exact_method_when_the_fmu_provides_directional_derivatives(native_fmu):
     """method exact reads fmi2GetDirectionalDerivative; refused in one line while the FMU does not provide it;
-    where it does (auto then picks it), it agrees with central differences to 1e-6 relative."""
+    where it does (auto then picks it), it agrees with Richardson central differences to 1e-6 relative (entries
+    below 1e-3 of their row's largest: within 1e-9 of it, the differences' rounding; d sog/d psi, 0 exactly in calm
+    water, differences to 2e-10)."""
     from fmpy import read_model_description
     provides = read_model_description(str(native_fmu)).modelExchange.providesDirectionalDerivative
     p = POINTS["turn10_son_nomoto_gm1"]
@@ -259,7 +262,7 @@ def test_exact_method_when_the_fmu_provides_directional_derivatives(native_fmu):
     assert ex.method == "exact"
     for M in "ABCD":
         a, b = getattr(ex, M), getattr(ce, M)
-        floor = 1e-9 * np.max(np.abs(b), axis=1, keepdims=True) + 1e-300
+        floor = 1e-3 * np.max(np.abs(b), axis=1, keepdims=True) + 1e-300
         assert _rel(a, b, floor) <= 1e-6, M
 
 
@@ -313,7 +316,7 @@ def test_wind_operating_point_keeps_the_heading(native_fmu):
         linearize(OperatingPoint(), native_fmu, inputs=("wind_speed",))
     p = OperatingPoint(wind_speed=15.0, wind_direction=math.radians(90.0))
     ins = ("rudder", "wind_speed", "wind_direction")
-    lin, py = linearize(p, native_fmu, inputs=ins), linearize(p, method="python", inputs=ins)
+    lin, py = linearize(p, native_fmu, method="central", inputs=ins), linearize(p, method="python", inputs=ins)
     x0 = lin.x0_of
     assert x0["r"] == 0.0 and x0["rudder_angle"] < -0.01 and lin.u0[0] == x0["rudder_angle"], "weather helm"
     assert lin.residual < 1e-12 and py.residual < 1e-12
@@ -322,6 +325,60 @@ def test_wind_operating_point_keeps_the_heading(native_fmu):
     assert np.any(lin.block(["r"], ["psi"]) != 0.0) and np.any(lin.block(["v"], ["wind_speed"], "B") != 0.0)
     assert any(m["name"] == "heading (wind)" for m in lin.modes())
     assert lin.course_stability()["course_stable"] is True
+
+
+def test_a_kink_is_found_and_said(native_fmu):
+    """Heeled by a beam wind on a straight run, sohn_kim's |r|φ (and son_nomoto's none: its terms are smooth)
+    has a kink at r = 0: the one-sided derivatives of v̇, ṙ, ṗ by r differ (v̇: -2.78 left, -2.94 right, measured).
+    The tool lists them; central differences hold their mean, exact directional derivatives one side."""
+    p = OperatingPoint(wind_speed=15.0, wind_direction=math.radians(90.0))
+    lin = linearize(p, native_fmu)
+    k = {(e["row"], e["column"]): e for e in lin.kinks}
+    assert set(k) == {("der(v)", "r"), ("der(r)", "r"), ("der(p)", "r")}
+    assert any("kink" in n for n in lin.notes)
+    e = k[("der(v)", "r")]
+    assert abs(e["left"] - e["right"]) > 0.05 * abs(e["right"])
+    got = lin.block(["v"], ["r"])[0, 0]
+    if lin.method == "exact":
+        assert min(abs(got - e["left"]), abs(got - e["right"])) < 1e-4 * abs(got)
+    else:
+        assert got == pytest.approx(0.5 * (e["left"] + e["right"]), rel=1e-4)
+    assert linearize(OperatingPoint(roll_model=2, wind_speed=15.0, wind_direction=math.radians(90.0)),
+                     native_fmu).kinks == []
+
+
+def test_exact_method_puts_each_directional_derivative_in_its_place(native_fmu, monkeypatch):
+    """The exact path's bookkeeping, whatever the FMU provides: with fmpy's
+    getDirectionalDerivative answering d(unknown)/d(known) = 1000 vr(unknown) + vr(known), A, B, C, D hold
+    each value at its row (der(state), output) and column (state, input) by the modelDescription's references."""
+    from fmpy.fmi2 import FMU2Model
+    from shipfmu.fmu.variables import value_reference as vr
+    from shipfmu.tools import linearize as L
+    calls = []
+
+    def fake(self, unknowns, known, dknown):
+        calls.append((tuple(unknowns), tuple(known), tuple(dknown)))
+        return [1000.0 * u + known[0] for u in unknowns]
+    init = L._MEInstance.__init__
+
+    def provides(self, *a, **kw):
+        init(self, *a, **kw)
+        self.exact = True
+    monkeypatch.setattr(FMU2Model, "getDirectionalDerivative", fake)
+    monkeypatch.setattr(L._MEInstance, "__init__", provides)
+    lin = linearize(POINTS["straight"], native_fmu, inputs=("rudder", "N_ext"), outputs=("U", "psi"))
+    assert lin.method == "exact" and all(d == (1.0,) for _, _, d in calls)
+    from fmpy import read_model_description
+    md = read_model_description(str(native_fmu))
+    der = {d.variable.derivative.name: d.variable.valueReference for d in md.derivatives}
+    for i, s in enumerate(lin.states):
+        for j, s2 in enumerate(lin.states):
+            assert lin.A[i, j] == 1000.0 * der[s] + vr(s2)
+        for j, u in enumerate(lin.inputs):
+            assert lin.B[i, j] == 1000.0 * der[s] + vr(u)
+    for k, o in enumerate(lin.outputs):
+        assert list(lin.C[k]) == [1000.0 * vr(o) + vr(s) for s in lin.states]
+        assert list(lin.D[k]) == [1000.0 * vr(o) + vr(u) for u in lin.inputs]
 
 
 # ---------------------------------------------------------------- the autopilot example

@@ -35,6 +35,7 @@ from ..model.wind import NO_ENV, environment
 
 #: the model's states (dynamics.STATE_NAMES) by the names of their outputs
 STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm")
+DER = tuple(f"der({s})" for s in STATES)  #: the rows of A and B by name (the modelDescription's der(...))
 KINEMATIC = ("x", "y", "psi")  #: neutral integrators, removed before the eigen-analysis
 LATERAL = ("v", "r", "p", "phi")  #: the sway-yaw-roll subsystem (decoupled from u, n in a straight run)
 DEFAULT_INPUTS = ("rudder", "rpm", "GM", "X_ext", "Y_ext", "K_ext", "N_ext")
@@ -184,6 +185,7 @@ class Linearization:
     method: str
     residual: float = 0.0  #: max |ẋ| of the dynamic states at x0 (0 for a steady state, to rounding)
     notes: list = field(default_factory=list)
+    kinks: list = field(default_factory=list)  #: entries where the model has no derivative (_kinks)
 
     def block(self, rows: Sequence[str], cols: Sequence[str], which: str = "A") -> np.ndarray:
         """Sub-matrix of A (rows, cols states), B (cols inputs), C (rows outputs) or D by names."""
@@ -226,7 +228,8 @@ class Linearization:
                 "x0": self.x0.tolist(), "u0": self.u0.tolist(), "y0": self.y0.tolist(),
                 "A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
                 "residual": self.residual, "removed_for_modes": list(self.removed),
-                "modes": self.modes(), "course_stability": cs, "nomoto": self.nomoto(), "notes": self.notes}
+                "modes": self.modes(), "course_stability": cs, "nomoto": self.nomoto(), "notes": self.notes,
+                "kinks": self.kinks}
 
 
 # ---------------------------------------------------------------- the derivative sources
@@ -394,12 +397,13 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
     states = STATES if point.roll_model != FROZEN_ROLL else tuple(s for s in STATES if s not in ("p", "phi"))
     keep = [STATES.index(s) for s in states]
     if method == "python":
-        lin = _python(point, x0, every, u_vals, richardson)
-        A, B = lin
+        fx, fu = _py_functions(point, x0, every)
+        A, B = _differences(fx, fu, x0, u_vals, 10, richardson)
         C, D, y0 = np.zeros((0, 10)), np.zeros((0, len(inputs))), np.zeros(0)
         outputs = ()
         used = "python"
         f0 = np.array(_py_rhs(point, x0, every))
+        kinks = _kinks(fx, fu, x0, u_vals, DER)
     else:
         if fmu is None:
             raise LinearizeError(f"method {method!r} needs an FMU with Model Exchange (dist/ship-native.fmu)")
@@ -413,10 +417,13 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
                                      "(providesDirectionalDerivative is not true); use method central")
             used = "exact" if (method == "exact" or (method == "auto" and inst.exact)) else "central"
             f0, y0 = inst.evaluate(x0, u_vals, outputs)
+            fx, fu, mask = _fmu_functions(inst, x0, u_vals, outputs)
             if used == "exact":
                 A, B, C, D = _exact(inst, x0, u_vals, outputs, inputs)
             else:
-                A, B, C, D = _central(inst, x0, u_vals, outputs, richardson)
+                AC, BD = _differences(fx, fu, x0, u_vals, 10 + len(outputs), richardson, mask)
+                A, B, C, D = AC[:10], BD[:10], AC[10:], BD[10:]
+            kinks = _kinks(fx, fu, x0, u_vals, DER + outputs, mask)
         finally:
             inst.close()
     dyn = [i for i in keep if STATES[i] not in KINEMATIC]
@@ -425,14 +432,19 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
     if x0[2] != 0.0:  # r
         notes.append("a steady turn: x, y, psi move; the model is the one of the velocity/roll/actuator "
                      "subsystem, and the kinematic rows are taken at psi = %g deg" % math.degrees(point.psi))
+    kinks = [k for k in kinks if k["column"] in states + inputs
+             and k["row"] in tuple(f"der({s})" for s in states) + tuple(outputs)]
+    if kinks:
+        notes.append(f"the model has a kink at this point in {len(kinks)} entries (left and right derivatives "
+                     f"differ: `kinks`); the matrices hold {'one side' if used == 'exact' else 'their mean'}")
     return Linearization(point, states, inputs, tuple(outputs), A[np.ix_(keep, keep)], B[keep, :],
                          C[:, keep] if C.size else np.zeros((0, len(keep))), D, np.array(x0)[keep],
-                         np.array(list(u_vals.values())), np.asarray(y0), used, residual, notes)
+                         np.array(list(u_vals.values())), np.asarray(y0), used, residual, notes, kinks)
 
 
-def _central(inst: _MEInstance, x0, u_vals: dict, outputs, richardson: bool):
-    n = len(x0)
-    mask = np.concatenate([np.zeros(n, bool), [o in WRAPPED for o in outputs]])
+def _fmu_functions(inst: _MEInstance, x0, u_vals: dict, outputs):
+    """fx(state, value), fu(input, value) -> [ẋ, y] through the FMU, and the mask of the wrapped outputs."""
+    mask = np.concatenate([np.zeros(len(x0), bool), [o in WRAPPED for o in outputs]])
 
     def fx(name, value):
         x = list(x0)
@@ -446,10 +458,38 @@ def _central(inst: _MEInstance, x0, u_vals: dict, outputs, richardson: bool):
         finally:
             inst.set(name, u_vals[name])
         return np.concatenate([d, y])
+    return fx, fu, mask
+
+
+def _differences(fx, fu, x0, u_vals: dict, rows: int, richardson: bool, mask=None) -> tuple:
+    """[A; C] and [B; D] by central differences of fx, fu (rows: the length of [ẋ, y])."""
     AC = _columns(fx, STATES, x0, richardson, mask)
-    BD = _columns(fu, list(u_vals), list(u_vals.values()), richardson, mask) if u_vals \
-        else np.zeros((n + len(outputs), 0))
-    return AC[:n], BD[:n], AC[n:], BD[n:]
+    BD = _columns(fu, list(u_vals), list(u_vals.values()), richardson, mask) if u_vals else np.zeros((rows, 0))
+    return AC, BD
+
+
+def _kinks(fx, fu, x0, u_vals: dict, rows: Sequence[str], mask=None) -> list:
+    """Entries whose one-sided differences disagree by a jump that does not shrink with the step: a kink of the
+    model there (|r| φ at r = 0 in a heeled straight run, a saturation at its limit). Each: row, column, the
+    left and right derivatives (at a tenth of the step). Central differences give their mean; exact directional
+    derivatives (dual numbers) one of them."""
+    out = []
+    cols = [(fx, n, v) for n, v in zip(STATES, x0)] + [(fu, n, v) for n, v in u_vals.items()]
+    for f, name, v0 in cols:
+        if name in u_vals and not _in_range(name, v0 - _step(name, v0)):
+            continue  # differenced one-sided anyway
+        f0 = np.asarray(f(name, v0))
+        jumps = []
+        for hh in (_step(name, v0), 0.1 * _step(name, v0)):
+            right = _diff(f(name, v0 + hh), f0, hh / 2.0, mask)
+            left = _diff(f0, f(name, v0 - hh), hh / 2.0, mask)
+            jumps.append((right - left, left, right))
+        (j1, _, _), (j2, left, right) = jumps
+        size = np.maximum(np.abs(left), np.abs(right))
+        noise = 1e4 * np.finfo(float).eps * (np.abs(f0) + 1e-300) / (0.1 * _step(name, v0))
+        for i in np.nonzero((np.abs(j2) > 0.5 * np.abs(j1)) & (np.abs(j2) > 1e-4 * size) & (np.abs(j2) > noise))[0]:
+            out.append({"row": rows[i], "column": name, "left": float(left[i]), "right": float(right[i])})
+    return out
 
 
 def _exact(inst: _MEInstance, x0, u_vals: dict, outputs, inputs):
@@ -472,7 +512,8 @@ def _py_rhs(point: OperatingPoint, x, g: dict, model=None):
                        env=env)
 
 
-def _python(point: OperatingPoint, x0, every: dict, u_vals: dict, richardson: bool):
+def _py_functions(point: OperatingPoint, x0, every: dict):
+    """fx(state, value), fu(input, value) -> ẋ by the Python core."""
     model = point.setup().model()
 
     def fx(name, value):
@@ -482,9 +523,7 @@ def _python(point: OperatingPoint, x0, every: dict, u_vals: dict, richardson: bo
 
     def fu(name, value):
         return np.array(_py_rhs(point, x0, {**every, name: value}, model))
-    A = _columns(fx, STATES, x0, richardson)
-    B = _columns(fu, list(u_vals), list(u_vals.values()), richardson) if u_vals else np.zeros((10, 0))
-    return A, B
+    return fx, fu
 
 
 # ---------------------------------------------------------------- what the eigenvalues mean
@@ -637,6 +676,8 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
              + f"; residual max|xdot| {lin.residual:.2e}")
     for n in lin.notes:
         L.append("note: " + n)
+    for k in lin.kinks:
+        L.append(f"kink: d {k['row']}/d {k['column']}: left {k['left']:.6g}, right {k['right']:.6g}")
 
     def mat(name, M, rows, cols):
         w = max(12, digits + 8)
