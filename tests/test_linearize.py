@@ -329,7 +329,7 @@ def test_wind_operating_point_keeps_the_heading(native_fmu):
 
 def test_a_kink_is_found_and_said(native_fmu):
     """Heeled by a beam wind on a straight run, sohn_kim's |r|φ (and son_nomoto's none: its terms are smooth)
-    has a kink at r = 0: the one-sided derivatives of v̇, ṙ, ṗ by r differ (v̇: -2.78 left, -2.94 right, measured).
+    has a kink at r = 0: the one-sided derivatives of v̇, ṙ, ṗ by r differ (v̇: -2.79 left, -2.94 right, measured).
     The tool lists them; central differences hold their mean, exact directional derivatives one side."""
     p = OperatingPoint(wind_speed=15.0, wind_direction=math.radians(90.0))
     lin = linearize(p, native_fmu)
