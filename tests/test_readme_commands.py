@@ -26,7 +26,8 @@ ASSIGNMENT = re.compile(r"^[A-Za-z_]\w*=(\$\(.*\)|\S*)$")
 #: the pages whose commands run, in the order they run: the README first (it builds dist/), then the manual
 PAGES = ("README.md", "docs/README.md", "docs/INTERFACE.md", "docs/FMI-BEHAVIOUR.md", "docs/HOSTS.md",
          "docs/NATIVE.md", "docs/MODEL.md", "docs/NONAKA.md", "docs/VALIDATION.md", "docs/TRIALS.md",
-         "docs/LINEARIZE.md", "docs/BENCH.md", "docs/SWEEPS.md", "docs/PERFORMANCE.md", "docs/DEVELOPING.md")
+         "docs/BENCH.md", "docs/SWEEPS.md", "docs/PERFORMANCE.md", "docs/DEVELOPING.md")
+PAGES += ("docs/LINEARIZE.md",)  # after the trials' pages: `shipfmu linearize` builds the native FMU when missing
 
 #: command -> ("run", the command as run (None: as written), why a quick form) or ("skip", why)
 COMMANDS = {
