@@ -304,6 +304,12 @@ def test_command_prints_and_writes_json_and_csv(native_fmu, tmp_path, capsys):
     assert main(["linearize", "--fmu", str(native_fmu), "--rudder", "36"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("shipfmu linearize: error: rudder = 36 deg")
+    notes = tmp_path / "notes.txt"
+    notes.write_text("mine\n")
+    assert main(["linearize", "--fmu", str(native_fmu), "--json", str(notes)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is not a shipfmu linearize JSON" in err[0] and notes.read_text() == "mine\n"
+    assert main(["linearize", "--fmu", str(native_fmu), "--json", str(j), "--csv-dir", str(d)]) == 0, "its own: replaced"
 
 
 def test_wind_operating_point_keeps_the_heading(native_fmu):

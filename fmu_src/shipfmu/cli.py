@@ -248,6 +248,16 @@ def _linearize(args) -> int:
                                **{f"{k}_{f}": (v.speed if f == "speed" else math.radians(v.direction))
                                   for k, v in (("current", args.current), ("wind", args.wind)) if v is not None
                                   for f in ("speed", "direction")})
+        from .tools.files import OutputRefused, check_output
+        from .tools.linearize import output_kinds
+        seen: list = []
+        for path, option, kind in output_kinds(args.json, args.csv_dir):
+            try:  # before anything runs: only a new file or an earlier one of its kind is replaced
+                check_output(path, option, kind, inputs=[(Path(args.fmu), "the FMU")], others=seen)
+            except OutputRefused as e:
+                print(f"{prog}: error: {e}", file=sys.stderr)
+                return 1
+            seen.append((path, f"also the {option} file"))
         fmu = None
         if args.method != "python":
             from .fmu.archive import FMUPathError, fmu_kind
@@ -266,13 +276,17 @@ def _linearize(args) -> int:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 1
     print(format_table(lin))
-    if args.json:
-        out = Path(args.json)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(to_json(lin), indent=1), encoding="utf-8")
-        print("json:", out)
-    if args.csv_dir:
-        print("csv:", ", ".join(str(f) for f in write_csv(lin, args.csv_dir)))
+    try:
+        if args.json:
+            out = Path(args.json)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(to_json(lin), indent=1), encoding="utf-8")
+            print("json:", out)
+        if args.csv_dir:
+            print("csv:", ", ".join(str(f) for f in write_csv(lin, args.csv_dir)))
+    except OSError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -787,3 +787,38 @@ def rudder_response(lin: Linearization, t, delta) -> np.ndarray:
     _, r, _ = lsim((A, b, c, np.zeros((1, 1))), np.asarray(delta, float) - lin.x0_of["rudder_angle"],
                    np.asarray(t, float))
     return lin.x0_of["r"] + np.asarray(r)
+
+
+# ---------------------------------------------------------------- the files it writes, recognised by content
+
+CSV_NAMES = ("A", "B", "C", "D", "modes")
+
+
+def _is_json(path) -> bool:
+    from .files import load_json
+    doc = load_json(path)
+    return isinstance(doc, dict) and {"operating_point", "A", "B", "modes", "course_stability"} <= set(doc)
+
+
+def _is_csv(name: str):
+    def earlier(path) -> bool:
+        from .files import first_line
+        line = first_line(path)
+        return line.startswith("real_per_s,imag_rad_s,name,") if name == "modes" else line.startswith(name + ",")
+    return earlier
+
+
+def output_kinds(json_path=None, csv_dir=None) -> list:
+    """(path, option, files.Kind) of each file `shipfmu linearize` would write (files.check_output replaces only
+    earlier ones of the same kind)."""
+    from pathlib import Path
+    from .files import Kind
+    out = []
+    if json_path:
+        out.append((Path(json_path), "--json", Kind("a shipfmu linearize JSON (no operating_point, A, B, modes, "
+                                                   "course_stability keys)", _is_json)))
+    for n in CSV_NAMES if csv_dir else ():
+        out.append((Path(csv_dir) / f"{n}.csv", "--csv-dir", Kind(f"a shipfmu linearize {n}.csv (its header is "
+                                                                   "not the matrix's)", _is_csv(n))))
+    return out
+
