@@ -9,6 +9,7 @@
  *   states.c     FMU states: get / set / free / serialize / deserialize
  *   cs.c         Co-Simulation: fmi2DoStep and the status functions
  *   me.c         Model Exchange
+ *   derivatives.c fmi2GetDirectionalDerivative (ship_directional, ship_adjoint)
  * variables.h is generated (shipfmu.fmu.native from shipfmu/fmu/variables.py) next to this header.
  *
  *
@@ -142,6 +143,14 @@ int ship_make_simulator(Instance *inst, const double *v, Simulator *sim, int whi
 Waves *ship_waves(Instance *inst, int which); /* the storage, allocated the first time; NULL when out of memory */
 void ship_hold_inputs(Instance *inst);
 int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]);
+
+/* derivatives.c: J·seed (ship_directional) and seedᵀ·J (ship_adjoint) of the unknowns vr_unknown (der(x), outputs)
+   with respect to the knowns vr_known (states in Model Exchange, Real inputs) at the current state and inputs:
+   0, or -1 with the reason logged (fn: the FMI function that asks). FMI-version neutral, for an FMI 3 layer too. */
+int ship_directional(Instance *inst, const char *fn, const unsigned vr_unknown[], size_t nU, const unsigned vr_known[],
+                     size_t nK, const double seed[], double sens[]);
+int ship_adjoint(Instance *inst, const char *fn, const unsigned vr_unknown[], size_t nU, const unsigned vr_known[],
+                 size_t nK, const double seed[], double sens[]);
 
 /* states.c */
 /* the bound on |state i|; trial: of an integrator's trial state (fmi2SetContinuousStates, and an FMU state

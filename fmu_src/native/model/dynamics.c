@@ -7,6 +7,7 @@
 
 #include "ship.h"
 
+#ifndef SHIP_DUAL /* the model's setup, of the parameters: not differentiated */
 /* inverse of the (v', p', r') mass matrix; (v', r') only when roll is frozen */
 static void mass_matrix_inverse(const Coefficients *c, int frozen, double Mi[3][3]) {
     double m22 = c->m + c->m_y;
@@ -48,91 +49,92 @@ int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const L
     m->base_linear[2] = c->N_v; m->base_linear[3] = c->N_r;
     return 0;
 }
+#endif
 
 /* (Y_v, Y_r, N_v, N_r) at Froude number Fn: scaled by the free-surface factors when on */
-void ship_model_linear(const ShipModel *m, double Fn, double lin[4]) {
+void ship_model_linear(const ShipModel *m, real Fn, real lin[4]) {
     int q;
     if (!m->free_surface) {
         for (q = 0; q < 4; q++) lin[q] = m->base_linear[q];
         return;
     }
-    double k[4];
+    real k[4];
     ship_free_surface_factors(&m->fs, Fn, k);
     for (q = 0; q < 4; q++) lin[q] = m->base_linear[q] * k[q];
 }
 
+/* U = √(u² + v²), floored at U_min [m/s] */
+real ship_speed(real u, real v, double U_min) { return ship_py_max(sqrt(u * u + v * v), U_min); }
+
 /* U/√(gL) with U floored at U_min as in the right-hand side */
-double ship_froude(const ShipModel *m, const double x[N_STATES]) {
+real ship_froude(const ShipModel *m, const real x[N_STATES]) {
     return ship_speed(x[0], x[1], m->lim.U_min) / sqrt(m->P.g * m->P.L);
 }
 
-/* U = √(u² + v²), floored at U_min [m/s] */
-double ship_speed(double u, double v, double U_min) { return ship_py_max(sqrt(u * u + v * v), U_min); }
-
 /* ẋ for state x, the right-hand side of docs/MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
-void ship_derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
-                 const double loads[N_LOADS], const double *lin, const double env[N_ENV], double dx[N_STATES]) {
+void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, real n_c_rpm, real GM,
+                 const real loads[N_LOADS], const real *lin, const real env[N_ENV], real dx[N_STATES]) {
     const MainParticulars *P = &m->P;
     const Coefficients *c = &m->c;
     const Limits *lim = &m->lim;
     double L = P->L;
-    double u_d = x[0], v_d = x[1], r_d = x[2], psi = x[5], p_d = x[6], phi = x[7], delta = x[8];
-    double n_rpm = x[9];
+    real u_d = x[0], v_d = x[1], r_d = x[2], psi = x[5], p_d = x[6], phi = x[7], delta = x[8];
+    real n_rpm = x[9];
     int frozen = m->roll_model == FROZEN_ROLL;
     if (frozen) p_d = phi = 0.0;
-    double U = ship_speed(u_d, v_d, lim->U_min);
-    double u = u_d / U, v = v_d / U, r = r_d * L / U, p = p_d * L / U;
-    double n = n_rpm / 60.0; /* rev/s */
+    real U = ship_speed(u_d, v_d, lim->U_min);
+    real u = u_d / U, v = v_d / U, r = r_d * L / U, p = p_d * L / U;
+    real n = n_rpm / 60.0; /* rev/s */
 
-    double lin_here[4];
+    real lin_here[4];
     if (lin == NULL) {
         ship_model_linear(m, U / sqrt(P->g * L), lin_here);
         lin = lin_here;
     }
-    double H[4];
+    real H[4];
     ship_hull_forces(c, u, v, r, p, phi, m->roll_model, lin[0], lin[1], lin[2], lin[3], H);
-    double XH = H[0], YH = H[1], KH = H[2], NH = H[3];
+    real XH = H[0], YH = H[1], KH = H[2], NH = H[3];
 
     /* propeller and rudder (dimensional inflow, then back to primes) */
-    double uP = ship_u_P(c, u, v, r) * U;
-    double KTnn = ship_KT_n_abs_n(c, n, uP, P->D); /* K_T n|n|, all four quadrants (the fit's K_T n² ahead) */
-    double q = 0.5 * P->rho * L * L * U * U; /* force scale ½ρL²U² */
-    double XP = ship_X_P(c, P->rho * pow(P->D, 4.0) * KTnn, u_d, n, P->D) / q; /* ρD⁴ K_T n|n| = ship_thrust */
-    double R[4];
+    real uP = ship_u_P(c, u, v, r) * U;
+    real KTnn = ship_KT_n_abs_n(c, n, uP, P->D); /* K_T n|n|, all four quadrants (the fit's K_T n² ahead) */
+    real q = 0.5 * P->rho * L * L * U * U; /* force scale ½ρL²U² */
+    real XP = ship_X_P(c, P->rho * pow(P->D, 4.0) * KTnn, u_d, n, P->D) / q; /* ρD⁴ K_T n|n| = ship_thrust */
+    real R[4];
     ship_rudder_forces(c, P, delta, ship_u_R(c, uP, KTnn, P->D) / U, ship_v_R(c, v, r), R);
-    double XR = R[0], YR = R[1], KR = R[2], NR = R[3];
+    real XR = R[0], YR = R[1], KR = R[2], NR = R[3];
 
-    double X_e = loads[0], Y_e = loads[1], K_e = loads[2], N_e = loads[3];
-    if (env[2] != 0.0 || env[3] != 0.0) { /* wind on (a current alone adds to the track only) */
-        double Wl[4];
+    real X_e = loads[0], Y_e = loads[1], K_e = loads[2], N_e = loads[3];
+    if (ship_live(env[2]) || ship_live(env[3])) { /* wind on (a current alone adds to the track only) */
+        real Wl[4];
         ship_wind_loads(u_d, v_d, psi, phi, ship_heeling_arm(P, GM, frozen), env, &m->W, Wl);
         X_e = X_e + Wl[0]; Y_e = Y_e + Wl[1]; K_e = K_e + Wl[2]; N_e = N_e + Wl[3];
     }
-    double X = XH + XP + XR + (c->m + c->m_y) * v * r + X_e / q;
-    double Y = YH + YR - (c->m + c->m_x) * u * r + Y_e / q;
-    double N = NH + NR + N_e / (q * L);
+    real X = XH + XP + XR + (c->m + c->m_y) * v * r + X_e / q;
+    real Y = YH + YR - (c->m + c->m_x) * u * r + Y_e / q;
+    real N = NH + NR + N_e / (q * L);
 
-    double Ms = U * U / L; /* v̇ = (U²/L) v̇', ṙ = (U²/L²) ṙ' */
-    double du = X / (c->m + c->m_x) * Ms;
+    real Ms = U * U / L; /* v̇ = (U²/L) v̇', ṙ = (U²/L²) ṙ' */
+    real du = X / (c->m + c->m_x) * Ms;
     const double (*Mi)[3] = m->M_inv;
-    double dv, dr, dp, dphi;
+    real dv, dr, dp, dphi;
     if (frozen) {
         dv = (Mi[0][0] * Y + Mi[0][1] * N) * Ms;
         dr = (Mi[1][0] * Y + Mi[1][1] * N) * Ms / L;
         dp = dphi = 0.0;
     } else {
-        double W = P->rho * P->g * P->nabla / q;
-        double K_GZ;
+        real W = P->rho * P->g * P->nabla / q;
+        real K_GZ;
         if (m->restoring == RESTORING_LINEAR) K_GZ = W * (GM / L) * phi; /* the papers' linear restoring, as ever */
         else K_GZ = W * (ship_GZ(m->restoring, phi, GM, P->KM - P->KB) / L); /* GZ beyond small heel (§3a) */
-        double K = KH + KR + c->m_x * c->l_x * u * r - K_GZ + K_e / (q * L);
+        real K = KH + KR + c->m_x * c->l_x * u * r - K_GZ + K_e / (q * L);
         dv = (Mi[0][0] * Y + Mi[0][1] * K + Mi[0][2] * N) * Ms;
         dp = (Mi[1][0] * Y + Mi[1][1] * K + Mi[1][2] * N) * Ms / L;
         dr = (Mi[2][0] * Y + Mi[2][1] * K + Mi[2][2] * N) * Ms / L;
         dphi = p_d;
     }
 
-    double cpsi = cos(psi), spsi = sin(psi), cphi = cos(phi);
+    real cpsi = cos(psi), spsi = sin(psi), cphi = cos(phi);
     dx[0] = du;
     dx[1] = dv;
     dx[2] = dr;
@@ -145,6 +147,7 @@ void ship_derivatives(const ShipModel *m, const double x[N_STATES], double delta
     dx[9] = 60.0 * ship_n_dot(n, n_c_rpm / 60.0, lim);
 }
 
+#ifndef SHIP_DUAL /* of the parameters: not differentiated */
 static double surge_accel(const ShipModel *m, double u, double n_rpm) {
     static const double no_loads[N_LOADS] = {0.0, 0.0, 0.0, 0.0};
     static const double no_env[N_ENV] = {0.0, 0.0, 0.0, 0.0};
@@ -166,3 +169,4 @@ double ship_steady_straight_speed(const ShipModel *m, double n_rpm) {
     }
     return 0.5 * (lo + hi);
 }
+#endif

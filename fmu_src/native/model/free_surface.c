@@ -15,20 +15,20 @@ double ship_free_surface_fn_min(void) { return NONAKA_FN_MIN; }
 double ship_free_surface_fn_max(void) { return NONAKA_FN_MAX; }
 
 /* interpolate columns cols[0..3], each divided by div[0..3] (1 for the raw table), at Fn */
-static void interp(const double *const cols[4], const double div[4], double Fn, double out[4]) {
+static void interp(const double *const cols[4], const double div[4], real Fn, real out[4]) {
     int q;
     if (Fn >= NONAKA_FN_MAX) {
         for (q = 0; q < 4; q++) out[q] = cols[q][0] / div[q];
         return;
     }
-    double x = (0.5 / (Fn * Fn) - NONAKA_KAPPA0) / NONAKA_DKAPPA;
+    real x = (0.5 / (Fn * Fn) - NONAKA_KAPPA0) / NONAKA_DKAPPA;
     if (!(x >= 0.0 && x < (double)NONAKA_N)) { /* NaN Fn (a non-finite state): no index */
         for (q = 0; q < 4; q++) out[q] = NAN;
         return;
     }
     long i = (long)x;
     if (i > NONAKA_N - 2) i = NONAKA_N - 2;
-    double f = x - (double)i;
+    real f = x - (double)i;
     long j = i + 1;
     for (q = 0; q < 4; q++) {
         double a = cols[q][i] / div[q], b = cols[q][j] / div[q];
@@ -37,7 +37,7 @@ static void interp(const double *const cols[4], const double div[4], double Fn, 
 }
 
 /* RatioTable.ratios: (R_SL, R_SM, R_TL, R_TM) at Fn, linear in κ; a ramp to 1 below fn_min */
-void ship_table_ratios(double Fn, double out[4]) {
+void ship_table_ratios(real Fn, real out[4]) {
     static const double one[4] = {1.0, 1.0, 1.0, 1.0};
     int q;
     if (Fn >= NONAKA_FN_MAX) {
@@ -45,13 +45,14 @@ void ship_table_ratios(double Fn, double out[4]) {
         return;
     }
     if (Fn <= NONAKA_FN_MIN) {
-        double w = ship_py_max(Fn, 0.0) / NONAKA_FN_MIN;
+        real w = ship_py_max(Fn, 0.0) / NONAKA_FN_MIN;
         for (q = 0; q < 4; q++) out[q] = 1.0 + w * (COLS[q][NONAKA_N - 1] - 1.0);
         return;
     }
     interp(COLS, one, Fn, out);
 }
 
+#ifndef SHIP_DUAL /* of the parameter Fn_ref only */
 void ship_free_surface_init(FreeSurface *fs, double Fn_ref) {
     double R[4];
     fs->Fn_ref = Fn_ref;
@@ -61,12 +62,14 @@ void ship_free_surface_init(FreeSurface *fs, double Fn_ref) {
     fs->low[0] = 1.0 / R[0]; fs->low[1] = 1.0 / R[2]; fs->low[2] = 1.0 / R[1]; fs->low[3] = 1.0 / R[3];
 }
 
+#endif
+
 /* FreeSurface.__call__: (k_Yv, k_Yr, k_Nv, k_Nr) = (R_SL, R_TL, R_SM, R_TM)(Fn) / their values at Fn_ref.
  * Above fn_min the Python divides the table once (scaled columns SL/SL_ref, TL/TL_ref, SM/SM_ref,
  * TM/TM_ref) and interpolates those; dividing each entry on the fly gives the same doubles. */
-void ship_free_surface_factors(const FreeSurface *fs, double Fn, double k[4]) {
+void ship_free_surface_factors(const FreeSurface *fs, real Fn, real k[4]) {
     if (Fn <= NONAKA_FN_MIN) { /* the ramp to R = 1 at Fn = 0 is of R, not of R/R_ref */
-        double R[4];
+        real R[4];
         ship_table_ratios(Fn, R);
         k[0] = R[0] * fs->low[0];
         k[1] = R[2] * fs->low[1];

@@ -13,51 +13,51 @@
 #define K07 (0.7 * PY_PI)
 
 /* u'_P = u'[(1 − w_p) + τ((v' + x_p r')² + c_pv v' + c_pr r')]; in sternway u'_P = u' (no hull wake) */
-double ship_u_P(const Coefficients *c, double u, double v, double r) {
+real ship_u_P(const Coefficients *c, real u, real v, real r) {
     if (u < 0.0) return u;
-    double vp = v + c->x_p * r;
+    real vp = v + c->x_p * r;
     return u * ((1.0 - c->w_p) + c->tau * (vp * vp + c->c_pv * v + c->c_pr * r));
 }
 
 /* the fit's K_T(J)·n² [1/s²] with J = u_P/(nD) eliminated */
-double ship_KT_n2(const Coefficients *c, double n, double uP, double D) {
+real ship_KT_n2(const Coefficients *c, real n, real uP, double D) {
     return c->a1 * n * n + c->a2 * n * uP / D + c->a3 * uP * uP / (D * D);
 }
 
 /* the fit's own range: n > 0, u_P ≥ 0, K_T ≥ 0 */
-int ship_ahead(const Coefficients *c, double n, double uP, double D) {
+int ship_ahead(const Coefficients *c, real n, real uP, double D) {
     return n > 0.0 && uP >= 0.0 && ship_KT_n2(c, n, uP, D) >= 0.0;
 }
 
 /* β = atan2(u_P, 0.7πnD) [rad] */
-double ship_beta(double uP, double n, double D) { return atan2(uP, K07 * n * D); }
+real ship_beta(real uP, real n, double D) { return atan2(uP, K07 * n * D); }
 
 /* C_T*(β) = s (1/100) Σ [A_T(k) cos kβ + B_T(k) sin kβ] */
-double ship_C_T_star(double b) {
-    double acc = 0.0;
+real ship_C_T_star(real b) {
+    real acc = 0.0;
     for (int k = 0; k < FOURQ_N; k++) acc += FOURQ_A_T[k] * cos(k * b) + FOURQ_B_T[k] * sin(k * b);
     return FOURQ_S * (acc / 100.0);
 }
 
 /* K_T n|n| = T/(ρD⁴) [1/s²]: the fit's K_T n² in its range, else s C_T*(β)(π/8)(u_P² + (0.7πnD)²)/D² */
-double ship_KT_n_abs_n(const Coefficients *c, double n, double uP, double D) {
+real ship_KT_n_abs_n(const Coefficients *c, real n, real uP, double D) {
     if (ship_ahead(c, n, uP, D)) return ship_KT_n2(c, n, uP, D);
-    double Vt = K07 * n * D;
+    real Vt = K07 * n * D;
     if (uP == 0.0 && Vt == 0.0) return 0.0;
     return ship_C_T_star(atan2(uP, Vt)) * (PY_PI / 8.0) * (uP * uP + Vt * Vt) / (D * D);
 }
 
 /* T = ρ D⁴ K_T n|n| [N]; D ** 4 is pow() in CPython */
-double ship_thrust(const Coefficients *c, double n, double uP, double D, double rho) {
+real ship_thrust(const Coefficients *c, real n, real uP, double D, double rho) {
     return rho * pow(D, 4.0) * ship_KT_n_abs_n(c, n, uP, D);
 }
 
 /* effective thrust [N]: (1 − t) T for T ≥ 0; (1 − t_A f) T astern, f = 1 without headway, 0 beyond u = J_A|n|D */
-double ship_X_P(const Coefficients *c, double T, double u, double n, double D) {
+real ship_X_P(const Coefficients *c, real T, real u, real n, double D) {
     if (T >= 0.0) return (1.0 - c->t) * T;
-    double f = 1.0;
+    real f = 1.0;
     if (u > 0.0) {
-        double uA = ASTERN_J_A * fabs(n) * D;
+        real uA = ASTERN_J_A * fabs(n) * D;
         f = u < uA ? 1.0 - u / uA : 0.0;
     }
     return (1.0 - ASTERN_T_A * f) * T;

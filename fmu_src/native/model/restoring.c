@@ -10,30 +10,30 @@
 #include "s175_kn.h" /* S175_N (intervals), S175_DPHI [rad], S175_PHI_DECK_EDGE [rad], S175_C[S175_N][5] [m] */
 
 /* R(a) = KN(a) - KM_hull sin a [m] at a = |phi| >= 0; past the table's end the last interval's polynomial */
-double ship_GZ_residual(double a) {
-    double x = a / S175_DPHI;
+real ship_GZ_residual(real a) {
+    real x = a / S175_DPHI;
     long i = x < (double)S175_N ? (long)x : S175_N - 1; /* NaN, inf: the last interval (no cast of them) */
-    double t = x - (double)i;
+    real t = x - (double)i;
     const double *c = S175_C[i];
     return c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * c[4])));
 }
 
 /* righting arm [m] of a wall-sided hull: sin phi (GM + BM tan^2 phi / 2), evaluated at |phi| */
-double ship_GZ_wall_sided(double phi, double GM, double BM) {
-    double a = fabs(phi);
-    double t = tan(a);
-    double gz = sin(a) * (GM + 0.5 * BM * (t * t));
+real ship_GZ_wall_sided(real phi, real GM, double BM) {
+    real a = fabs(phi);
+    real t = tan(a);
+    real gz = sin(a) * (GM + 0.5 * BM * (t * t));
     return phi >= 0.0 ? gz : -gz;
 }
 
 /* righting arm [m] from the S-175 cross curves: GM sin phi + KN(phi) - KM_hull sin phi */
-double ship_GZ_cross_curves(double phi, double GM) {
-    double a = fabs(phi);
-    double gz = GM * sin(a) + ship_GZ_residual(a);
+real ship_GZ_cross_curves(real phi, real GM) {
+    real a = fabs(phi);
+    real gz = GM * sin(a) + ship_GZ_residual(a);
     return phi >= 0.0 ? gz : -gz;
 }
 
-double ship_GZ(int restoring, double phi, double GM, double BM) {
+real ship_GZ(int restoring, real phi, real GM, double BM) {
     if (restoring == RESTORING_WALL_SIDED) return ship_GZ_wall_sided(phi, GM, BM);
     if (restoring == RESTORING_CROSS_CURVES) return ship_GZ_cross_curves(phi, GM);
     return GM * phi;
@@ -46,6 +46,7 @@ double ship_restoring_phi_valid(int restoring, double phi_coefficients) {
     return phi_coefficients;
 }
 
+#ifndef SHIP_DUAL /* the restoring in waves is differentiated by differences with the wave loads (simulator.c) */
 /* ------------------------------------------------------------------ restoring in waves: restoring_waves.py */
 #include "s175_gz_waves.h" /* GZW_NPHI, GZW_DPHI, GZW_NLAM, GZW_LAM, GZW_DH, GZW_NH, GZW_NXI, GZW_DATA */
 
@@ -118,3 +119,4 @@ double ship_dKN(double phi, double lam_L, double H, double xi) {
         return phi < 0.0 ? -v : v;
     }
 }
+#endif

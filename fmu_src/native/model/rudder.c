@@ -7,37 +7,37 @@
 #define PY_PI 3.141592653589793 /* math.pi */
 
 /* v'_R = γ v' + c_Rr r' + c_Rrrr r'³ + c_Rrrv r'² v' */
-double ship_v_R(const Coefficients *c, double v, double r) {
+real ship_v_R(const Coefficients *c, real v, real r) {
     return c->gamma * v + c->c_Rr * r + c->c_Rrrr * r * r * r + c->c_Rrrv * r * r * v;
 }
 
 /* signed u_R [m/s]: ε √(u_P² + (8k/π) K_T n|n| D²) with a slipstream ahead, else ε sgn(Φ) √|Φ|,
    Φ = u_P|u_P| + S (c_rev S when the screw's term is negative) */
-double ship_u_R(const Coefficients *c, double uP, double KTnn, double D) {
+real ship_u_R(const Coefficients *c, real uP, real KTnn, double D) {
     if (uP >= 0.0 && KTnn >= 0.0) return c->epsilon * sqrt(uP * uP + (8.0 * c->k / PY_PI) * KTnn * D * D);
-    double S = (8.0 * c->k / PY_PI) * KTnn * D * D;
-    double Phi = uP * fabs(uP) + (S >= 0.0 ? S : ASTERN_C_REV * S);
+    real S = (8.0 * c->k / PY_PI) * KTnn * D * D;
+    real Phi = uP * fabs(uP) + (S >= 0.0 ? S : ASTERN_C_REV * S);
     return c->epsilon * copysign(sqrt(fabs(Phi)), Phi);
 }
 
 /* F'_N = −(6.13λ/(λ + 2.25))(A_R/L²)(u'_R² + v'_R²) sin α_R */
-double ship_F_N(const MainParticulars *P, double uR, double vR, double alpha_R) {
+real ship_F_N(const MainParticulars *P, real uR, real vR, real alpha_R) {
     double lam = P->Lambda;
     return -(6.13 * lam / (lam + 2.25)) * (P->A_R / (P->L * P->L)) * (uR * uR + vR * vR) * sin(alpha_R);
 }
 
 /* (X'_R, Y'_R, K'_R, N'_R); α_R = δ + atan2(v_R, u_R) so u_R = 0 gives no 0/0 and inflow from astern
    reverses the sense; from astern × g = 1 − (1 − κ) u_R²/(u_R² + v_R²) */
-void ship_rudder_forces(const Coefficients *c, const MainParticulars *P, double delta, double uR, double vR,
-                   double out[4]) {
-    double alpha_R = delta + atan2(vR, uR);
-    double FN = ship_F_N(P, uR, vR, alpha_R);
-    double FNc = FN * cos(delta);
+void ship_rudder_forces(const Coefficients *c, const MainParticulars *P, real delta, real uR, real vR,
+                   real out[4]) {
+    real alpha_R = delta + atan2(vR, uR);
+    real FN = ship_F_N(P, uR, vR, alpha_R);
+    real FNc = FN * cos(delta);
     out[0] = c->one_minus_t_R * FN * sin(delta);
     out[1] = (1.0 + c->a_H) * FNc;
     out[2] = -(1.0 + c->a_H) * c->z_R * FNc;
     out[3] = (c->x_R + c->a_H * c->x_H) * FNc;
     if (uR >= 0.0) return;
-    double g = 1.0 - (1.0 - ASTERN_KAPPA_R) * (uR * uR / (uR * uR + vR * vR));
+    real g = 1.0 - (1.0 - ASTERN_KAPPA_R) * (uR * uR / (uR * uR + vR * vR));
     for (int i = 0; i < 4; i++) out[i] = out[i] * g;
 }

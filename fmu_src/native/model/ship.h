@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "data.h"
+#include "real.h" /* real: double here; the dual number in dual.cpp */
 
 #if defined(__GNUC__) && !defined(_WIN32)
 #pragma GCC visibility push(hidden)
@@ -253,6 +254,31 @@ enum { OUT_x, OUT_y, OUT_psi, OUT_phi, OUT_u, OUT_v, OUT_r, OUT_p, OUT_rudder_an
    does not pay for them): 1 with the loads of the Co-Simulation stepping (the heading quantized), 2 at the exact
    heading (Model Exchange, as its derivatives) */
 void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int waves);
+/* outputs.c: out[OUT_x .. OUT_wind_angle_rel] of state s with GM and the environment's velocities env (no seaway) */
+void ship_calm_outputs(const ShipModel *m, const double s[N_STATES], double GM, const double env[N_ENV], double out[]);
+
+/* Directional derivatives (docs/NATIVE.md "Directional derivatives"; docs/MODEL.md "Derivatives at kinks"). The
+   knowns: the states, then the real inputs a Simulator holds, in this order */
+enum { KN_rudder = N_STATES, KN_rpm, KN_GM, KN_X_ext, KN_Y_ext, KN_K_ext, KN_N_ext, KN_current_speed,
+       KN_current_direction, KN_wind_speed, KN_wind_direction, KN_wave_height_factor, N_KNOWNS };
+#define N_CALM_OUTPUTS OUT_wave_elevation /* OUT_x .. OUT_wind_angle_rel */
+/* dual.cpp, forward-mode dual numbers through the same physics files: dx = ship_derivatives at the knowns k (lin
+   NULL: the free-surface factors at the state's Fn; the environment ship_environment of k's current and wind)
+   with the loads `loads` (external plus waves), and dx_d its derivative along the seed kd, loads_d the loads'.
+   dx is the C build's to the last bit. */
+void ship_derivatives_jvp(const ShipModel *m, const double k[N_KNOWNS], const double kd[N_KNOWNS],
+                          const double loads[N_LOADS], const double loads_d[N_LOADS], double dx[N_STATES],
+                          double dx_d[N_STATES]);
+/* ship_calm_outputs at the knowns k and its derivative along kd */
+void ship_calm_outputs_jvp(const ShipModel *m, const double k[N_KNOWNS], const double kd[N_KNOWNS],
+                           double out[N_CALM_OUTPUTS], double out_d[N_CALM_OUTPUTS]);
+/* simulator.c: the knowns of sim (its state and held inputs) */
+void ship_simulator_knowns(const Simulator *sim, double k[N_KNOWNS]);
+/* the derivatives (as Model Exchange evaluates them: loads_now, the free-surface factors at the state's Fn) and,
+   when out != NULL, the outputs (waves as Model Exchange's, 2) of sim at its time, with their derivatives along kd:
+   the calm physics by dual numbers, the seaway's loads and outputs by central differences (waves.c) */
+void ship_simulator_jvp(const Simulator *sim, const double kd[N_KNOWNS], double dx[N_STATES], double dx_d[N_STATES],
+                        double out[N_OUTPUTS], double out_d[N_OUTPUTS]);
 
 #if defined(__GNUC__) && !defined(_WIN32)
 #pragma GCC visibility pop

@@ -90,3 +90,25 @@ HOOK void ship_test_rk_step(const double p[11], const double x[N_STATES], double
     memcpy(sim.lin, sim.model.base_linear, sizeof sim.lin);
     ship_rk_step(ship_simulator_rhs, &sim, x, h, out);
 }
+
+/* ship_derivatives_jvp() and ship_calm_outputs_jvp() at the knowns k (states, then the real inputs: ship.h KN_*)
+   along kd, the loads the external ones of k; out, out_d: N_CALM_OUTPUTS */
+HOOK int ship_test_jvp(const double p[11], const double windage[5], const double k[N_KNOWNS], const double kd[N_KNOWNS],
+                       double dx[N_STATES], double dx_d[N_STATES], double out[N_CALM_OUTPUTS], double out_d[N_CALM_OUTPUTS]) {
+    ShipModel m;
+    if (model_from(p, &m) != 0) return -1;
+    m.W.A_F = windage[0]; m.W.A_L = windage[1]; m.W.s_L = windage[2]; m.W.s_H = windage[3]; m.W.L_oa = windage[4];
+    ship_derivatives_jvp(&m, k, kd, k + KN_X_ext, kd + KN_X_ext, dx, dx_d);
+    ship_calm_outputs_jvp(&m, k, kd, out, out_d);
+    return 0;
+}
+
+/* ship_calm_outputs() of the C build */
+HOOK int ship_test_calm_outputs(const double p[11], const double windage[5], const double x[N_STATES], double GM,
+                                const double env[N_ENV], double out[N_CALM_OUTPUTS]) {
+    ShipModel m;
+    if (model_from(p, &m) != 0) return -1;
+    m.W.A_F = windage[0]; m.W.A_L = windage[1]; m.W.s_L = windage[2]; m.W.s_H = windage[3]; m.W.L_oa = windage[4];
+    ship_calm_outputs(&m, x, GM, env, out);
+    return 0;
+}

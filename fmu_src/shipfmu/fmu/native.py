@@ -44,10 +44,11 @@ PKG = Path(__file__).resolve().parent.parent
 #: the Modelica Reference-FMUs: an FMI 3 layer can sit beside fmi2/ without touching model/); paths are
 #: relative to fmu_src/native (and to the FMU's sources/)
 C_CORE = ("model/pycompat.c", "model/hull.c", "model/propeller.c", "model/rudder.c", "model/actuators.c",
-          "model/free_surface.c", "model/wind.c", "model/restoring.c", "model/waves.c", "model/dynamics.c", "model/integrator.c", "model/simulator.c")
-C_FMI2 = ("fmi2/instance.c", "fmi2/variables.c", "fmi2/states.c", "fmi2/cs.c", "fmi2/me.c")
+          "model/free_surface.c", "model/wind.c", "model/restoring.c", "model/waves.c", "model/dynamics.c", "model/integrator.c", "model/simulator.c",
+          "model/outputs.c", "model/dual.cpp")  # dual.cpp: the same physics files again, as C++ dual numbers
+C_FMI2 = ("fmi2/instance.c", "fmi2/variables.c", "fmi2/states.c", "fmi2/cs.c", "fmi2/me.c", "fmi2/derivatives.c")
 C_SOURCES = C_CORE + C_FMI2
-C_HEADERS = ("model/data.h", "model/ship.h", "fmi2/fmi2.h")
+C_HEADERS = ("model/data.h", "model/ship.h", "model/real.h", "model/dual.h", "fmi2/fmi2.h")
 #: generated at build time, each beside the files that include it
 GENERATED = ("fmi2/variables.h", "model/nonaka_table.h", "model/s175_kn.h", "model/propeller_4q.h", "model/s175_waves.h",
              "model/s175_gz_waves.h")
@@ -68,6 +69,10 @@ NATIVE_SRC = csources() or PKG.parent / "native"
 #: no fused multiply-add (it would change the last bits against CPython) and no fast-math
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
           "-Wall", "-Wextra")
+#: dual.cpp (the directional derivatives): C++ with nothing of its runtime or library, so that the C driver links
+#: it and the binary needs no libc++ / libstdc++; the same floating-point flags as the C
+CXXFLAGS = ("-x", "c++", "-std=c++20", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
+            "-fno-exceptions", "-fno-rtti", "-fno-threadsafe-statics", "-nostdinc++", "-Wall", "-Wextra")
 #: state order of the C core (and of dynamics.STATE_NAMES) and the output each state is
 STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm")
 STATE_UNITS = ("m/s2", "rad/s2", "rad/s2", "m/s", "m/s", "rad/s", "rad/s2", "rad/s", "rad/s", "rpm/s")
@@ -95,6 +100,21 @@ OUTPUT_DEPENDENCIES = dict({s: (s,) for s in STATES}, U=("u", "v"), beta=("u", "
                                X_wave=("x", "y", "psi"), Y_wave=("x", "y", "psi"), N_wave=("x", "y", "psi"),
                                K_wave=("x", "y", "psi", "GM"), X_drift=("psi",), Y_drift=("psi",), N_drift=("psi",),
                                GZ_wave=("x", "y", "psi", "phi")).items()})
+
+#: the states and inputs each state derivative is a function of (dynamics.c ship_derivatives, and the seaway's loads
+#: through loads_now: the place, heading, heel, GM's lever arm and the height factor), over every roll model,
+#: restoring, wind and sea (one ModelStructure serves them all); tests/test_directional_derivatives.py checks it
+#: against the exact Jacobian both ways. der(phi) = p is the one "constant" dependency (FMI 2.0.4 §2.2.8).
+_SEA = ("x", "y", "psi", "wave_height_factor")
+_AIR = ("current_speed", "current_direction", "wind_speed", "wind_direction")
+_FORCES = ("u", "v", "r", "phi", "rudder_angle", "shaft_rpm") + _SEA + _AIR
+DERIVATIVE_DEPENDENCIES = dict(
+    u=_FORCES + ("X_ext",),
+    **{s: _FORCES + ("p", "GM", "Y_ext", "K_ext", "N_ext") for s in ("v", "r", "p")},
+    x=("u", "v", "psi", "phi", "current_speed", "current_direction"),
+    y=("u", "v", "psi", "phi", "current_speed", "current_direction"),
+    psi=("r", "phi"), phi=("p",), rudder_angle=("rudder_angle", "rudder"), shaft_rpm=("shaft_rpm", "rpm"))
+DERIVATIVE_CONSTANT = {("phi", "p")}
 
 
 def _range_text(v) -> str:
@@ -299,7 +319,7 @@ def render_xml() -> str:
         raise NativeBuildError("shipfmu.fmu.modeldescription.render() changed shape: no guid or CoSimulation element")
     attrs = dict(re.findall(r'(\w+)="([^"]*)"', m.group(1)))
     attrs.update(modelIdentifier=MODEL_IDENTIFIER, needsExecutionTool="false",
-                 canNotUseMemoryManagementFunctions="false", providesDirectionalDerivative="false",
+                 canNotUseMemoryManagementFunctions="false", providesDirectionalDerivative="true",
                  canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUstate="true",
                  canSerializeFMUstate="true")
     files = "".join(f'      <File name="{f}"/>\n' for f in C_SOURCES)
@@ -325,7 +345,7 @@ def render_xml() -> str:
     # Outputs: what each depends on among the knowns of Model Exchange (the states and the inputs; ME outputs are
     # computed from the current ones at fmi2GetReal). One ModelStructure serves both interfaces: in Co-Simulation
     # the outputs change only at a step (no direct feedthrough), so the inputs listed are over-declared there,
-    # which is conservative. Derivatives and InitialUnknowns keep no dependencies attribute (all knowns).
+    # which is conservative. Derivatives: DERIVATIVE_DEPENDENCIES; InitialUnknowns keep no dependencies attribute (all knowns).
     outs = re.search(r"    <Outputs>\n(.*?)    </Outputs>\n", xml, flags=re.S)
     rows = []
     for line in outs.group(1).splitlines():
@@ -335,8 +355,14 @@ def render_xml() -> str:
         kinds = " ".join("constant" if name in STATES else "dependent" for _ in deps)
         rows.append(f'      <Unknown index="{i}" dependencies="{" ".join(map(str, deps))}" dependenciesKind="{kinds}"/>\n')
     xml = xml.replace(outs.group(0), "    <Outputs>\n" + "".join(rows) + "    </Outputs>\n", 1)
+    drows = []
+    for i, s in enumerate(STATES):
+        deps = sorted(DERIVATIVE_DEPENDENCIES[s], key=index.__getitem__)
+        kinds = " ".join("constant" if (s, d) in DERIVATIVE_CONSTANT else "dependent" for d in deps)
+        drows.append(f'      <Unknown index="{N + i + 1}" dependencies="{" ".join(str(index[d]) for d in deps)}" '
+                     f'dependenciesKind="{kinds}"/>\n')
     ders = "".join(f'      <Unknown index="{N + i + 1}"/>\n' for i in range(len(STATES)))
-    xml = xml.replace("    <InitialUnknowns>\n", f"    <Derivatives>\n{ders}    </Derivatives>\n"
+    xml = xml.replace("    <InitialUnknowns>\n", f"    <Derivatives>\n{''.join(drows)}    </Derivatives>\n"
                                                    "    <InitialUnknowns>\n", 1)
     xml = xml.replace("    </InitialUnknowns>", ders + "    </InitialUnknowns>", 1)
     return xml
@@ -463,17 +489,29 @@ def compile_shared(cc: list, src: Path, files, out: Path, target: Optional[str] 
     cmd = list(cc)
     if target:
         cmd += ["-target", target]
+    objs = []
+    tmp = tempfile.TemporaryDirectory()
+    for f in [f for f in files if f.endswith(".cpp")]:  # compiled alone (the C flags' -std=c99 is not C++)
+        o = Path(tmp.name) / (Path(f).stem + ".o")
+        cxx = cmd + [c for c in CXXFLAGS if not (c == "-fPIC" and target and "windows" in target)]
+        _run(cxx + ["-c", "-I", str(src), str(src / f), "-o", str(o)],
+             f"compiling {f}" + (f" for {target}" if target else ""))
+        objs.append(str(o))
+    files = [f for f in files if not f.endswith(".cpp")]
     cmd += list(CFLAGS) + ["-shared", "-I", str(src)]
     if fmi:
         cmd += ["-I", str(fmi_headers())]
     if target and "windows" in target:
         cmd = [c for c in cmd if c != "-fPIC"]
-    cmd += [str(src / f) for f in files] + ["-o", str(out)]
+    cmd += [str(src / f) for f in files] + objs + ["-o", str(out)]
     if target and "macos" in target:  # the install name (LC_ID_DYLIB): not the temporary build path
         cmd += [f"-Wl,-install_name,@rpath/{MODEL_IDENTIFIER}.dylib"]
     if not (target and ("windows" in target or "macos" in target)):
         cmd += ["-lm"]
-    _run(cmd, f"compiling {out.name}" + (f" for {target}" if target else ""))
+    try:
+        _run(cmd, f"compiling {out.name}" + (f" for {target}" if target else ""))
+    finally:
+        tmp.cleanup()
     return out
 
 
