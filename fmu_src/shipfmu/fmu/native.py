@@ -86,12 +86,12 @@ OUTPUT_ENUM = {"x": "OUT_x", "y": "OUT_y", "psi": "OUT_psi", "phi": "OUT_phi", "
 
 #: the states and inputs each output is a function of (simulator.c ship_simulator_outputs, wind.c): a state output
 #: is the state itself; U, beta, Fn of the speed; sog, cog over the ground (the current); the wind outputs of the
-#: relative wind (current and wind) and, K_wind, N_wind ... of the heeling arm (GM)
+#: relative wind (current and wind) and K_wind of the heeling arm (GM) too
 _KIN = ("u", "v", "psi", "phi", "current_speed", "current_direction")
 _WIND = _KIN + ("wind_speed", "wind_direction")
 OUTPUT_DEPENDENCIES = dict({s: (s,) for s in STATES}, U=("u", "v"), beta=("u", "v"), Fn=("u", "v"), sog=_KIN, cog=_KIN,
                            wind_speed_rel=_WIND, wind_angle_rel=_WIND,
-                           **{k: _WIND + ("GM",) for k in ("X_wind", "Y_wind", "K_wind", "N_wind")},
+                           X_wind=_WIND, Y_wind=_WIND, K_wind=_WIND + ("GM",), N_wind=_WIND,
                            # the waves (and time): the phase at the ship's place, the relative heading, the sea's
                            # height now; the roll moment's lever to G; the mean drift of the heading alone; the
                            # righting-lever change of the heel too
