@@ -390,3 +390,24 @@ def test_every_declared_dependency_is_used(native_fmu):
     names = {vr(n): n for n in KNOWNS + OUTPUTS}
     names.update({d: f"der({s})" for d, s in zip(der_refs(native_fmu), STATES)})
     assert not [(names[u], names[k]) for u, k in unused]
+
+
+# ------------------------------------------------------------------------------------- a host that uses them
+
+def test_cvode_with_the_exact_jacobian_needs_fewer_right_hand_sides(native_fmu):
+    """benchmarks/bench_jacobian.py's CVode (fmpy's SUNDIALS, BDF, dense) over 300 s of the turning circle with wind
+    and current: with the exact Jacobian no right-hand side goes into difference quotients, so the total is
+    smaller than with CVode's own (measured: 440 against 490, docs/PERFORMANCE.md); the two runs end within 20 times
+    the solver's tolerance (rtol |x| + atol) of each other (measured 4.6: the global error of two runs of one
+    tolerance). No timing is asserted."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).parents[1] / "benchmarks" / "bench_jacobian.py"
+    spec = importlib.util.spec_from_file_location("bench_jacobian", path)
+    bj = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bj)
+    dq, ex = bj.run(str(native_fmu), False, 300.0, 1e-6), bj.run(str(native_fmu), True, 300.0, 1e-6)
+    assert ex["rhs_dq"] == 0 and ex["jac_fmu"] == ex["jac"] > 0 and dq["rhs_dq"] == 10 * dq["jac"]
+    assert ex["rhs_fmu"] < dq["rhs_fmu"]
+    scale = 1e-6 * (np.abs(dq["x"]) + dq["nominal"])
+    assert np.max(np.abs(ex["x"] - dq["x"]) / scale) < 20.0

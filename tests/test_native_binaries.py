@@ -10,7 +10,7 @@ import struct
 import subprocess
 import zipfile
 from html.parser import HTMLParser
-from pathlib import PurePosixPath
+from pathlib import Path, PurePosixPath
 
 import pytest
 
@@ -88,8 +88,14 @@ def _build_description(z):
     import xml.etree.ElementTree as ET
     root = ET.fromstring(z.read("sources/buildDescription.xml"))
     (bc,) = root.findall("BuildConfiguration")
-    (fs,) = bc.findall("SourceFileSet")
+    fs, cxx = bc.findall("SourceFileSet")  # the C99 files, and the C++ one of the directional derivatives
     return root, bc, fs, [f.get("name") for f in fs.findall("SourceFile")]
+
+
+def _cxx_set(z):
+    """(the C++ files of buildDescription.xml, their compilerOptions)"""
+    fs = _build_description(z)[1].findall("SourceFileSet")[1]
+    return [f.get("name") for f in fs.findall("SourceFile")], fs.get("compilerOptions").split()
 
 
 @needs_compiler
@@ -104,15 +110,27 @@ def test_build_description_lists_every_c_file_of_sources_and_validates(nfmu):
     assert files == bc.sourceFileSets[0].sourceFiles == list(native.C_SOURCES)
     assert sorted(files) == sorted(c_files)  # no C file left out, none listed that is not there
     assert fs.get("language") == "C99" and "-ffp-contract=off" in fs.get("compilerOptions")
+    with zipfile.ZipFile(nfmu) as z:
+        cxx, opts = _cxx_set(z)
+        assert cxx == list(native.CXX_SOURCES) == [n[len("sources/"):] for n in z.namelist() if n.endswith(".cpp")]
+    assert {"-ffp-contract=off", "-fno-exceptions", "-fno-rtti", "-nostdinc++"} <= set(opts)
     for f in files:  # SourceFiles of both interfaces say the same
         assert md.count(f'<File name="{f}"/>') == 2, f
 
 
-def _plain_build(cc, src, files, out, target=None, flags=()):
+def _plain_build(cc, src, files, out, target=None, flags=(), cxx=((), ())):
+    """cc on the C files `files` (and the C++ files cxx[0] with their options cxx[1], compiled to objects first)"""
     from shipfmu.fmu.native import fmi_headers
+    pic = [] if target and "windows" in target else ["-fPIC"]
+    objs = []
+    for f in cxx[0]:
+        o = out.parent / (Path(f).stem + ".o")
+        subprocess.run([*cc, *(["-target", target] if target else []), "-x", "c++", "-std=c++20", "-O2", *cxx[1],
+                        *pic, "-c", str(src / f), "-o", str(o)], check=True, capture_output=True, text=True)
+        objs.append(str(o))
     cmd = [*cc, *(["-target", target] if target else []), "-std=c99", "-O2", *flags, "-shared",
-           *([] if target and "windows" in target else ["-fPIC"]), "-I", str(fmi_headers()),
-           *[str(src / f) for f in files], "-o", str(out)]
+           *pic, "-I", str(fmi_headers()),
+           *[str(src / f) for f in files], *objs, "-o", str(out)]
     if not target:
         cmd.append("-lm")
     subprocess.run(cmd, check=True, capture_output=True, text=True)
@@ -143,17 +161,18 @@ def test_a_plain_build_of_sources_exports_only_fmi2(nfmu, tmp_path, request):
     with zipfile.ZipFile(nfmu) as z:
         z.extractall(tmp_path / "fmu")
         files = _build_description(z)[3]
+        cxx = _cxx_set(z)
     src = tmp_path / "fmu" / "sources"
     cc = native.system_cc()
     builds = []
     if cc:
-        builds.append(("elf", _plain_build([cc], src, files, tmp_path / "plain.so")))
+        builds.append(("elf", _plain_build([cc], src, files, tmp_path / "plain.so", cxx=cxx)))
     zig = native.zig_cc()
     if zig and not cc:
-        builds.append(("elf", _plain_build(zig, src, files, tmp_path / "plain.so")))
+        builds.append(("elf", _plain_build(zig, src, files, tmp_path / "plain.so", cxx=cxx)))
     if zig and request.config.getoption("--full"):
-        builds.append(("pe", _plain_build(zig, src, files, tmp_path / "plain.dll", "x86_64-windows-gnu")))
-        builds.append(("arm64", _plain_build(zig, src, files, tmp_path / "plain.dylib", "aarch64-macos.11.0")))
+        builds.append(("pe", _plain_build(zig, src, files, tmp_path / "plain.dll", "x86_64-windows-gnu", cxx=cxx)))
+        builds.append(("arm64", _plain_build(zig, src, files, tmp_path / "plain.dylib", "aarch64-macos.11.0", cxx=cxx)))
     for part, lib in builds:
         names = binsyms.exported(lib.read_bytes())[part]
         extra = MACHO_LINKER if part == "arm64" else set()
@@ -167,13 +186,14 @@ def test_rebuilt_from_the_build_description_runs_as_the_shipped_binary(nfmu, tmp
     shipped binary's outputs, the same doubles, over a manoeuvre."""
     with zipfile.ZipFile(nfmu) as z:
         _, _, fs, files = _build_description(z)
+        cxx = _cxx_set(z)
     rebuilt = tmp_path / "rebuilt.fmu"
     d = tmp_path / "x"
     with zipfile.ZipFile(nfmu) as z:
         z.extractall(d)
     lib = d / "binaries" / "linux64" / "ShipNative.so"
     lib.unlink()
-    _plain_build([native.system_cc()], d / "sources", files, lib, flags=fs.get("compilerOptions").split())
+    _plain_build([native.system_cc()], d / "sources", files, lib, flags=fs.get("compilerOptions").split(), cxx=cxx)
     with zipfile.ZipFile(rebuilt, "w") as z:
         for p in sorted(d.rglob("*")):
             if p.is_file() and not (p.parts[-3:-1] == ("binaries", "win64") or p.parts[-3:-1] == ("binaries", "darwin64")):

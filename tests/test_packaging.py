@@ -29,12 +29,13 @@ def test_the_package_list_is_the_tree():
     assert cfg["package-dir"]["shipfmu._csrc"] == "fmu_src/native"
     from shipfmu.fmu import native
     globs = cfg["package-data"]["shipfmu._csrc"]
-    for f in native.C_SOURCES + native.C_HEADERS + native.CORE_SOURCES:
-        assert (ROOT / "fmu_src" / "native" / f).is_file() and f.endswith((".c", ".h")), f
+    for f in native.FMU_SOURCES + native.C_HEADERS + native.CORE_SOURCES:
+        assert (ROOT / "fmu_src" / "native" / f).is_file() and f.endswith((".c", ".h", ".cpp")), f
         assert any(Path(f).match(g) and Path(f).parent == Path(g).parent for g in globs), (f, globs)
     # every C file of the tree is one of those (none left out of the package data)
-    tree_c = {p.relative_to(ROOT / "fmu_src" / "native").as_posix() for p in (ROOT / "fmu_src" / "native").rglob("*.[ch]")}
-    assert tree_c == set(native.C_SOURCES + native.C_HEADERS + native.CORE_SOURCES)
+    tree_c = {p.relative_to(ROOT / "fmu_src" / "native").as_posix() for p in (ROOT / "fmu_src" / "native").rglob("*")
+              if p.suffix in (".c", ".h", ".cpp")}
+    assert tree_c == set(native.FMU_SOURCES + native.C_HEADERS + native.CORE_SOURCES)
 
 
 def test_every_data_file_of_the_package_is_package_data():

@@ -45,22 +45,27 @@ PKG = Path(__file__).resolve().parent.parent
 #: relative to fmu_src/native (and to the FMU's sources/)
 C_CORE = ("model/pycompat.c", "model/hull.c", "model/propeller.c", "model/rudder.c", "model/actuators.c",
           "model/free_surface.c", "model/wind.c", "model/restoring.c", "model/waves.c", "model/dynamics.c", "model/integrator.c", "model/simulator.c",
-          "model/outputs.c", "model/dual.cpp")  # dual.cpp: the same physics files again, as C++ dual numbers
+          "model/outputs.c")
+#: the directional derivatives: jacobian.c (C) over dual.cpp, the physics files compiled again as C++ dual numbers
+#: (the one C++ file: CXX_SOURCES, compiled with CXXFLAGS, linked with the C)
+C_AD = ("model/jacobian.c",)
+CXX_SOURCES = ("model/dual.cpp",)
 C_FMI2 = ("fmi2/instance.c", "fmi2/variables.c", "fmi2/states.c", "fmi2/cs.c", "fmi2/me.c", "fmi2/derivatives.c")
-C_SOURCES = C_CORE + C_FMI2
+C_SOURCES = C_CORE + C_AD + C_FMI2  # the C files; the FMU is C_SOURCES + CXX_SOURCES
+FMU_SOURCES = C_SOURCES + CXX_SOURCES
 C_HEADERS = ("model/data.h", "model/ship.h", "model/real.h", "model/dual.h", "fmi2/fmi2.h")
 #: generated at build time, each beside the files that include it
 GENERATED = ("fmi2/variables.h", "model/nonaka_table.h", "model/s175_kn.h", "model/propeller_4q.h", "model/s175_waves.h",
              "model/s175_gz_waves.h")
 #: the test library (ctypes): the core without FMI and test/testhook.c, its flat interface (not in the FMU)
-CORE_SOURCES = C_CORE + ("test/testhook.c",)
+CORE_SOURCES = C_CORE + C_AD + ("test/testhook.c",) + CXX_SOURCES
 
 
 def csources() -> Optional[Path]:
     """The directory of the C sources: an installed package's shipfmu/_csrc, else the checkout's
     fmu_src/native; None when neither holds them all."""
     for d in (PKG / "_csrc", PKG.parent / "native"):
-        if all((d / f).is_file() for f in C_SOURCES + C_HEADERS):
+        if all((d / f).is_file() for f in FMU_SOURCES + C_HEADERS):
             return d
     return None
 
@@ -73,6 +78,8 @@ CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-f
 #: it and the binary needs no libc++ / libstdc++; the same floating-point flags as the C
 CXXFLAGS = ("-x", "c++", "-std=c++20", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
             "-fno-exceptions", "-fno-rtti", "-fno-threadsafe-statics", "-nostdinc++", "-Wall", "-Wextra")
+#: what a host building sources/ must pass for dual.cpp (buildDescription.xml)
+CXX_OPTIONS = "-ffp-contract=off -fno-exceptions -fno-rtti -fno-threadsafe-statics -nostdinc++"
 #: state order of the C core (and of dynamics.STATE_NAMES) and the output each state is
 STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm")
 STATE_UNITS = ("m/s2", "rad/s2", "rad/s2", "m/s", "m/s", "rad/s", "rad/s2", "rad/s", "rad/s", "rpm/s")
@@ -322,7 +329,7 @@ def render_xml() -> str:
                  canNotUseMemoryManagementFunctions="false", providesDirectionalDerivative="true",
                  canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUstate="true",
                  canSerializeFMUstate="true")
-    files = "".join(f'      <File name="{f}"/>\n' for f in C_SOURCES)
+    files = "".join(f'      <File name="{f}"/>\n' for f in FMU_SOURCES)
     src = f"    <SourceFiles>\n{files}    </SourceFiles>\n"
     cs = " ".join(f'{k}="{v}"' for k, v in attrs.items())
     me_keys = ("modelIdentifier", "needsExecutionTool", "completedIntegratorStepNotNeeded",
@@ -373,13 +380,18 @@ def build_description_xml() -> str:
     asks fmiVersion 3.x): the C files to compile, in link order, relative to sources/; the includes are relative
     (fmi2/*.c include "../model/ship.h", "variables.h"), so the only include directory a host adds is that of
     the FMI 2.0 headers (fmi2Functions.h), which FMI 2.0 has the importer provide. -ffp-contract=off: the
-    results of the Python core to the last bit (any C99 compiler builds it without)."""
+    results of the Python core to the last bit (any C99 compiler builds it without). The directional derivatives'
+    dual.cpp is a second set, C++20 with no exceptions, RTTI or C++ library, linked with the C."""
     files = "".join(f'      <SourceFile name="{f}"/>\n' for f in C_SOURCES)
+    cxx = "".join(f'      <SourceFile name="{f}"/>\n' for f in CXX_SOURCES)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
             f'  <BuildConfiguration modelIdentifier="{MODEL_IDENTIFIER}" description="the FMI 2.0 layer (fmi2/) over '
             'the C core (model/); Co-Simulation and Model Exchange in one binary">\n'
             '    <SourceFileSet language="C99" compilerOptions="-ffp-contract=off">\n'
             f"{files}"
+            '    </SourceFileSet>\n'
+            f'    <SourceFileSet language="C++20" compilerOptions="{CXX_OPTIONS}">\n'
+            f"{cxx}"
             '    </SourceFileSet>\n'
             '    <Library name="m" external="true" description="the C math library (libm; part of the C runtime on '
             'Windows and macOS)"/>\n'
@@ -463,7 +475,7 @@ def _run(cmd: list, what: str) -> None:
         raise NativeBuildError(f"{what} failed ({' '.join(map(str, cmd[:4]))} ...):\n{r.stderr.strip()}")
 
 
-def _sources_dir(gen: Path, files=C_SOURCES) -> Path:
+def _sources_dir(gen: Path, files=FMU_SOURCES) -> Path:
     """A directory with the C sources, headers and both generated headers (what goes into sources/)."""
     gen.mkdir(parents=True, exist_ok=True)
     src = csources()
@@ -553,7 +565,7 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
         d = out / "binaries" / plat
         d.mkdir(parents=True, exist_ok=True)
         if plat == "linux64" and cc:
-            lib = compile_shared([cc], src, C_SOURCES, d / name)
+            lib = compile_shared([cc], src, FMU_SOURCES, d / name)
             done[plat] = f"x86_64 Linux, {glibc_floor(lib)} (libc, libm), built with {Path(cc).name}"
         elif zig is None:
             missing.append(plat)
@@ -571,11 +583,11 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
                     thin = []
                     for i, t in enumerate(targets):
                         (Path(tmp) / str(i)).mkdir()
-                        thin.append(compile_shared(zig, src, C_SOURCES, Path(tmp) / str(i) / name, t))
+                        thin.append(compile_shared(zig, src, FMU_SOURCES, Path(tmp) / str(i) / name, t))
                     _lipo(thin, d / name)
                 done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
             else:
-                lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
+                lib = compile_shared(zig, src, FMU_SOURCES, d / name, targets[0])
                 done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its "
                                         "update), kernel32 only besides; built with zig cc (mingw-w64)",
                                "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
@@ -610,7 +622,7 @@ def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=
             for plat, (_, name) in PLATFORMS.items():
                 if plat in binaries:
                     z.write(stage / "binaries" / plat / name, f"binaries/{plat}/{name}")
-            for f in C_SOURCES + C_HEADERS + GENERATED:
+            for f in FMU_SOURCES + C_HEADERS + GENERATED:
                 z.write(src / f, f"sources/{f}")
             z.writestr("sources/buildDescription.xml", build_description_xml())
             from .modeldescription import terminals_xml
@@ -645,7 +657,7 @@ def stale(path: str | Path) -> bool:
     if not path.is_file():
         return True
     src = csources()
-    inputs = [PKG / n for n in _INPUTS] + ([src / f for f in C_SOURCES + C_HEADERS] if src else [])
+    inputs = [PKG / n for n in _INPUTS] + ([src / f for f in FMU_SOURCES + C_HEADERS] if src else [])
     newest = max(p.stat().st_mtime for p in inputs if p.is_file())
     return path.stat().st_mtime < newest
 
