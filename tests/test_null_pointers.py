@@ -349,10 +349,12 @@ def case_getstatus_value_null():
 
 
 def case_directionalderivative_null():
-    """Not provided by either FMU: both refuse before looking at the arrays."""
+    """pythonfmu does not provide it and refuses before looking at the arrays; the native FMU provides it and
+    refuses the NULL arrays."""
     return (Ran(calls=(("fmi2GetDirectionalDerivative", ERROR),),
                 logs=((ERROR, "FMI function not supported: fmi2GetDirectionalDerivative"),)),
-            refused("fmi2GetDirectionalDerivative", "fmi2GetDirectionalDerivative: not provided"))
+            refused("fmi2GetDirectionalDerivative",
+                    "fmi2GetDirectionalDerivative: NULL array with nUnknown = 1, nKnown = 1"))
 
 
 def _me(fn, text):
