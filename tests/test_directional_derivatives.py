@@ -221,28 +221,35 @@ def fmu_plausible(rng, wind=True):
     return k
 
 
+#: the outer differences' steps through the FMU: 1e-3 of the scale, but in x, y, psi, phi, GM and the factor other
+#: than the core's own for the seaway (jacobian.c: 0.05 m, 1e-3 rad, 1e-4 rad, 1e-3 m, 1e-3), so that the two
+#: difference schemes are independent and the check sees the core's truncation error
+FMU_STEPS = 1e-3 * SCALE
+FMU_STEPS[[3, 4, 5, 7, 12, 21]] = [0.02, 0.02, 3e-4, 3e-5, 3e-4, 3e-4]
+
+
 @pytest.mark.parametrize("sea", [0.0, 2.5], ids=["calm", "waves"])
 def test_fmu_jacobian_matches_differences(native_fmu, sea):
     """Model Exchange through fmpy: the Jacobian of der(x) and all outputs by fmi2GetDirectionalDerivative against
     Richardson differences of fmi2GetDerivatives / fmi2GetReal at 12 random states and inputs (wind on, current
-    on), son_nomoto. Calm: relative error <= 1e-7. Waves (Hs 2.5 m, 200 components; the seaway's partials are the
-    core's own central differences with one Richardson step): <= 1e-6."""
-    h = me_host(native_fmu, roll_model=2, wave_Hs=sea, wave_Tp=9.0)
+    on), son_nomoto, calm and in a JONSWAP sea (Hs 2.5 m, 200 components, from 40 deg: the seaway's partials are the
+    core's own central differences with one Richardson step): relative error <= 1e-7 (measured: 2e-9 calm, 3e-9 in
+    waves), with the x, y, psi columns checked (no kink within the step)."""
+    h = me_host(native_fmu, roll_model=2, wave_Hs=sea, wave_Tp=9.0, wave_direction=0.7)
     ders = der_refs(native_fmu)
     rng = np.random.default_rng(21)
-    tol = 1e-7 if sea == 0.0 else 1e-6
     try:
         for _ in range(12):
             k = fmu_plausible(rng)
             J = fmu_jacobian(h, ders, k)
             R, ok = np.zeros_like(J), np.zeros(J.shape, bool)
             for j in range(NK):
-                R[:, j], R2 = richardson(lambda kk: fmu_values(h, ders, kk), k, j, 1e-3 * SCALE[j])
+                R[:, j], R2 = richardson(lambda kk: fmu_values(h, ders, kk), k, j, FMU_STEPS[j])
                 ok[:, j] = np.abs(R[:, j] - R2) <= 1e-8 * np.abs(R[:, j]) + 1e-300
-            err = scaled_error(J, R, ok, fmu_values(h, ders, k), 1e-3 * SCALE)
+            err = scaled_error(J, R, ok, fmu_values(h, ders, k), FMU_STEPS)
             i, j = np.unravel_index(np.argmax(err), err.shape)
-            assert err.max() <= tol, (i, KNOWNS[j], J[i, j], R[i, j])
-            assert ok.mean() > 0.97
+            assert err.max() <= 1e-7, (i, KNOWNS[j], J[i, j], R[i, j])
+            assert ok.mean() > 0.97 and ok[:, 3:6].mean() > 0.97
             assert not h.errors()
     finally:
         h.close()
