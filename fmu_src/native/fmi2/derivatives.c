@@ -161,8 +161,9 @@ int ship_adjoint(Instance *inst, const char *fn, const unsigned vr_unknown[], si
                  "(or a known twice)", fn, nU, nK, N_STATES + N_OUTPUTS, N_KNOWNS);
         return -1;
     }
-    /* here the seed runs over the unknowns, the result over the knowns */
-    if (check_call(inst, fn, vr_unknown, nU, vr_known, nK, nU ? seed : NULL, nK ? sens : NULL, iu, ik) != 0) return -1;
+    /* here the seed runs over the unknowns and the result over the knowns: check_call's known-side array is sens,
+       its unknown-side array the seed */
+    if (check_call(inst, fn, vr_unknown, nU, vr_known, nK, sens, seed, iu, ik) != 0) return -1;
     for (size_t i = 0; i < nU; i++) {
         if (!isfinite(seed[i])) {
             ship_log(inst, fmi2Error, "%s: seed %zu (of unknown value reference %u) = %s is not finite", fn, i,
