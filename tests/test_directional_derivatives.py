@@ -418,3 +418,27 @@ def test_cvode_with_the_exact_jacobian_needs_fewer_right_hand_sides(native_fmu):
     assert ex["rhs_fmu"] < dq["rhs_fmu"]
     scale = 1e-6 * (np.abs(dq["x"]) + dq["nominal"])
     assert np.max(np.abs(ex["x"] - dq["x"]) / scale) < 20.0
+
+
+@pytest.mark.skipif(native.system_cc() is None, reason="needs a system C compiler")
+def test_adjoint_is_the_transpose_of_the_directional_columns(tmp_path):
+    """ship_adjoint (vᵀJ; no FMI 2 function reaches it, an FMI 3 layer's fmi3GetAdjointDerivative will) equals vᵀ
+    times ship_directional's columns over the 22 knowns and every unknown (tests/c/adjoint_check.c, the FMU's
+    sources linked into one program), to rounding; a NULL result refused."""
+    import subprocess
+    from pathlib import Path
+    src = native._sources_dir(tmp_path / "sources")
+    cc = native.system_cc()
+    obj = tmp_path / "dual.o"
+    subprocess.run([cc, *native.CXXFLAGS, "-c", "-I", str(src), str(src / native.CXX_SOURCES[0]), "-o", str(obj)],
+                   check=True, capture_output=True, text=True)
+    exe = tmp_path / "adjoint_check"
+    test_c = Path(__file__).parent / "c" / "adjoint_check.c"
+    subprocess.run([cc, "-std=c99", "-O2", "-ffp-contract=off", "-I", str(src), "-I", str(src / "fmi2"), "-I",
+                    str(native.fmi_headers()), *[str(src / f) for f in native.C_SOURCES], str(test_c), str(obj),
+                    "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stdout + out.stderr
+    worst = float(re.search(r"worst (\S+)", out.stdout).group(1))
+    assert worst < 1e-14, out.stdout  # measured 0 (the same columns, summed in the same order)
+    assert "null -1" in out.stdout and "test: NULL array with nUnknown = 42, nKnown = 22" in out.stdout
