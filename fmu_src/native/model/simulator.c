@@ -365,45 +365,8 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
 
 void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int waves) {
     const double *s = sim->state;
-    double u = s[0], v = s[1];
-    double U = ship_py_hypot(u, v);
-    out[OUT_x] = s[3];
-    out[OUT_y] = s[4];
-    out[OUT_psi] = s[5];
-    out[OUT_phi] = s[7];
-    out[OUT_u] = u;
-    out[OUT_v] = v;
-    out[OUT_r] = s[2];
-    out[OUT_p] = s[6];
-    out[OUT_rudder_angle] = s[8];
-    out[OUT_shaft_rpm] = s[9];
-    out[OUT_U] = U;
-    out[OUT_beta] = (u != 0.0 || v != 0.0) ? atan2(-v, u) : 0.0;
-    out[OUT_Fn] = U / sqrt(sim->model.P.g * sim->model.P.L);
-    /* over the ground: the kinematics of derivatives() (ship_derivatives) */
-    double psi = s[5], phi = s[7];
-    double c_N = sim->env[0], c_E = sim->env[1], w_N = sim->env[2], w_E = sim->env[3];
-    double cpsi = cos(psi), spsi = sin(psi), cphi = cos(phi);
-    double dx_N = u * cpsi - v * cphi * spsi + c_N;
-    double dy_E = u * spsi + v * cphi * cpsi + c_E;
-    double cog = (dx_N != 0.0 || dy_E != 0.0) ? atan2(dy_E, dx_N) : psi;
-    cog = ship_py_mod(cog, 2.0 * SHIP_PI);
-    /* ground_velocity() and relative_wind() written out with the trigonometry above (the same expressions,
-       so the same bits as the Python outputs; a getReal after every step pays for it) */
-    double u_g = u + (c_N * cpsi + c_E * spsi), v_g = v * cphi + (c_E * cpsi - c_N * spsi);
-    double u_rw = u_g - (w_N * cpsi + w_E * spsi), v_rw = v_g - (w_E * cpsi - w_N * spsi);
-    double Wl[4] = {0.0, 0.0, 0.0, 0.0};
-    if (w_N != 0.0 || w_E != 0.0)
-        ship_wind_loads(u, v, psi, phi, ship_heeling_arm(&sim->model.P, sim->GM, sim->model.roll_model == FROZEN_ROLL),
-                   sim->env, &sim->model.W, Wl);
-    out[OUT_sog] = ship_py_hypot(dx_N, dy_E);
-    out[OUT_cog] = cog < 2.0 * SHIP_PI ? cog : 0.0;
-    out[OUT_X_wind] = Wl[0];
-    out[OUT_Y_wind] = Wl[1];
-    out[OUT_K_wind] = Wl[2];
-    out[OUT_N_wind] = Wl[3];
-    out[OUT_wind_speed_rel] = ship_py_hypot(u_rw, v_rw);
-    out[OUT_wind_angle_rel] = (u_rw != 0.0 || v_rw != 0.0) ? atan2(v_rw, u_rw) : 0.0;
+    const double psi = s[5], phi = s[7];
+    ship_calm_outputs(&sim->model, s, sim->GM, sim->env, out);
     for (int k = OUT_wave_elevation; k <= OUT_GZ_wave; k++) out[k] = 0.0;
     if (sim->w && waves) { /* at the state's time and place (heave, pitch: the RAOs over the calm 0) */
         Waves *w = sim->w;
@@ -449,3 +412,4 @@ void ship_simulator_outputs(const Simulator *sim, double out[N_OUTPUTS], int wav
         }
     }
 }
+

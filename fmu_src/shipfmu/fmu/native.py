@@ -44,22 +44,28 @@ PKG = Path(__file__).resolve().parent.parent
 #: the Modelica Reference-FMUs: an FMI 3 layer can sit beside fmi2/ without touching model/); paths are
 #: relative to fmu_src/native (and to the FMU's sources/)
 C_CORE = ("model/pycompat.c", "model/hull.c", "model/propeller.c", "model/rudder.c", "model/actuators.c",
-          "model/free_surface.c", "model/wind.c", "model/restoring.c", "model/waves.c", "model/dynamics.c", "model/integrator.c", "model/simulator.c")
-C_FMI2 = ("fmi2/instance.c", "fmi2/variables.c", "fmi2/states.c", "fmi2/cs.c", "fmi2/me.c")
-C_SOURCES = C_CORE + C_FMI2
-C_HEADERS = ("model/data.h", "model/ship.h", "fmi2/fmi2.h")
+          "model/free_surface.c", "model/wind.c", "model/restoring.c", "model/waves.c", "model/dynamics.c", "model/integrator.c", "model/simulator.c",
+          "model/outputs.c")
+#: the directional derivatives: jacobian.c (C) over dual.cpp, the physics files compiled again as C++ dual numbers
+#: (the one C++ file: CXX_SOURCES, compiled with CXXFLAGS, linked with the C)
+C_AD = ("model/jacobian.c",)
+CXX_SOURCES = ("model/dual.cpp",)
+C_FMI2 = ("fmi2/instance.c", "fmi2/variables.c", "fmi2/states.c", "fmi2/cs.c", "fmi2/me.c", "fmi2/derivatives.c")
+C_SOURCES = C_CORE + C_AD + C_FMI2  # the C files; the FMU is C_SOURCES + CXX_SOURCES
+FMU_SOURCES = C_SOURCES + CXX_SOURCES
+C_HEADERS = ("model/data.h", "model/ship.h", "model/real.h", "model/dual.h", "fmi2/fmi2.h")
 #: generated at build time, each beside the files that include it
 GENERATED = ("fmi2/variables.h", "model/nonaka_table.h", "model/s175_kn.h", "model/propeller_4q.h", "model/s175_waves.h",
              "model/s175_gz_waves.h")
 #: the test library (ctypes): the core without FMI and test/testhook.c, its flat interface (not in the FMU)
-CORE_SOURCES = C_CORE + ("test/testhook.c",)
+CORE_SOURCES = C_CORE + C_AD + ("test/testhook.c",) + CXX_SOURCES
 
 
 def csources() -> Optional[Path]:
     """The directory of the C sources: an installed package's shipfmu/_csrc, else the checkout's
     fmu_src/native; None when neither holds them all."""
     for d in (PKG / "_csrc", PKG.parent / "native"):
-        if all((d / f).is_file() for f in C_SOURCES + C_HEADERS):
+        if all((d / f).is_file() for f in FMU_SOURCES + C_HEADERS):
             return d
     return None
 
@@ -68,6 +74,12 @@ NATIVE_SRC = csources() or PKG.parent / "native"
 #: no fused multiply-add (it would change the last bits against CPython) and no fast-math
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
           "-Wall", "-Wextra")
+#: dual.cpp (the directional derivatives): C++ with nothing of its runtime or library, so that the C driver links
+#: it and the binary needs no libc++ / libstdc++; the same floating-point flags as the C
+CXXFLAGS = ("-x", "c++", "-std=c++20", "-O2", "-fPIC", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden",
+            "-fno-exceptions", "-fno-rtti", "-fno-threadsafe-statics", "-nostdinc++", "-Wall", "-Wextra")
+#: what a host building sources/ must pass for dual.cpp (buildDescription.xml)
+CXX_OPTIONS = "-ffp-contract=off -fno-exceptions -fno-rtti -fno-threadsafe-statics -nostdinc++"
 #: state order of the C core (and of dynamics.STATE_NAMES) and the output each state is
 STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle", "shaft_rpm")
 STATE_UNITS = ("m/s2", "rad/s2", "rad/s2", "m/s", "m/s", "rad/s", "rad/s2", "rad/s", "rad/s", "rpm/s")
@@ -81,12 +93,12 @@ OUTPUT_ENUM = {"x": "OUT_x", "y": "OUT_y", "psi": "OUT_psi", "phi": "OUT_phi", "
 
 #: the states and inputs each output is a function of (simulator.c ship_simulator_outputs, wind.c): a state output
 #: is the state itself; U, beta, Fn of the speed; sog, cog over the ground (the current); the wind outputs of the
-#: relative wind (current and wind) and, K_wind, N_wind ... of the heeling arm (GM)
+#: relative wind (current and wind) and K_wind of the heeling arm (GM) too
 _KIN = ("u", "v", "psi", "phi", "current_speed", "current_direction")
 _WIND = _KIN + ("wind_speed", "wind_direction")
 OUTPUT_DEPENDENCIES = dict({s: (s,) for s in STATES}, U=("u", "v"), beta=("u", "v"), Fn=("u", "v"), sog=_KIN, cog=_KIN,
                            wind_speed_rel=_WIND, wind_angle_rel=_WIND,
-                           **{k: _WIND + ("GM",) for k in ("X_wind", "Y_wind", "K_wind", "N_wind")},
+                           X_wind=_WIND, Y_wind=_WIND, K_wind=_WIND + ("GM",), N_wind=_WIND,
                            # the waves (and time): the phase at the ship's place, the relative heading, the sea's
                            # height now; the roll moment's lever to G; the mean drift of the heading alone; the
                            # righting-lever change of the heel too
@@ -95,6 +107,21 @@ OUTPUT_DEPENDENCIES = dict({s: (s,) for s in STATES}, U=("u", "v"), beta=("u", "
                                X_wave=("x", "y", "psi"), Y_wave=("x", "y", "psi"), N_wave=("x", "y", "psi"),
                                K_wave=("x", "y", "psi", "GM"), X_drift=("psi",), Y_drift=("psi",), N_drift=("psi",),
                                GZ_wave=("x", "y", "psi", "phi")).items()})
+
+#: the states and inputs each state derivative is a function of (dynamics.c ship_derivatives, and the seaway's loads
+#: through loads_now: the place, heading, heel, GM's lever arm and the height factor), over every roll model,
+#: restoring, wind and sea (one ModelStructure serves them all); tests/test_directional_derivatives.py checks it
+#: against the exact Jacobian both ways. der(phi) = p is the one "constant" dependency (FMI 2.0.4 §2.2.8).
+_SEA = ("x", "y", "psi", "wave_height_factor")
+_AIR = ("current_speed", "current_direction", "wind_speed", "wind_direction")
+_FORCES = ("u", "v", "r", "phi", "rudder_angle", "shaft_rpm") + _SEA + _AIR
+DERIVATIVE_DEPENDENCIES = dict(
+    u=_FORCES + ("X_ext",),
+    **{s: _FORCES + ("p", "GM", "Y_ext", "K_ext", "N_ext") for s in ("v", "r", "p")},
+    x=("u", "v", "psi", "phi", "current_speed", "current_direction"),
+    y=("u", "v", "psi", "phi", "current_speed", "current_direction"),
+    psi=("r", "phi"), phi=("p",), rudder_angle=("rudder_angle", "rudder"), shaft_rpm=("shaft_rpm", "rpm"))
+DERIVATIVE_CONSTANT = {("phi", "p")}
 
 
 def _range_text(v) -> str:
@@ -299,10 +326,10 @@ def render_xml() -> str:
         raise NativeBuildError("shipfmu.fmu.modeldescription.render() changed shape: no guid or CoSimulation element")
     attrs = dict(re.findall(r'(\w+)="([^"]*)"', m.group(1)))
     attrs.update(modelIdentifier=MODEL_IDENTIFIER, needsExecutionTool="false",
-                 canNotUseMemoryManagementFunctions="false", providesDirectionalDerivative="false",
+                 canNotUseMemoryManagementFunctions="false", providesDirectionalDerivative="true",
                  canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUstate="true",
                  canSerializeFMUstate="true")
-    files = "".join(f'      <File name="{f}"/>\n' for f in C_SOURCES)
+    files = "".join(f'      <File name="{f}"/>\n' for f in FMU_SOURCES)
     src = f"    <SourceFiles>\n{files}    </SourceFiles>\n"
     cs = " ".join(f'{k}="{v}"' for k, v in attrs.items())
     me_keys = ("modelIdentifier", "needsExecutionTool", "completedIntegratorStepNotNeeded",
@@ -325,7 +352,7 @@ def render_xml() -> str:
     # Outputs: what each depends on among the knowns of Model Exchange (the states and the inputs; ME outputs are
     # computed from the current ones at fmi2GetReal). One ModelStructure serves both interfaces: in Co-Simulation
     # the outputs change only at a step (no direct feedthrough), so the inputs listed are over-declared there,
-    # which is conservative. Derivatives and InitialUnknowns keep no dependencies attribute (all knowns).
+    # which is conservative. Derivatives: DERIVATIVE_DEPENDENCIES; InitialUnknowns keep no dependencies attribute (all knowns).
     outs = re.search(r"    <Outputs>\n(.*?)    </Outputs>\n", xml, flags=re.S)
     rows = []
     for line in outs.group(1).splitlines():
@@ -335,8 +362,14 @@ def render_xml() -> str:
         kinds = " ".join("constant" if name in STATES else "dependent" for _ in deps)
         rows.append(f'      <Unknown index="{i}" dependencies="{" ".join(map(str, deps))}" dependenciesKind="{kinds}"/>\n')
     xml = xml.replace(outs.group(0), "    <Outputs>\n" + "".join(rows) + "    </Outputs>\n", 1)
+    drows = []
+    for i, s in enumerate(STATES):
+        deps = sorted(DERIVATIVE_DEPENDENCIES[s], key=index.__getitem__)
+        kinds = " ".join("constant" if (s, d) in DERIVATIVE_CONSTANT else "dependent" for d in deps)
+        drows.append(f'      <Unknown index="{N + i + 1}" dependencies="{" ".join(str(index[d]) for d in deps)}" '
+                     f'dependenciesKind="{kinds}"/>\n')
     ders = "".join(f'      <Unknown index="{N + i + 1}"/>\n' for i in range(len(STATES)))
-    xml = xml.replace("    <InitialUnknowns>\n", f"    <Derivatives>\n{ders}    </Derivatives>\n"
+    xml = xml.replace("    <InitialUnknowns>\n", f"    <Derivatives>\n{''.join(drows)}    </Derivatives>\n"
                                                    "    <InitialUnknowns>\n", 1)
     xml = xml.replace("    </InitialUnknowns>", ders + "    </InitialUnknowns>", 1)
     return xml
@@ -347,13 +380,18 @@ def build_description_xml() -> str:
     asks fmiVersion 3.x): the C files to compile, in link order, relative to sources/; the includes are relative
     (fmi2/*.c include "../model/ship.h", "variables.h"), so the only include directory a host adds is that of
     the FMI 2.0 headers (fmi2Functions.h), which FMI 2.0 has the importer provide. -ffp-contract=off: the
-    results of the Python core to the last bit (any C99 compiler builds it without)."""
+    results of the Python core to the last bit (any C99 compiler builds it without). The directional derivatives'
+    dual.cpp is a second set, C++20 with no exceptions, RTTI or C++ library, linked with the C."""
     files = "".join(f'      <SourceFile name="{f}"/>\n' for f in C_SOURCES)
+    cxx = "".join(f'      <SourceFile name="{f}"/>\n' for f in CXX_SOURCES)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
             f'  <BuildConfiguration modelIdentifier="{MODEL_IDENTIFIER}" description="the FMI 2.0 layer (fmi2/) over '
             'the C core (model/); Co-Simulation and Model Exchange in one binary">\n'
             '    <SourceFileSet language="C99" compilerOptions="-ffp-contract=off">\n'
             f"{files}"
+            '    </SourceFileSet>\n'
+            f'    <SourceFileSet language="C++20" compilerOptions="{CXX_OPTIONS}">\n'
+            f"{cxx}"
             '    </SourceFileSet>\n'
             '    <Library name="m" external="true" description="the C math library (libm; part of the C runtime on '
             'Windows and macOS)"/>\n'
@@ -437,7 +475,7 @@ def _run(cmd: list, what: str) -> None:
         raise NativeBuildError(f"{what} failed ({' '.join(map(str, cmd[:4]))} ...):\n{r.stderr.strip()}")
 
 
-def _sources_dir(gen: Path, files=C_SOURCES) -> Path:
+def _sources_dir(gen: Path, files=FMU_SOURCES) -> Path:
     """A directory with the C sources, headers and both generated headers (what goes into sources/)."""
     gen.mkdir(parents=True, exist_ok=True)
     src = csources()
@@ -463,17 +501,29 @@ def compile_shared(cc: list, src: Path, files, out: Path, target: Optional[str] 
     cmd = list(cc)
     if target:
         cmd += ["-target", target]
+    objs = []
+    tmp = tempfile.TemporaryDirectory()
+    for f in [f for f in files if f.endswith(".cpp")]:  # compiled alone (the C flags' -std=c99 is not C++)
+        o = Path(tmp.name) / (Path(f).stem + ".o")
+        cxx = cmd + [c for c in CXXFLAGS if not (c == "-fPIC" and target and "windows" in target)]
+        _run(cxx + ["-c", "-I", str(src), str(src / f), "-o", str(o)],
+             f"compiling {f}" + (f" for {target}" if target else ""))
+        objs.append(str(o))
+    files = [f for f in files if not f.endswith(".cpp")]
     cmd += list(CFLAGS) + ["-shared", "-I", str(src)]
     if fmi:
         cmd += ["-I", str(fmi_headers())]
     if target and "windows" in target:
         cmd = [c for c in cmd if c != "-fPIC"]
-    cmd += [str(src / f) for f in files] + ["-o", str(out)]
+    cmd += [str(src / f) for f in files] + objs + ["-o", str(out)]
     if target and "macos" in target:  # the install name (LC_ID_DYLIB): not the temporary build path
         cmd += [f"-Wl,-install_name,@rpath/{MODEL_IDENTIFIER}.dylib"]
     if not (target and ("windows" in target or "macos" in target)):
         cmd += ["-lm"]
-    _run(cmd, f"compiling {out.name}" + (f" for {target}" if target else ""))
+    try:
+        _run(cmd, f"compiling {out.name}" + (f" for {target}" if target else ""))
+    finally:
+        tmp.cleanup()
     return out
 
 
@@ -515,7 +565,7 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
         d = out / "binaries" / plat
         d.mkdir(parents=True, exist_ok=True)
         if plat == "linux64" and cc:
-            lib = compile_shared([cc], src, C_SOURCES, d / name)
+            lib = compile_shared([cc], src, FMU_SOURCES, d / name)
             done[plat] = f"x86_64 Linux, {glibc_floor(lib)} (libc, libm), built with {Path(cc).name}"
         elif zig is None:
             missing.append(plat)
@@ -533,11 +583,11 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
                     thin = []
                     for i, t in enumerate(targets):
                         (Path(tmp) / str(i)).mkdir()
-                        thin.append(compile_shared(zig, src, C_SOURCES, Path(tmp) / str(i) / name, t))
+                        thin.append(compile_shared(zig, src, FMU_SOURCES, Path(tmp) / str(i) / name, t))
                     _lipo(thin, d / name)
                 done[plat] = "macOS 11 or later, x86_64 and arm64 (universal), libSystem only; built with zig cc"
             else:
-                lib = compile_shared(zig, src, C_SOURCES, d / name, targets[0])
+                lib = compile_shared(zig, src, FMU_SOURCES, d / name, targets[0])
                 done[plat] = ({"win64": "64-bit Windows 10 or later (the Universal C Runtime; Windows 7/8.1 with its "
                                         "update), kernel32 only besides; built with zig cc (mingw-w64)",
                                "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
@@ -572,7 +622,7 @@ def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=
             for plat, (_, name) in PLATFORMS.items():
                 if plat in binaries:
                     z.write(stage / "binaries" / plat / name, f"binaries/{plat}/{name}")
-            for f in C_SOURCES + C_HEADERS + GENERATED:
+            for f in FMU_SOURCES + C_HEADERS + GENERATED:
                 z.write(src / f, f"sources/{f}")
             z.writestr("sources/buildDescription.xml", build_description_xml())
             from .modeldescription import terminals_xml
@@ -607,7 +657,7 @@ def stale(path: str | Path) -> bool:
     if not path.is_file():
         return True
     src = csources()
-    inputs = [PKG / n for n in _INPUTS] + ([src / f for f in C_SOURCES + C_HEADERS] if src else [])
+    inputs = [PKG / n for n in _INPUTS] + ([src / f for f in FMU_SOURCES + C_HEADERS] if src else [])
     newest = max(p.stat().st_mtime for p in inputs if p.is_file())
     return path.stat().st_mtime < newest
 
