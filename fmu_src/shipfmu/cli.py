@@ -78,8 +78,13 @@ def _main(argv=None) -> int:
                                                          "dist/ship-native.fmu)")
     b.add_argument("--native", action="store_true",
                    help="build the native C FMU (CS + ME, no Python at run time): needs a system cc or ziglang")
-    b.add_argument("--platform", action="append", choices=["linux64", "win64", "darwin64"],
-                   help="with --native: only these platforms (repeatable; default every one a compiler is there for)")
+    b.add_argument("--fmi3", action="store_true",
+                   help="build the FMI 3.0 FMU (dist/ship-fmi3.fmu: the native C core, CS + ME; docs/FMI3.md)")
+    b.add_argument("--platform", action="append", choices=["linux64", "win64", "darwin64", "x86_64-linux",
+                                                           "aarch64-linux", "x86_64-windows", "x86_64-darwin",
+                                                           "aarch64-darwin"],
+                   help="with --native: only these platforms (repeatable; default every one a compiler is there for); "
+                        "with --fmi3 the FMI 3 tuples (x86_64-linux ...), linux64 and win64 standing for theirs")
     m = sub.add_parser("modeldescription", help="write modeldescription/modelDescription.xml from the variables",
                        description="Render the curated modelDescription.xml from the variable table "
                                    "(fmu_src/shipfmu/fmu/variables.py); the build refuses a stale copy")
@@ -116,7 +121,19 @@ def _main(argv=None) -> int:
     if hasattr(args, "func"):
         return int(args.func(args) or 0)
 
-    if args.cmd == "build" and args.native:
+    if args.cmd == "build" and args.fmi3:
+        from .fmu.native import NativeBuildError
+        from .fmu.native3 import build_fmi3
+        alias = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}
+        plats = [alias.get(p, p) for p in args.platform] if args.platform else None
+        try:
+            if plats and "darwin64" in plats:
+                raise NativeBuildError("--fmi3 has x86_64-darwin and aarch64-darwin (one binary each), not darwin64")
+            print(build_fmi3(args.output or "dist/ship-fmi3.fmu", platforms=plats))
+        except NativeBuildError as e:
+            print(f"shipfmu build --fmi3: {e}", file=sys.stderr)
+            return 1
+    elif args.cmd == "build" and args.native:
         from .fmu.native import NativeBuildError, build_native
         try:
             print(build_native(args.output or "dist/ship-native.fmu", platforms=args.platform))
