@@ -23,6 +23,7 @@ typedef struct {
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
     int early_allowed;               /* fmi3InstantiateCoSimulation's earlyReturnAllowed */
+    double ended;                    /* the time of an early return with terminateSimulation, else NaN */
 } Fmu3;
 
 /* ------------------------------------------------------------------------------------------ logging */
@@ -125,6 +126,7 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean l
     f->env = env;
     f->log = log;
     f->early_allowed = early;
+    f->ended = NAN;
     fmi2CallbackFunctions cb;
     memset(&cb, 0, sizeof cb); /* no allocator: the C library's (FMI 3.0 has none) */
     cb.logger = relay;
@@ -216,6 +218,7 @@ fmi3Status fmi3Terminate(fmi3Instance instance) {
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
     BEGIN3("fmi3Reset", S_ANY);
+    f->ended = NAN;
     return (fmi3Status)fmi2Reset(inst);
 }
 
@@ -426,7 +429,9 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     BEGIN3("fmi3SetFMUState", S_ANY);
-    return (fmi3Status)fmi2SetFMUstate(inst, (fmi2FMUstate)FMUState);
+    fmi2Status s = fmi2SetFMUstate(inst, (fmi2FMUstate)FMUState);
+    if (s == fmi2OK) f->ended = NAN; /* another state: a step from it may go on */
+    return (fmi3Status)s;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
@@ -713,6 +718,11 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
           "NULL argument (eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime are outputs)");
     double t = currentCommunicationPoint, H = communicationStepSize, h_max = inst->values[VR_h_max];
     char a[40], b[40];
+    if (!isnan(f->ended)) { /* FMI 3.0 4.2.1: after terminateSimulation the importer terminates */
+        LOG3(f, fmi3Error, "fmi3DoStep: the run ended at t = %s s (terminateSimulation was returned): call "
+             "fmi3Terminate, or fmi3Reset, or restore an FMU state to go on", ship_py_repr(f->ended, a, sizeof a));
+        return fmi3Error;
+    }
     *eventHandlingNeeded = fmi3False;
     *earlyReturn = fmi3False;
     *terminateSimulation = fmi3False;
@@ -754,6 +764,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         *earlyReturn = fmi3True;
         *terminateSimulation = fmi3True;
         inst->terminated = 1;
+        f->ended = inst->time;
         LOG3(f, fmi3Warning, "fmi3DoStep: the step of %s s from t = %s s cannot be completed: returned early at "
              "lastSuccessfulTime = %.17g s after %ld of its %ld internal steps, terminateSimulation = true (call "
              "fmi3Terminate; a step from here is refused)", ship_py_repr(H, a, sizeof a), ship_py_repr(t, b, sizeof b),
