@@ -29,12 +29,14 @@ def test_the_package_list_is_the_tree():
     assert cfg["package-dir"]["shipfmu._csrc"] == "fmu_src/native"
     from shipfmu.fmu import native
     globs = cfg["package-data"]["shipfmu._csrc"]
-    for f in native.C_SOURCES + native.C_HEADERS + native.CORE_SOURCES:
+    from shipfmu.fmu import native3
+    fmi3 = native3.C_FMI3 + native3.FMI3_HEADERS + tuple("fmi3/fmi2headers/" + h for h in native3.FMI2_HEADERS)
+    for f in native.C_SOURCES + native.C_HEADERS + native.CORE_SOURCES + fmi3:
         assert (ROOT / "fmu_src" / "native" / f).is_file() and f.endswith((".c", ".h")), f
         assert any(Path(f).match(g) and Path(f).parent == Path(g).parent for g in globs), (f, globs)
     # every C file of the tree is one of those (none left out of the package data)
     tree_c = {p.relative_to(ROOT / "fmu_src" / "native").as_posix() for p in (ROOT / "fmu_src" / "native").rglob("*.[ch]")}
-    assert tree_c == set(native.C_SOURCES + native.C_HEADERS + native.CORE_SOURCES)
+    assert tree_c == set(native.C_SOURCES + native.C_HEADERS + native.CORE_SOURCES + fmi3)
 
 
 def test_every_data_file_of_the_package_is_package_data():

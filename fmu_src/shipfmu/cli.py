@@ -136,6 +136,8 @@ def _main(argv=None) -> int:
     elif args.cmd == "build" and args.native:
         from .fmu.native import NativeBuildError, build_native
         try:
+            if args.platform and not set(args.platform) <= {"linux64", "win64", "darwin64"}:
+                raise NativeBuildError("--native builds linux64, win64 and darwin64; the FMI 3 tuples are for --fmi3")
             print(build_native(args.output or "dist/ship-native.fmu", platforms=args.platform))
         except NativeBuildError as e:
             print(f"shipfmu build --native: {e}", file=sys.stderr)

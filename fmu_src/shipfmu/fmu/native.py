@@ -624,6 +624,15 @@ def host_platform() -> Optional[str]:
     return None
 
 
+def _model_description_head(path: Path) -> bytes:
+    """The first 400 bytes of the modelDescription.xml of the FMU at `path` (b"" when it has none)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            return z.read("modelDescription.xml")[:400]
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return b""
+
+
 def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None) -> Path:
     """`path`, (re)built when missing or stale: a stale one with the platforms the old file had (those a
     compiler is there for), a missing one for this machine (host_platform; the tools that call this run it
@@ -631,6 +640,9 @@ def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None
     builds every platform). A stale file that cannot be rebuilt here (no compiler) is used as it is; a
     missing one raises NativeBuildError saying which compiler is missing."""
     path = Path(path)
+    if path.is_file() and b'fmiVersion="3.0"' in _model_description_head(path):
+        raise NativeBuildError(f"{path} is the FMI 3.0 FMU (shipfmu build --fmi3, docs/FMI3.md): the tools run the "
+                               "FMI 2.0 ones (dist/ship-native.fmu)")
     if stale(path):
         old = []
         if path.is_file():
