@@ -395,3 +395,36 @@ def test_directional_derivatives_are_refused_until_provided(md, unzipped3):
         s.getDirectionalDerivative([VR["x"]], [VR["rudder"]], [1.0])
     assert log.texts()[-1] == "fmi3GetDirectionalDerivative: not provided (providesDirectionalDerivatives = false)"
     s.freeInstance()
+
+
+# ------------------------------------------------------------------------------------------ reference results
+
+def test_reference_results_per_fmi_ls_ref_are_the_fmi2_fmus_runs(fmi3_fmu, fmi2_fmu):
+    """extra/org.fmi-standard.fmi-ls-ref/ (FMI-LS-REF 1.0.0-alpha.1, as the Reference-FMUs ship theirs): a manifest
+    naming each file with a role of its schema, and results the FMI 2 native FMU gives to the bit."""
+    import re
+    import xml.etree.ElementTree as ET
+    import fmpy
+    d = "extra/org.fmi-standard.fmi-ls-ref/"
+    with zipfile.ZipFile(fmi3_fmu) as z:
+        names = set(z.namelist())
+        root = ET.fromstring(z.read(d + "fmi-ls-manifest.xml"))
+        files = {n[len(d):]: z.read(n).decode() for n in names if n.startswith(d)}
+    ns = "{http://fmi-standard.org/fmi-ls-manifest}"
+    assert root.tag == "fmiReferences" and root.get(ns + "fmi-ls-name") == "org.fmi-standard.fmi-ls-ref"
+    assert root.get(ns + "fmi-ls-description") == ("Layered Standard providing information on related files included "
+                                                   "in an FMU.")
+    rel = {r.get("source"): r.get("role") for r in root.iter("Related")}
+    assert set(rel) == set(files) - {"fmi-ls-manifest.xml"} and all(r in ("result", "testcase") for r in rel.values())
+    assert rel["Ship_out.csv"] == "result" and rel["Ship_turn35_in.csv"] == "testcase"
+    out = np.genfromtxt(files["Ship_turn35_out.csv"].splitlines(), delimiter=",", names=True)
+    inp = np.genfromtxt(files["Ship_turn35_in.csv"].splitlines(), delimiter=",", names=True)
+    assert len(out) == 601 and out["time"][-1] == 600.0 and set(inp["rudder"]) == {math.radians(35)}
+    ref = fmpy.simulate_fmu(str(fmi2_fmu), fmi_type="CoSimulation", stop_time=600.0, step_size=0.1,
+                            output_interval=1.0, start_values={"rudder": float(inp["rudder"][0])},
+                            output=list(out.dtype.names[1:]))
+    for k in out.dtype.names[1:]:
+        assert np.array_equal(out[k], ref[k]), k
+    assert re.match(r"362\.55\d*$", repr(float(out["x"][-1]))) and out["psi"][-1] > 2 * math.pi  # as test_native_c_host
+    dflt = np.genfromtxt(files["Ship_out.csv"].splitlines(), delimiter=",", names=True)
+    assert len(dflt) == 1201 and np.all(dflt["y"] == 0.0)  # the default experiment: straight ahead at 70 rpm

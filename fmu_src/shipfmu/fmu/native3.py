@@ -258,6 +258,48 @@ identical to the Python core). Terminals: <a href="../terminalsAndIcons/terminal
     return out
 
 
+#: FMI-LS-REF (org.fmi-standard.fmi-ls-ref 1.0.0-alpha.1, as the Reference-FMUs ship theirs): the directory in
+#: extra/, the outputs recorded, and the runs: (file stem, description, stop time [s], rudder input [rad] or None)
+LS_REF = "extra/org.fmi-standard.fmi-ls-ref"
+REF_OUTPUTS = ("x", "y", "psi", "phi", "u", "v", "r", "p", "rudder_angle", "shaft_rpm", "U", "Fn")
+REF_RUNS = (("Ship", "Output of the default experiment (Co-Simulation, stepSize 0.1 s, the start values)", None, None),
+            ("Ship_turn35", "Output of a 35 deg starboard turning circle (Co-Simulation, 0.1 s steps, 600 s; the "
+                            "input: Ship_turn35_in.csv)", 600.0, 0.6108652381980153))
+
+
+def reference_results(fmu: Path) -> dict:
+    """{file name in LS_REF: bytes}: the manifest and the runs of REF_RUNS through fmpy on `fmu` (Co-Simulation, its
+    x86_64-linux binary: the numbers every platform's binary gives to 1e-9, tests/test_fmi3_hosts.py)."""
+    import fmpy
+    from .modeldescription import DEFAULT_EXPERIMENT
+    files, related = {}, []
+
+    def csv(names, cols) -> bytes:
+        rows = [",".join(names)] + [",".join(repr(float(c[i])) for c in cols) for i in range(len(cols[0]))]
+        return ("\n".join(rows) + "\n").encode()
+
+    for stem, description, stop, rudder in REF_RUNS:
+        kw = dict(stop_time=stop or DEFAULT_EXPERIMENT["stopTime"], step_size=DEFAULT_EXPERIMENT["stepSize"],
+                  output_interval=1.0, output=list(REF_OUTPUTS), fmi_type="CoSimulation", validate=False)
+        if rudder is not None:
+            kw["start_values"] = {"rudder": rudder}
+            files[f"{stem}_in.csv"] = csv(["time", "rudder"], [[0.0, stop], [rudder, rudder]])
+            related.append((f"{stem}_in.csv", "testcase", f"Input of {stem}_out.csv (fmusim --input-file)"))
+        r = fmpy.simulate_fmu(str(fmu), **kw)
+        files[f"{stem}_out.csv"] = csv(["time", *REF_OUTPUTS], [r["time"], *(r[k] for k in REF_OUTPUTS)])
+        related.append((f"{stem}_out.csv", "result", description))
+    rel = "".join(f'    <Related type="text/csv" source="{s}" role="{role}" description={quoteattr(d)}/>\n'
+                  for s, role, d in related)
+    files["fmi-ls-manifest.xml"] = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<fmiReferences\n'
+        '    xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"\n'
+        '    xmlns:fmi-ls="http://fmi-standard.org/fmi-ls-manifest"\n'
+        '    fmi-ls:fmi-ls-name="org.fmi-standard.fmi-ls-ref"\n    fmi-ls:fmi-ls-version="1.0.0-alpha.1"\n'
+        '    fmi-ls:fmi-ls-description="Layered Standard providing information on related files included in an '
+        f'FMU.">\n{rel}</fmiReferences>\n').encode()
+    return files
+
+
 def build_fmi3(dest: str | Path = "dist/ship-fmi3.fmu", platforms=None, log=print) -> Path:
     """Build the FMI 3.0 FMU at `dest` (platforms: FMI 3 tuples; default every one a compiler is there for)."""
     dest = Path(dest).resolve()
@@ -280,6 +322,14 @@ def build_fmi3(dest: str | Path = "dist/ship-fmi3.fmu", platforms=None, log=prin
             z.writestr("sources/buildDescription.xml", build_description_xml3())
             z.writestr("terminalsAndIcons/terminalsAndIcons.xml", terminals_xml())
             z.writestr("documentation/index.html", documentation_html3(binaries))
+        # the reference results, run on this machine's binary (none when it was not built: said, not faked)
+        if "x86_64-linux" in binaries and host_platform3() == "x86_64-linux":
+            ref = reference_results(dest)
+            with zipfile.ZipFile(dest, "a", zipfile.ZIP_DEFLATED) as z:
+                for name, data in ref.items():
+                    z.writestr(f"{LS_REF}/{name}", data)
+        else:
+            log(f"  {LS_REF}/: left out (the reference results are run on an x86_64-linux binary built here)")
     return dest
 
 
