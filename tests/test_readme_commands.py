@@ -25,7 +25,7 @@ ASSIGNMENT = re.compile(r"^[A-Za-z_]\w*=(\$\(.*\)|\S*)$")
 
 #: the pages whose commands run, in the order they run: the README first (it builds dist/), then the manual
 PAGES = ("README.md", "docs/README.md", "docs/INTERFACE.md", "docs/FMI-BEHAVIOUR.md", "docs/HOSTS.md",
-         "docs/NATIVE.md", "docs/MODEL.md", "docs/NONAKA.md", "docs/VALIDATION.md", "docs/TRIALS.md",
+         "docs/NATIVE.md", "docs/FMI3.md", "docs/MODEL.md", "docs/NONAKA.md", "docs/VALIDATION.md", "docs/TRIALS.md",
          "docs/BENCH.md", "docs/SWEEPS.md", "docs/PERFORMANCE.md", "docs/DEVELOPING.md")
 
 #: command -> ("run", the command as run (None: as written), why a quick form) or ("skip", why)
@@ -36,6 +36,9 @@ COMMANDS = {
     "bash tools/run test --full": ("skip", "this suite"),
     "source .venv/bin/activate": ("skip", "this test puts this interpreter's bin (.venv/bin) first on PATH"),
     "shipfmu build --native --platform linux64": ("run", None, ""),
+    "shipfmu build --fmi3 --platform x86_64-linux": ("run", None, ""),
+    "fmpy validate dist/ship-fmi3.fmu": ("run", None, ""),
+    "fmpy simulate dist/ship-fmi3.fmu --start-values rudder 0.6109 --output-file out/turn_fmi3.csv": ("run", None, ""),
     "shipfmu demo --rudder 20 --gm 0.5 --roll-model son_nomoto": ("run", None, ""),
     "shipfmu report -o out/report.html": ("run", f"shipfmu report -o out/report.html {NATIVE}", "eleven trials"),
     "fmpy validate dist/ship.fmu": ("run", None, ""),
