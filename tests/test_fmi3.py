@@ -428,3 +428,23 @@ def test_reference_results_per_fmi_ls_ref_are_the_fmi2_fmus_runs(fmi3_fmu, fmi2_
     assert re.match(r"362\.55\d*$", repr(float(out["x"][-1]))) and out["psi"][-1] > 2 * math.pi  # as test_native_c_host
     dflt = np.genfromtxt(files["Ship_out.csv"].splitlines(), delimiter=",", names=True)
     assert len(dflt) == 1201 and np.all(dflt["y"] == 0.0)  # the default experiment: straight ahead at 70 rpm
+
+
+def test_early_return_allowed_changes_nothing_in_a_step_that_completes(md, unzipped3):
+    """The same run with and without earlyReturnAllowed: the same numbers and the same log lines (the validity
+    warnings of a step that completes are sent, not swallowed by the trial of the whole step)."""
+    runs = []
+    for early in (False, True):
+        log = Log()
+        s = started(md, unzipped3, log, early=early)
+        s.setFloat64([VR["rudder"], VR["K_ext"]], [0.6, 3e7])  # rad, N.m: heels it to 47 deg, no capsize
+        t, out = 0.0, []
+        for _ in range(60):
+            ev, term, er, t = s.doStep(t, 1.0)
+            assert not (term or er)
+            out.append(s.getFloat64([VR["x"], VR["y"], VR["phi"]]))
+        runs.append((out, log.texts()))
+        s.freeInstance()
+    (a, la), (b, lb) = runs
+    assert a == b and la == lb
+    assert any("outside the model's validity" in m for m in lb), lb

@@ -24,6 +24,9 @@ typedef struct {
     fmi3LogMessageCallback log;
     int early_allowed;               /* fmi3InstantiateCoSimulation's earlyReturnAllowed */
     double ended;                    /* the time of an early return with terminateSimulation, else NaN */
+    int holding;                     /* relay() keeps the messages (a whole step tried before an early return) */
+    int n_held;
+    struct { fmi3Status status; const char *category; char text[1024]; } held[8];
 } Fmu3;
 
 /* ------------------------------------------------------------------------------------------ logging */
@@ -83,7 +86,24 @@ static void relay(fmi2ComponentEnvironment envp, fmi2String name, fmi2Status sta
         }
     }
     out[o] = '\0';
+    if (f->holding) { /* kept until the step is known to be complete (then sent) or not (then dropped) */
+        Fmu3 *g = (Fmu3 *)envp;
+        if (g->n_held < (int)(sizeof g->held / sizeof g->held[0])) {
+            g->held[g->n_held].status = (fmi3Status)status;
+            g->held[g->n_held].category = category; /* the instance layer's static names */
+            snprintf(g->held[g->n_held].text, sizeof g->held[0].text, "%s", out);
+            g->n_held++;
+        }
+        return;
+    }
     f->log(f->env, (fmi3Status)status, category, out);
+}
+
+static void release_held(Fmu3 *f, int send) {
+    for (int k = 0; send && f->log && k < f->n_held; k++) f->log(f->env, f->held[k].status, f->held[k].category,
+                                                                   f->held[k].text);
+    f->n_held = 0;
+    f->holding = 0;
 }
 
 /* a message of this layer, through the instance layer's filter (logging on, categories) */
@@ -743,11 +763,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         n = 0; /* refused within the part: its internal steps one by one, below */
         if (ship_substeps(part, h_max, MAX_SUBSTEPS, &n, &h) != 0) n = 0;
     } else if (early) {
-        /* the whole step first, silently (a refusal here is retried internal step by internal step, below) */
-        fmi2CallbackLogger keep = inst->cb.logger;
-        inst->cb.logger = NULL;
+        /* the whole step first, its messages held: sent when it completes (validity warnings), dropped when it is
+           refused (then retried internal step by internal step, below, which logs the reason) */
+        f->holding = 1;
+        f->n_held = 0;
         fmi2Status s = fmi2DoStep(inst, t, H, noSetFMUStatePriorToCurrentPoint);
-        inst->cb.logger = keep;
+        release_held(f, s <= fmi2Warning);
         inst->repeats = 0;
         *lastSuccessfulTime = inst->time;
         if (s <= fmi2Warning) return (fmi3Status)s;
