@@ -76,8 +76,13 @@ int main(int argc, char **argv) {
     int before = logged;
     fmi3Instance bad = InstantiateCoSimulation("x", "{00000000-0000-0000-0000-000000000000}", NULL, fmi3False,
                                                fmi3False, fmi3False, fmi3False, NULL, 0, NULL, logMessage, NULL);
-    printf("%s wrong token\n", bad == NULL && logged > before ? "ok" : "FAIL");
-    failures += !(bad == NULL && logged > before);
+    int named = strstr(last, "fmi3InstantiateCoSimulation: instantiationToken {00000000-") == last;
+    printf("%s wrong token\n", bad == NULL && logged > before && named ? "ok" : "FAIL");
+    failures += !(bad == NULL && logged > before && named);
+    bad = InstantiateModelExchange("x", NULL, NULL, fmi3False, fmi3False, NULL, logMessage);
+    named = strstr(last, "fmi3InstantiateModelExchange: instantiationToken NULL does not match") == last;
+    printf("%s NULL token\n", bad == NULL && named ? "ok" : "FAIL");
+    failures += !(bad == NULL && named);
     bad = InstantiateCoSimulation("x", token, NULL, fmi3False, fmi3False, fmi3True, fmi3False, NULL, 0, NULL,
                                   logMessage, NULL);
     printf("%s eventModeUsed refused\n", bad == NULL ? "ok" : "FAIL");

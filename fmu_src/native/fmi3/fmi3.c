@@ -139,8 +139,17 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return (fmi3Status)fmi2SetDebugLogging(inst, loggingOn ? fmi2True : fmi2False, nCategories, categories);
 }
 
-static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean loggingOn, fmi2Type type,
-                                fmi3InstanceEnvironment env, fmi3LogMessageCallback log, int early) {
+static fmi3Instance instantiate(const char *fn, fmi3String name, fmi3String token, fmi3Boolean loggingOn,
+                                fmi2Type type, fmi3InstanceEnvironment env, fmi3LogMessageCallback log, int early) {
+    if (token == NULL || strcmp(token, SHIP_GUID) != 0) {
+        if (log) {
+            char m[512];
+            snprintf(m, sizeof m, "%s: instantiationToken %s does not match this FMU's %s (modelDescription.xml and "
+                     "binary from different builds?)", fn, token ? token : "NULL", SHIP_GUID);
+            log(env, fmi3Error, "logStatusError", m);
+        }
+        return NULL;
+    }
     Fmu3 *f = (Fmu3 *)calloc(1, sizeof(Fmu3));
     if (!f) return NULL;
     f->env = env;
@@ -161,7 +170,8 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment, fmi3LogMessageCallback logMessage) {
     (void)resourcePath; (void)visible; /* nothing to load: the tables are compiled in */
-    return instantiate(instanceName, instantiationToken, loggingOn, fmi2ModelExchange, instanceEnvironment, logMessage, 0);
+    return instantiate("fmi3InstantiateModelExchange", instanceName, instantiationToken, loggingOn, fmi2ModelExchange,
+                       instanceEnvironment, logMessage, 0);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -182,8 +192,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                        "intermediate update (providesIntermediateUpdate = false)");
         return NULL;
     }
-    return instantiate(instanceName, instantiationToken, loggingOn, fmi2CoSimulation, instanceEnvironment, logMessage,
-                       earlyReturnAllowed != 0);
+    return instantiate("fmi3InstantiateCoSimulation", instanceName, instantiationToken, loggingOn, fmi2CoSimulation,
+                       instanceEnvironment, logMessage, earlyReturnAllowed != 0);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
