@@ -144,7 +144,7 @@ def test_fmi4c_runs_cs_and_me(fmi3_fmu, tmp_path):
 
 # ------------------------------------------------------------------------------------------ plain C, wine
 
-def host_args(fmu_dir, lib, tok, stop=600):
+def host_args(lib, tok, stop=600):
     return [str(lib), tok, str(stop), "0.1", str(vr("rudder")), repr(RUDDER), *[str(vr(n)) for n in ("x", "y", "psi")]]
 
 
@@ -158,7 +158,7 @@ def test_plain_c_host_under_env_i_equals_fmpy(fmi3_fmu, tmp_path):
     subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", "-I", str(tmp_path / "u" / "sources" / "fmi3"),
                     "-o", str(exe), str(C / "host_fmi3.c"), "-ldl"], check=True)
     lib = tmp_path / "u" / "binaries" / "x86_64-linux" / "ShipNative.so"
-    r = subprocess.run(["env", "-i", str(exe), *host_args(tmp_path / "u", lib, token(fmi3_fmu))], capture_output=True,
+    r = subprocess.run(["env", "-i", str(exe), *host_args(lib, token(fmi3_fmu))], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     a = np.loadtxt(r.stdout.splitlines()[1:], delimiter=",")
@@ -187,12 +187,12 @@ def test_wine_runs_the_windows_binary_as_linux_runs_its_own(tmp_path, tmp_path_f
     subprocess.run([*native.zig_cc(), "-target", "x86_64-windows-gnu", "-O2", "-Wall", "-Wextra", "-Werror", "-I", inc,
                     "-o", str(win), str(C / "host_fmi3.c")], check=True, capture_output=True, timeout=600)
     tok = token(fmu)
-    lin = subprocess.run(["env", "-i", str(exe), *host_args(None, tmp_path / "u/binaries/x86_64-linux/ShipNative.so",
-                                                            tok)], capture_output=True, text=True, timeout=120)
+    lin = subprocess.run(["env", "-i", str(exe), *host_args(tmp_path / "u/binaries/x86_64-linux/ShipNative.so", tok)],
+                         capture_output=True, text=True, timeout=120)
     assert lin.returncode == 0, lin.stderr
     env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "WINEPREFIX": str(tmp_path / "wineprefix"),
            "WINEDEBUG": "-all"}
-    w = subprocess.run([WINE, str(win), *host_args(None, tmp_path / "u/binaries/x86_64-windows/ShipNative.dll", tok)],
+    w = subprocess.run([WINE, str(win), *host_args(tmp_path / "u/binaries/x86_64-windows/ShipNative.dll", tok)],
                        capture_output=True, text=True, timeout=900, env=env)
     assert w.returncode == 0, w.stderr[-2000:]
     a = np.loadtxt(lin.stdout.splitlines()[1:], delimiter=",")

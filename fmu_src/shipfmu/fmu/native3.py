@@ -332,11 +332,3 @@ def build_fmi3(dest: str | Path = "dist/ship-fmi3.fmu", platforms=None, log=prin
             log(f"  {LS_REF}/: left out (the reference results are run on an x86_64-linux binary built here)")
     return dest
 
-
-def stale3(path: str | Path) -> bool:
-    """Whether the FMI 3 FMU at `path` is missing or older than what it is built from."""
-    path = Path(path)
-    src = native.csources()
-    extra = [src / f for f in C_FMI3 + FMI3_HEADERS + tuple("fmi3/fmi2headers/" + h for h in FMI2_HEADERS)] if src else []
-    return native.stale(path) or any(p.is_file() and p.stat().st_mtime > path.stat().st_mtime for p in
-                                     extra + [Path(__file__)])
