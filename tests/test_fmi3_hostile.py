@@ -40,7 +40,7 @@ def _check(r):
     lines = r.stdout.splitlines()
     assert r.returncode == 0 and lines[-1:] == ["end 0"], (r.returncode, [x for x in lines if not x.startswith("ok")],
                                                            r.stderr[-3000:])
-    assert len([x for x in lines if x.startswith("ok ")]) >= 55  # the checks ran (58 of them)
+    assert len([x for x in lines if x.startswith("ok ")]) >= 70  # the checks ran (74 of them)
     assert not [x for x in lines if x.startswith("FAIL")]
 
 

@@ -33,7 +33,9 @@ F(InstantiateCoSimulation); F(InstantiateModelExchange); F(FreeInstance); F(Ente
 F(ExitInitializationMode); F(Terminate); F(Reset); F(GetFloat64); F(SetFloat64); F(GetInt32); F(SetBoolean);
 F(DoStep); F(GetFMUState); F(SetFMUState); F(FreeFMUState); F(SerializedFMUStateSize); F(SerializeFMUState);
 F(DeserializeFMUState); F(UpdateDiscreteStates); F(EnterContinuousTimeMode); F(SetContinuousStates);
-F(GetContinuousStateDerivatives); F(GetEventIndicators); F(EnterEventMode); F(SetTime);
+F(GetContinuousStateDerivatives); F(GetEventIndicators); F(EnterEventMode); F(SetTime); F(SetDebugLogging);
+F(GetBoolean); F(SetInt32); F(GetContinuousStates); F(GetNominalsOfContinuousStates); F(GetNumberOfContinuousStates);
+F(CompletedIntegratorStep); F(GetDirectionalDerivative);
 
 /* status s expected e, and (for a refusal) a new log line */
 static void expect(const char *what, fmi3Status s, fmi3Status e) {
@@ -61,7 +63,9 @@ int main(int argc, char **argv) {
     L(ExitInitializationMode); L(Terminate); L(Reset); L(GetFloat64); L(SetFloat64); L(GetInt32); L(SetBoolean);
     L(DoStep); L(GetFMUState); L(SetFMUState); L(FreeFMUState); L(SerializedFMUStateSize); L(SerializeFMUState);
     L(DeserializeFMUState); L(UpdateDiscreteStates); L(EnterContinuousTimeMode); L(SetContinuousStates);
-    L(GetContinuousStateDerivatives); L(GetEventIndicators); L(EnterEventMode); L(SetTime);
+    L(GetContinuousStateDerivatives); L(GetEventIndicators); L(EnterEventMode); L(SetTime); L(SetDebugLogging);
+    L(GetBoolean); L(SetInt32); L(GetContinuousStates); L(GetNominalsOfContinuousStates); L(GetNumberOfContinuousStates);
+    L(CompletedIntegratorStep); L(GetDirectionalDerivative);
     const fmi3ValueReference VR_RUDDER = 0, VR_GM = 2, VR_K = 5, VR_X = 7, VR_BAD = 100000;
     fmi3Boolean ev, term, early;
     fmi3Float64 t_last, v[4] = {0};
@@ -110,6 +114,18 @@ int main(int argc, char **argv) {
     fmi3Boolean b = fmi3True;
     expect("Boolean to a Float64", SetBoolean(c, &VR_RUDDER, 1, &b, 1), fmi3Error);
     expect("doStep NULL outputs", DoStep(c, 0.0, 1.0, fmi3True, NULL, &term, &early, &t_last), fmi3Error);
+    /* NULL for every pointer argument a host may get wrong: refused with a line, nothing written */
+    fmi3ValueReference VR_ROLL = 19, VR_STEADY = 27;
+    expect("NULL categories", SetDebugLogging(c, fmi3True, 1, NULL), fmi3Error);
+    expect("NULL Boolean values", GetBoolean(c, &VR_STEADY, 1, NULL, 1), fmi3Error);
+    expect("NULL Int32 values", SetInt32(c, &VR_ROLL, 1, NULL, 1), fmi3Error);
+    expect("NULL Float64 values to set", SetFloat64(c, &VR_RUDDER, 1, NULL, 1), fmi3Error);
+    expect("NULL FMU-state handle", GetFMUState(c, NULL), fmi3Error);
+    expect("NULL state size", SerializedFMUStateSize(c, NULL, NULL), fmi3Error);
+    expect("NULL bytes to deserialize", DeserializeFMUState(c, NULL, 100, NULL), fmi3Error);
+    expect("NULL number of states", GetNumberOfContinuousStates(c, NULL), fmi3Error);
+    expect("directional derivative refused", GetDirectionalDerivative(c, &VR_X, 1, &VR_RUDDER, 1, v, 1, v + 1, 1),
+           fmi3Error);
     /* a NaN input: the step refused whole (not an early return), the state kept */
     double nan = NAN;
     expect("set NaN rudder", SetFloat64(c, &VR_RUDDER, 1, &nan, 1), fmi3OK);
@@ -172,6 +188,12 @@ int main(int argc, char **argv) {
     expect("ME event indicators", GetEventIndicators(m, dx, 1), fmi3Error);
     expect("ME time NaN", SetTime(m, NAN), fmi3Error);
     expect("ME derivatives", GetContinuousStateDerivatives(m, dx, 10), fmi3OK);
+    expect("ME NULL states", GetContinuousStates(m, NULL, 10), fmi3Error);
+    expect("ME NULL nominals", GetNominalsOfContinuousStates(m, NULL, 10), fmi3Error);
+    expect("ME NULL derivatives", GetContinuousStateDerivatives(m, NULL, 10), fmi3Error);
+    expect("ME NULL event flags", CompletedIntegratorStep(m, fmi3True, NULL, NULL), fmi3Error);
+    expect("ME NULL update flags", EnterEventMode(m), fmi3OK);
+    expect("ME NULL update flags", UpdateDiscreteStates(m, NULL, NULL, NULL, NULL, NULL, NULL), fmi3Error);
     FreeInstance(m); /* (a freed handle again is the host's undefined behaviour: not tried, ASan would see it) */
 
     for (int i = 0; i < 60; i++) {
