@@ -448,3 +448,22 @@ def test_early_return_allowed_changes_nothing_in_a_step_that_completes(md, unzip
     (a, la), (b, lb) = runs
     assert a == b and la == lb
     assert any("outside the model's validity" in m for m in lb), lb
+
+
+def test_cli_builds_the_fmi3_fmu_and_refuses_mixed_platforms(tmp_path, capsys):
+    from shipfmu.cli import main
+    assert main(["build", "--fmi3", "--platform", "darwin64", "-o", str(tmp_path / "a.fmu")]) == 1
+    assert "x86_64-darwin and aarch64-darwin" in capsys.readouterr().err
+    assert main(["build", "--native", "--platform", "x86_64-linux", "-o", str(tmp_path / "b.fmu")]) == 1
+    assert "the FMI 3 tuples are for --fmi3" in capsys.readouterr().err
+    assert not (tmp_path / "a.fmu").exists() and not (tmp_path / "b.fmu").exists()
+    assert main(["build", "--fmi3", "--platform", "linux64", "-o", str(tmp_path / "c.fmu")]) == 0
+    assert str(tmp_path / "c.fmu") in capsys.readouterr().out
+    with zipfile.ZipFile(tmp_path / "c.fmu") as z:
+        assert "binaries/x86_64-linux/ShipNative.so" in z.namelist()
+    # the tools run the FMI 2 FMUs: given the FMI 3 one, they say so and leave it as it is
+    from shipfmu.fmu.ensure import ensure_fmu
+    before = (tmp_path / "c.fmu").read_bytes()
+    with pytest.raises(native.NativeBuildError, match="is the FMI 3.0 FMU"):
+        ensure_fmu(tmp_path / "c.fmu")
+    assert (tmp_path / "c.fmu").read_bytes() == before
