@@ -30,6 +30,9 @@ FULL_TIER = {
     "test_bench_gpsd.py": "gpsd reads the bench (a consumer)",
     "test_bench_signalk.py": "Signal K reads the bench (a consumer)",
     "test_native_c_host.py::test_wine_runs_the_win64_binary": "wine runs the win64 binary",
+    "test_fmi3_hosts.py::test_wine_runs_the_windows_binary_as_linux_runs_its_own":
+        "cross-compiles the five FMI 3 platforms, wine runs the x86_64-windows binary (72 s, zig cached)",
+    "test_fmi3_hosts.py::test_every_platform_tuple_has_its_binary": "cross-compiles the five FMI 3 platforms",
     "test_null_pointers.py": "compiles and runs a C host per null-pointer case",
     "test_osp.py::test_autopilot_course_change_under_side_load_current_and_wind": "the OSP system in libcosim",
     "test_osp.py::test_libcosim_run_matches_a_plain_python_master": "the OSP system in libcosim and in Python",

@@ -174,7 +174,6 @@ def test_plain_c_host_under_env_i_equals_fmpy(fmi3_fmu, tmp_path):
 WINE = shutil.which("wine") or shutil.which("wine64")
 
 
-@pytest.mark.full
 @pytest.mark.skipif(WINE is None, reason="wine is not installed here: the x86_64-windows binary is not run")
 def test_wine_runs_the_windows_binary_as_linux_runs_its_own(tmp_path, tmp_path_factory):
     fmu = all_platforms(tmp_path_factory)
@@ -200,7 +199,6 @@ def test_wine_runs_the_windows_binary_as_linux_runs_its_own(tmp_path, tmp_path_f
     assert a.shape == b.shape == (601, 4) and np.abs(a - b).max() <= 1e-9, np.abs(a - b).max()
 
 
-@pytest.mark.full
 def test_every_platform_tuple_has_its_binary(tmp_path_factory):
     """x86_64-linux, aarch64-linux (ELF machine 62, 183), x86_64-windows (PE, machine 0x8664), x86_64-darwin and
     aarch64-darwin (thin Mach-O, CPU types 0x01000007, 0x0100000c)."""
