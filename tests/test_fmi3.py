@@ -467,3 +467,14 @@ def test_cli_builds_the_fmi3_fmu_and_refuses_mixed_platforms(tmp_path, capsys):
     with pytest.raises(native.NativeBuildError, match="is the FMI 3.0 FMU"):
         ensure_fmu(tmp_path / "c.fmu")
     assert (tmp_path / "c.fmu").read_bytes() == before
+
+
+def test_a_capsize_beyond_the_internal_step_cap_is_logged_once(md, unzipped3):
+    """A step beyond the cap in which the ship capsizes: one reason line, the early return at the last good step."""
+    log = Log()
+    s = started(md, unzipped3, log, early=True, params={"h_max": 0.001})  # s
+    s.setFloat64([VR[k] for k in CAPSIZE], list(CAPSIZE.values()))
+    ev, term, early, last = s.doStep(0.0, 80.0)
+    assert (term, early) == (True, True) and 0.0 < last < 5.0
+    assert sum("the ship capsizes" in m for m in log.texts()) == 1, log.texts()
+    s.freeInstance()

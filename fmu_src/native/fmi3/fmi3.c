@@ -761,7 +761,11 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     int early = f->early_allowed && step_args_ok(inst, t, H);
     if (early && !(H / h_max <= (double)MAX_SUBSTEPS && ship_substeps(H, h_max, MAX_SUBSTEPS, &n, &h) == 0)) {
         double part = (double)MAX_SUBSTEPS * h_max;
+        f->holding = 1; /* as for a whole step below: a refusal within the part is logged by the retry */
+        f->n_held = 0;
         fmi2Status s = fmi2DoStep(inst, t, part, noSetFMUStatePriorToCurrentPoint);
+        release_held(f, s <= fmi2Warning);
+        inst->repeats = 0;
         *lastSuccessfulTime = inst->time;
         if (s <= fmi2Warning) {
             *earlyReturn = fmi3True;
