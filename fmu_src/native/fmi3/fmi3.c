@@ -432,8 +432,9 @@ fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueR
                                                size_t *nDependencies) {
     (void)nDependencies;
     BEGIN3("fmi3GetNumberOfVariableDependencies", S_ANY);
-    LOG3(f, fmi3Error, "fmi3GetNumberOfVariableDependencies (value reference %u): not provided; the dependencies are "
-         "those of modelDescription.xml's ModelStructure", valueReference);
+    LOG3(f, fmi3Error, "fmi3GetNumberOfVariableDependencies (value reference %u): not provided "
+         "(providesPerElementDependencies = false: every variable is a scalar, its dependencies are those of "
+         "modelDescription.xml's ModelStructure)", valueReference);
     return fmi3Error;
 }
 
@@ -444,8 +445,9 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     (void)elementIndicesOfDependent; (void)independents; (void)elementIndicesOfIndependents; (void)dependencyKinds;
     (void)nDependencies;
     BEGIN3("fmi3GetVariableDependencies", S_ANY);
-    LOG3(f, fmi3Error, "fmi3GetVariableDependencies (value reference %u): not provided; the dependencies are those "
-         "of modelDescription.xml's ModelStructure", dependent);
+    LOG3(f, fmi3Error, "fmi3GetVariableDependencies (value reference %u): not provided "
+         "(providesPerElementDependencies = false: every variable is a scalar, its dependencies are those of "
+         "modelDescription.xml's ModelStructure)", dependent);
     return fmi3Error;
 }
 
