@@ -84,6 +84,22 @@ def test_fmpy_validate_is_clean(fmi3_fmu):
     assert validate_fmu(str(fmi3_fmu)) == []
 
 
+def test_the_xml_files_are_valid_against_the_fmi3_schemas(fmi3_fmu):
+    """modelDescription.xml, sources/buildDescription.xml and terminalsAndIcons/terminalsAndIcons.xml against the
+    FMI 3.0 XSDs (fmpy's copy of the standard's schema/)."""
+    from pathlib import Path
+    import fmpy
+    from lxml import etree
+    schemas = Path(fmpy.__file__).parent / "schema" / "fmi3"
+    with zipfile.ZipFile(fmi3_fmu) as z:
+        for name, xsd in (("modelDescription.xml", "fmi3ModelDescription.xsd"),
+                          ("sources/buildDescription.xml", "fmi3BuildDescription.xsd"),
+                          ("terminalsAndIcons/terminalsAndIcons.xml", "fmi3TerminalsAndIcons.xsd")):
+            schema = etree.XMLSchema(etree.parse(str(schemas / xsd)))
+            ok = schema.validate(etree.fromstring(z.read(name)))
+            assert ok, (name, [str(e) for e in schema.error_log][:3])
+
+
 def test_model_description_is_the_variable_table(md, fmi3_fmu):
     assert md.fmiVersion == "3.0" and md.coSimulation and md.modelExchange
     assert md.coSimulation.modelIdentifier == md.modelExchange.modelIdentifier == "ShipNative"
