@@ -11,6 +11,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from fmi3_helpers import LOAD_C, build_from_sources
 from native_helpers import build_once, needs_compiler
 from shipfmu.fmu import native, native3
 from shipfmu.fmu.variables import VARIABLES
@@ -135,7 +136,7 @@ def test_archive_exports_only_fmi3_and_its_sources_build_alone(fmi3_fmu, unzippe
         terms = z.read("terminalsAndIcons/terminalsAndIcons.xml").decode()
     assert {"binaries/x86_64-linux/ShipNative.so", "documentation/index.html", "sources/buildDescription.xml"} <= names
     assert 'fmiVersion="3.0"' in terms and "<Terminal " in terms
-    srcs = [f for f in native3.C_SOURCES3]
+    srcs = list(native3.C_SOURCES3)
     assert all(f"sources/{f}" in names for f in srcs) and all(f'SourceFile name="{f}"' in build for f in srcs)
     syms = subprocess.run(["nm", "-D", "--defined-only", f"{unzipped3}/binaries/x86_64-linux/ShipNative.so"],
                           capture_output=True, text=True, check=True).stdout.split()
@@ -146,11 +147,12 @@ def test_archive_exports_only_fmi3_and_its_sources_build_alone(fmi3_fmu, unzippe
     cc = native.system_cc()
     if cc is None:
         pytest.skip("no system cc")
-    src = f"{unzipped3}/sources"
-    out = tmp_path / "rebuilt.so"
-    subprocess.run([cc, "-std=c99", "-shared", "-fPIC", "-ffp-contract=off", "-DFMI2_FUNCTION_PREFIX=ship2_",
-                    *[f"{src}/{f}" for f in srcs], "-o", str(out), "-lm"], check=True, capture_output=True)
+    out = build_from_sources(cc, unzipped3 / "sources", tmp_path / "rebuilt.so")
     assert out.stat().st_size > 10000
+    subprocess.run([cc, "-x", "c", "-", "-o", str(tmp_path / "load"), "-ldl"], check=True, capture_output=True,
+                   input=LOAD_C.encode())
+    r = subprocess.run([str(tmp_path / "load"), str(out)], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout == "3.0\n", r.stdout + r.stderr  # it loads and answers
 
 
 # ------------------------------------------------------------------------------------------ the same runs as FMI 2

@@ -7,11 +7,11 @@ import os
 import re
 import shutil
 import subprocess
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 
+from fmi3_helpers import build_from_sources
 from native_helpers import needs_compiler
 from shipfmu.fmu import native3
 
@@ -60,14 +60,8 @@ def test_hostile_host_under_address_and_undefined_behaviour_sanitizers(built, tm
             for n in ("libasan.so", "libubsan.so")]
     if not all(os.path.isabs(p) and os.path.exists(p) for p in libs):
         pytest.skip("gcc has no libasan/libubsan here")
-    src = root / "sources"
-    desc = ET.parse(src / "buildDescription.xml")
-    files = [f.get("name") for f in desc.iter("SourceFile")]
-    defs = [f"-D{d.get('name')}={d.get('value')}" for d in desc.iter("PreprocessorDefinition")]
-    lib = tmp_path / "ShipNative.so"
-    subprocess.run([cc, "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-shared",
-                    "-fPIC", "-ffp-contract=off", *defs, *[str(src / f) for f in files], "-o", str(lib), "-lm"],
-                   check=True, timeout=600)
+    lib = build_from_sources(cc, root / "sources", tmp_path / "ShipNative.so",
+                             flags=("-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined"))
     env = {"LD_PRELOAD": " ".join(libs), "ASAN_OPTIONS": "detect_leaks=1", "PATH": os.defpath}
     r = subprocess.run([str(host), str(lib), tok], env=env, capture_output=True, text=True, timeout=600)
     assert "AddressSanitizer" not in r.stderr and "runtime error" not in r.stderr, r.stderr[-3000:]

@@ -16,12 +16,13 @@ from xml.sax.saxutils import quoteattr
 
 from .. import __version__
 from . import native
-from .native import (C_CORE, C_FMI2, C_HEADERS, GENERATED, MODEL_IDENTIFIER, OUTPUT_DEPENDENCIES, STATES,
-                     NativeBuildError)
+from .native import C_HEADERS, GENERATED, MODEL_IDENTIFIER, OUTPUT_DEPENDENCIES, STATES, NativeBuildError
 from .variables import ENUMERATIONS, UNITS, VARIABLES
 
 C_FMI3 = ("fmi3/fmi3.c",)
-C_SOURCES3 = C_CORE + C_FMI2 + C_FMI3
+#: what the FMI 2 FMU compiles (the core, the instance layer and whatever native.py adds to it: FMU_SOURCES where it
+#: has C++ files besides the C), then the FMI 3 layer
+C_SOURCES3 = tuple(getattr(native, "FMU_SOURCES", native.C_SOURCES)) + C_FMI3
 #: the official FMI 3.0 headers (v3.0.2, BSD-2-Clause), in the tree beside fmi3.c
 FMI3_HEADERS = ("fmi3/fmi3Functions.h", "fmi3/fmi3FunctionTypes.h", "fmi3/fmi3PlatformTypes.h")
 #: the official FMI 2.0.5 headers (BSD-2-Clause; fmpy's copy ignores FMI2_FUNCTION_PREFIX), in the tree in
@@ -161,8 +162,12 @@ def build_description_xml3() -> str:
     """sources/buildDescription.xml (FMI 3.0 2.5.1.5): the C files in link order, relative to sources/; the FMI 2
     headers the instance layer includes are in sources/fmi2/, the FMI 3 ones the importer provides (also in
     sources/fmi3/)."""
-    files = "".join(f'      <SourceFile name="{f}"/>\n' for f in C_SOURCES3)
+    files = "".join(f'      <SourceFile name="{f}"/>\n' for f in C_SOURCES3 if not f.endswith(".cpp"))
     defs = "".join(f'      <PreprocessorDefinition name="{k}" value="{v}"/>\n' for k, v in DEFINES.items())
+    cxx = [f for f in C_SOURCES3 if f.endswith(".cpp")]  # native.py's C++ set, as its buildDescription has it
+    cxx_set = ("" if not cxx else
+               f'    <SourceFileSet language="C++20" compilerOptions="{getattr(native, "CXX_OPTIONS", "")}">\n' +
+               "".join(f'      <SourceFile name="{f}"/>\n' for f in cxx) + "    </SourceFileSet>\n")
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
             f'  <BuildConfiguration modelIdentifier="{MODEL_IDENTIFIER}" description="the FMI 3.0 layer (fmi3/) over '
             'the instance layer (fmi2/, its fmi2* functions prefixed and not exported) and the C core (model/); '
@@ -170,6 +175,7 @@ def build_description_xml3() -> str:
             '    <SourceFileSet language="C99" compilerOptions="-ffp-contract=off">\n'
             f"{files}{defs}"
             '    </SourceFileSet>\n'
+            f"{cxx_set}"
             '    <Library name="m" external="true" description="the C math library (libm; part of the C runtime on '
             'Windows and macOS)"/>\n'
             '  </BuildConfiguration>\n</fmiBuildDescription>\n')
