@@ -124,7 +124,7 @@ def test_model_description_is_the_variable_table(md, fmi3_fmu):
     assert md.coSimulation.mightReturnEarlyFromDoStep and not md.coSimulation.hasEventMode
     with zipfile.ZipFile(fmi3_fmu) as z:
         xml = z.read("modelDescription.xml").decode()
-    assert xml.count('providesDirectionalDerivatives="false"') == 2 and xml.count('providesAdjointDerivatives="false"') == 2
+    assert xml.count('providesDirectionalDerivatives="true"') == 2 and xml.count('providesAdjointDerivatives="true"') == 2
     assert xml.count('canGetAndSetFMUState="true"') == 2 and xml.count('canSerializeFMUState="true"') == 2
     assert md.numberOfEventIndicators == 0 and md.numberOfContinuousStates == len(STATES)
 
@@ -406,13 +406,75 @@ def test_fmu_states_serialize_and_restore_and_foreign_blobs_are_refused(md, unzi
     s.freeInstance()
 
 
-def test_directional_derivatives_are_refused_until_provided(md, unzipped3):
+def me3_at_a_turn(md, unzipped3, log, fmi2=None):
+    """an FMI 3 (or, given fmpy's FMU2Model class, FMI 2) ME instance at a heeled turning state in a wind"""
+    from fmpy.fmi3 import FMU3Model
+    if fmi2 is None:
+        m = FMU3Model(guid=md.guid, unzipDirectory=unzipped3, modelIdentifier="ShipNative", instanceName="me")
+        m.instantiate(loggingOn=True, logMessage=log)
+        m.enterInitializationMode(startTime=0.0)
+        setf = m.setFloat64
+    else:
+        m = fmi2
+        m.instantiate()
+        m.setupExperiment(startTime=0.0)
+        m.enterInitializationMode()
+        setf = m.setReal
+    setf([VR["rudder"], VR["rpm"], VR["GM"], VR["wind_speed"], VR["wind_direction"], VR["current_speed"]],
+         [0.3, 70.0, 0.8, 15.0, 1.2, 0.5])
+    m.exitInitializationMode()
+    if fmi2 is None:
+        m.updateDiscreteStates()
+    else:
+        m.newDiscreteStates()
+    m.enterContinuousTimeMode()
+    from ctypes import c_double
+    x = (c_double * len(STATES))(7.0, -0.4, 0.006, 10.0, 20.0, 0.7, 0.002, 0.05, 0.3, 70.0)
+    (m.fmi3SetContinuousStates if fmi2 is None else m.fmi2SetContinuousStates)(m.component, x, len(STATES))
+    return m
+
+
+def test_directional_and_adjoint_derivatives_are_the_fmi2_fmus(md, unzipped3, fmi2_fmu, tmp_path):
+    """fmi3GetDirectionalDerivative is the FMI 2 FMU's fmi2GetDirectionalDerivative (one instance layer: the same
+    bits), fmi3GetAdjointDerivative its transpose (seedᵀ·J by forward columns), each length checked."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model
+    N = len(VARIABLES)
+    ders = [N + i for i in range(len(STATES))]
+    unknowns = ders + [VR[k] for k in ("x", "U", "sog", "cog", "X_wind", "wind_angle_rel")]
+    knowns = [VR[k] for k in STATES] + [VR[k] for k in ("rudder", "rpm", "GM", "N_ext", "wind_speed",
+                                                          "current_direction")]
     log = Log()
-    s = started(md, unzipped3, log)
+    m3 = me3_at_a_turn(md, unzipped3, log)
+    d2 = extract(str(fmi2_fmu), str(tmp_path / "fmi2"))
+    md2 = read_model_description(d2)
+    m2 = me3_at_a_turn(md2, None, None, FMU2Model(guid=md2.guid, unzipDirectory=d2, modelIdentifier="ShipNative",
+                                                  instanceName="me2"))
+    J3 = np.array([m3.getDirectionalDerivative(unknowns, [q], [1.0]) for q in knowns]).T
+    J2 = np.array([m2.getDirectionalDerivative(unknowns, [q], [1.0]) for q in knowns]).T
+    assert np.array_equal(J3, J2) and np.count_nonzero(J3) > 60
+    seed = np.linspace(-1.0, 2.0, len(knowns))
+    assert np.array_equal(m3.getDirectionalDerivative(unknowns, knowns, list(seed)),
+                          m2.getDirectionalDerivative(unknowns, knowns, list(seed)))
+    w = np.linspace(0.5, -1.5, len(unknowns))
+    adj = np.array(m3.getAdjointDerivative(unknowns, knowns, list(w), nSensitivity=len(knowns)))
+    assert np.allclose(adj, J3.T @ w, rtol=1e-12, atol=1e-12 * np.abs(J3).max())
+    # the lengths FMI 3 adds are checked: nothing written, a line naming them
     with pytest.raises(Exception):
-        s.getDirectionalDerivative([VR["x"]], [VR["rudder"]], [1.0])
-    assert log.texts()[-1] == "fmi3GetDirectionalDerivative: not provided (providesDirectionalDerivatives = false)"
-    s.freeInstance()
+        m3.getDirectionalDerivative(unknowns, knowns, list(seed), nSensitivity=len(unknowns) + 1)
+    assert "nSeed = 16 and nSensitivity = 17" in log.texts()[-1] and "fmi3GetDirectionalDerivative" in log.texts()[-1]
+    with pytest.raises(Exception):
+        m3.getAdjointDerivative(unknowns, knowns[:-1], list(w))  # fmpy's default nSensitivity: len(unknowns)
+    assert log.texts()[-1].startswith("fmi3GetAdjointDerivative: nSeed = 16 and nSensitivity = 16, but the seed "
+                                      "runs over the unknowns (16) and the sensitivity over the knowns (15)")
+    # a known that is an output is refused with its name (the instance layer's line, in FMI 3 words)
+    with pytest.raises(Exception):
+        m3.getDirectionalDerivative(ders, [VR["U"]], [1.0])
+    assert "fmi3GetDirectionalDerivative: known U" in log.texts()[-1]
+    assert not any("fmi2" in t for t in log.texts())
+    for m in (m3, m2):
+        m.terminate()
+        m.freeInstance()
 
 
 # ------------------------------------------------------------------------------------------ reference results
@@ -496,3 +558,17 @@ def test_a_capsize_beyond_the_internal_step_cap_is_logged_once(md, unzipped3):
     assert (term, early) == (True, True) and 0.0 < last < 5.0
     assert sum("the ship capsizes" in m for m in log.texts()) == 1, log.texts()
     s.freeInstance()
+
+
+def test_model_structure_is_the_fmi2_fmus(md, fmi2_fmu):
+    """The FMI 3 ModelStructure declares what the FMI 2 one does (the exact Jacobian's pattern, which
+    tests/test_directional_derivatives.py checks on the FMI 2 FMU), by name and kind."""
+    from fmpy import read_model_description
+    md2 = read_model_description(str(fmi2_fmu))
+
+    def pattern(m, unknowns):
+        return {u.variable.name: sorted(zip([d.name for d in u.dependencies], u.dependenciesKind or []))
+                for u in unknowns}
+    assert pattern(md, md.outputs) == pattern(md2, md2.outputs)
+    assert pattern(md, md.derivatives) == pattern(md2, md2.derivatives)
+    assert pattern(md, md.derivatives)["der(phi)"] == [("p", "constant")]

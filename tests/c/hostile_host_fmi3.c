@@ -35,7 +35,7 @@ F(DoStep); F(GetFMUState); F(SetFMUState); F(FreeFMUState); F(SerializedFMUState
 F(DeserializeFMUState); F(UpdateDiscreteStates); F(EnterContinuousTimeMode); F(SetContinuousStates);
 F(GetContinuousStateDerivatives); F(GetEventIndicators); F(EnterEventMode); F(SetTime); F(SetDebugLogging);
 F(GetBoolean); F(SetInt32); F(GetContinuousStates); F(GetNominalsOfContinuousStates); F(GetNumberOfContinuousStates);
-F(CompletedIntegratorStep); F(GetDirectionalDerivative);
+F(CompletedIntegratorStep); F(GetDirectionalDerivative); F(GetAdjointDerivative);
 
 /* status s expected e, and (for a refusal) a new log line */
 static void expect(const char *what, fmi3Status s, fmi3Status e) {
@@ -65,7 +65,7 @@ int main(int argc, char **argv) {
     L(DeserializeFMUState); L(UpdateDiscreteStates); L(EnterContinuousTimeMode); L(SetContinuousStates);
     L(GetContinuousStateDerivatives); L(GetEventIndicators); L(EnterEventMode); L(SetTime); L(SetDebugLogging);
     L(GetBoolean); L(SetInt32); L(GetContinuousStates); L(GetNominalsOfContinuousStates); L(GetNumberOfContinuousStates);
-    L(CompletedIntegratorStep); L(GetDirectionalDerivative);
+    L(CompletedIntegratorStep); L(GetDirectionalDerivative); L(GetAdjointDerivative);
     const fmi3ValueReference VR_RUDDER = 0, VR_GM = 2, VR_K = 5, VR_X = 7, VR_BAD = 100000;
     fmi3Boolean ev, term, early;
     fmi3Float64 t_last, v[4] = {0};
@@ -124,8 +124,20 @@ int main(int argc, char **argv) {
     expect("NULL state size", SerializedFMUStateSize(c, NULL, NULL), fmi3Error);
     expect("NULL bytes to deserialize", DeserializeFMUState(c, NULL, 100, NULL), fmi3Error);
     expect("NULL number of states", GetNumberOfContinuousStates(c, NULL), fmi3Error);
-    expect("directional derivative refused", GetDirectionalDerivative(c, &VR_X, 1, &VR_RUDDER, 1, v, 1, v + 1, 1),
+    /* directional derivatives in Co-Simulation: x at the communication point does not move with an input set since */
+    v[0] = 1.0; v[1] = 5.0;
+    expect("directional derivative of x by the rudder (CS)",
+           GetDirectionalDerivative(c, &VR_X, 1, &VR_RUDDER, 1, v, 1, v + 1, 1), fmi3OK);
+    expect("... is 0", v[1] == 0.0 ? fmi3OK : fmi3Error, fmi3OK);
+    expect("directional derivative, nSeed lies", GetDirectionalDerivative(c, &VR_X, 1, &VR_RUDDER, 1, v, 2, v + 1, 1),
            fmi3Error);
+    expect("adjoint derivative, nSensitivity lies", GetAdjointDerivative(c, &VR_X, 1, &VR_RUDDER, 1, v, 1, v + 1, 2),
+           fmi3Error);
+    expect("directional derivative, NULL seed", GetDirectionalDerivative(c, &VR_X, 1, &VR_RUDDER, 1, NULL, 1, v + 1, 1),
+           fmi3Error);
+    expect("directional derivative by a state in CS", GetDirectionalDerivative(c, &VR_X, 1, &VR_X, 1, v, 1, v + 1, 1),
+           fmi3Error);
+    v[0] = v[1] = 0.0;
     /* a NaN input: the step refused whole (not an early return), the state kept */
     double nan = NAN;
     expect("set NaN rudder", SetFloat64(c, &VR_RUDDER, 1, &nan, 1), fmi3OK);

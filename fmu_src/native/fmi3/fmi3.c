@@ -489,29 +489,40 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
 
 /* ------------------------------------------------------------------------------------------ derivatives */
 
-/* THE PLACE TO WIRE the exact partial derivatives (issue 25 part 2): replace each refusal by
-       return ship_directional(inst, "fmi3GetDirectionalDerivative", unknowns, nUnknowns, knowns, nKnowns, seed,
-                               sensitivity) ? fmi3Error : fmi3OK;
-   (ship_adjoint likewise) after checking nSeed == nKnowns and nSensitivity == nUnknowns (adjoint: the other way
-   round), and set providesDirectionalDerivatives / providesAdjointDerivatives = "true" in native.py render_xml3. */
+/* The exact partial derivatives (FMI 3.0 §3.2.11): the instance layer's ship_directional (J·seed) and ship_adjoint
+   (seedᵀ·J), as fmi2GetDirectionalDerivative has them (docs/NATIVE.md "Directional derivatives"); FMI 3 adds the
+   lengths of the seed and the sensitivity, checked against the lists they run over. */
+static fmi3Status partials(Fmu3 *f, const char *fn, int adjoint, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                           const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+                           fmi3Float64 sensitivity[], size_t nSensitivity) {
+    size_t want_seed = adjoint ? nUnknowns : nKnowns, want_sens = adjoint ? nKnowns : nUnknowns;
+    if (nSeed != want_seed || nSensitivity != want_sens) {
+        LOG3(f, fmi3Error, "%s: nSeed = %zu and nSensitivity = %zu, but the seed runs over the %s (%zu) and the "
+             "sensitivity over the %s (%zu)", fn, nSeed, nSensitivity, adjoint ? "unknowns" : "knowns", want_seed,
+             adjoint ? "knowns" : "unknowns", want_sens);
+        return fmi3Error;
+    }
+    int rc = adjoint ? ship_adjoint(f->in, fn, unknowns, nUnknowns, knowns, nKnowns, seed, sensitivity)
+                     : ship_directional(f->in, fn, unknowns, nUnknowns, knowns, nKnowns, seed, sensitivity);
+    return rc ? fmi3Error : fmi3OK;
+}
+
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                         const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                         size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
-    (void)nSensitivity;
     BEGIN3("fmi3GetDirectionalDerivative", S_ANY);
-    LOG3(f, fmi3Error, "fmi3GetDirectionalDerivative: not provided (providesDirectionalDerivatives = false)");
-    return fmi3Error;
+    (void)inst;
+    return partials(f, "fmi3GetDirectionalDerivative", 0, unknowns, nUnknowns, knowns, nKnowns, seed, nSeed,
+                    sensitivity, nSensitivity);
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                     const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                     size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
-    (void)nSensitivity;
     BEGIN3("fmi3GetAdjointDerivative", S_ANY);
-    LOG3(f, fmi3Error, "fmi3GetAdjointDerivative: not provided (providesAdjointDerivatives = false)");
-    return fmi3Error;
+    (void)inst;
+    return partials(f, "fmi3GetAdjointDerivative", 1, unknowns, nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity,
+                    nSensitivity);
 }
 
 /* ------------------------------------------------------------------------------------------ configuration, clocks */

@@ -16,7 +16,8 @@ from xml.sax.saxutils import quoteattr
 
 from .. import __version__
 from . import native
-from .native import C_HEADERS, GENERATED, MODEL_IDENTIFIER, OUTPUT_DEPENDENCIES, STATES, NativeBuildError
+from .native import (C_HEADERS, DERIVATIVE_CONSTANT, DERIVATIVE_DEPENDENCIES, GENERATED, MODEL_IDENTIFIER,
+                     OUTPUT_DEPENDENCIES, STATES, NativeBuildError)
 from .variables import ENUMERATIONS, UNITS, VARIABLES
 
 C_FMI3 = ("fmi3/fmi3.c",)
@@ -92,7 +93,7 @@ def _render(tok) -> str:
     common = {"modelIdentifier": MODEL_IDENTIFIER, "canBeInstantiatedOnlyOncePerProcess": "false",
               "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
               # issue 25 part 2 wires these (fmi3.c: THE PLACE TO WIRE)
-              "providesDirectionalDerivatives": "false", "providesAdjointDerivatives": "false"}
+              "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true"}
     me = dict(common, needsCompletedIntegratorStep="true")
     cs = dict(common, canHandleVariableCommunicationStepSize="true", maxOutputDerivativeOrder="0",
               mightReturnEarlyFromDoStep="true", canReturnEarlyAfterIntermediateUpdate="false",
@@ -145,7 +146,12 @@ def _render(tok) -> str:
             kinds = " ".join("constant" if v.name in STATES else "dependent" for _ in deps)
             L.append(f'    <Output valueReference="{i}" dependencies="{" ".join(map(str, deps))}" '
                      f'dependenciesKind="{kinds}"/>')
-    L += [f'    <ContinuousStateDerivative valueReference="{VR_DER0 + i}"/>' for i in range(len(STATES))]
+    # the state derivatives: the exact Jacobian's pattern (native.py DERIVATIVE_DEPENDENCIES, tested against it)
+    for i, s in enumerate(STATES):
+        deps = sorted(DERIVATIVE_DEPENDENCIES[s], key=vr.__getitem__)
+        kinds = " ".join("constant" if (s, d) in DERIVATIVE_CONSTANT else "dependent" for d in deps)
+        L.append(f'    <ContinuousStateDerivative valueReference="{VR_DER0 + i}" '
+                 f'dependencies="{" ".join(str(vr[d]) for d in deps)}" dependenciesKind="{kinds}"/>')
     L += [f'    <InitialUnknown valueReference="{i}"/>' for i, v in enumerate(VARIABLES) if v.causality == "output"]
     L += [f'    <InitialUnknown valueReference="{VR_DER0 + i}"/>' for i in range(len(STATES))]
     L.append("  </ModelStructure>")
