@@ -349,8 +349,25 @@ def test_a_kink_is_found_and_said(native_fmu):
         assert min(abs(got - e["left"]), abs(got - e["right"])) < 1e-4 * abs(got)
     else:
         assert got == pytest.approx(0.5 * (e["left"] + e["right"]), rel=1e-4)
-    assert linearize(OperatingPoint(roll_model=2, wind_speed=15.0, wind_direction=math.radians(90.0)),
-                     native_fmu).kinks == []
+    # the linear model is piecewise there: each side's course root and Nomoto, the matrices' own one of them
+    sides = lin.one_sided()
+    assert set(sides) == {"left", "right"}
+    lam = {s: e["course_stability"]["eigenvalue_per_s"] for s, e in sides.items()}
+    assert lam["left"] != pytest.approx(lam["right"], rel=0.05)
+    if lin.method == "exact":
+        here = lin.course_stability()["eigenvalue_per_s"]  # the sides' entries are one-sided differences
+        assert min(abs(here - lam["left"]), abs(here - lam["right"])) < 1e-3 * abs(here)
+    else:
+        assert min(lam.values()) < lin.course_stability()["eigenvalue_per_s"] < max(lam.values())
+    smooth = linearize(OperatingPoint(roll_model=2, wind_speed=15.0, wind_direction=math.radians(90.0)), native_fmu)
+    assert smooth.kinks == [] and smooth.one_sided() == {}
+
+
+def test_full_rpm_is_refused_at_the_shaft_limit():
+    """At 160 rpm (n_max) the order saturates: d(shaft rpm rate)/d(rpm order) has no derivative there (central
+    differences halved it: a referee's finding), refused in one line as the rudder limit is."""
+    with pytest.raises(LinearizeError, match=r"rpm = 160.0 must be in \(0, 160\) rpm"):
+        OperatingPoint(rpm=160.0).check()
 
 
 def test_exact_method_puts_each_directional_derivative_in_its_place(native_fmu, monkeypatch):

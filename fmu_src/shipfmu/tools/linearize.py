@@ -22,7 +22,7 @@ from __future__ import annotations
 import ctypes
 import math
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -90,8 +90,10 @@ class OperatingPoint:
         for name in ("rudder", "rpm", "GM", "psi", "Fn_ref"):
             if not math.isfinite(getattr(self, name)):
                 raise LinearizeError(f"{name} = {getattr(self, name)!r} is not finite")
-        if not 0.0 < self.rpm <= 160.0:
-            raise LinearizeError(f"rpm = {self.rpm!r} must be in (0, 160] rpm: the steady states are runs ahead")
+        # at 160 rpm the shaft order saturates (n_max): no derivative there, a difference would halve it
+        if not 0.0 < self.rpm < 160.0:
+            raise LinearizeError(f"rpm = {self.rpm!r} must be in (0, 160) rpm: the steady states are runs ahead, "
+                                 "and at 160 rpm (the shaft limit) the order saturates: no derivative")
         # at the limit the steering gear's saturation has no derivative: a one-sided difference would halve it
         if abs(self.rudder) >= self.rudder_max - 1e-4:
             raise LinearizeError(f"rudder = {math.degrees(self.rudder):g} deg must be inside the rudder limit "
@@ -220,6 +222,29 @@ class Linearization:
     def nomoto(self) -> dict:
         return nomoto(self)
 
+    def one_sided(self) -> dict:
+        """At a kink the linear model is piecewise: the course-stability root and Nomoto's K, T of each side
+        (every kink entry of A and B at its left, then at its right derivative), {} where there is none. The
+        matrices themselves hold one side (exact) or the mean (central); these say how much that choice matters."""
+        der = {f"der({s})": i for i, s in enumerate(self.states)}
+        ks = [k for k in self.kinks if k["row"] in der and (k["column"] in self.states or k["column"] in self.inputs)]
+        out = {}
+        for side in ("left", "right") if ks else ():
+            A, B = self.A.copy(), self.B.copy()
+            for k in ks:
+                if k["column"] in self.states:
+                    A[der[k["row"]], self.states.index(k["column"])] = k[side]
+                else:
+                    B[der[k["row"]], self.inputs.index(k["column"])] = k[side]
+            lin = replace(self, A=A, B=B, kinks=[])
+            entry = {"course_stability": lin.course_stability()}
+            try:
+                entry["nomoto"] = lin.nomoto()
+            except (LinearizeError, np.linalg.LinAlgError, ValueError) as e:
+                entry["nomoto"] = {"error": str(e)}
+            out[side] = entry
+        return out
+
     def as_dict(self) -> dict:
         cs = self.course_stability()
         return {"operating_point": self.point.as_dict(), "method": self.method,
@@ -229,7 +254,7 @@ class Linearization:
                 "A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
                 "residual": self.residual, "removed_for_modes": list(self.removed),
                 "modes": self.modes(), "course_stability": cs, "nomoto": self.nomoto(), "notes": self.notes,
-                "kinks": self.kinks}
+                "kinks": self.kinks, "one_sided": self.one_sided()}
 
 
 # ---------------------------------------------------------------- the derivative sources
@@ -436,7 +461,9 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
              and k["row"] in tuple(f"der({s})" for s in states) + tuple(outputs)]
     if kinks:
         notes.append(f"the model has a kink at this point in {len(kinks)} entries (left and right derivatives "
-                     f"differ: `kinks`); the matrices hold {'one side' if used == 'exact' else 'their mean'}")
+                     f"differ: `kinks`); the matrices hold {'one side' if used == 'exact' else 'their mean'}: the "
+                     "linear model is piecewise here, and its roots and Nomoto's K, T depend on the side "
+                     "(`one_sided`)")
     return Linearization(point, states, inputs, tuple(outputs), A[np.ix_(keep, keep)], B[keep, :],
                          C[:, keep] if C.size else np.zeros((0, len(keep))), D, np.array(x0)[keep],
                          np.array(list(u_vals.values())), np.asarray(y0), used, residual, notes, kinks)
@@ -709,6 +736,10 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
     if "T1_s" in n:
         t += f" (T1 {n['T1_s']:.5g} s, T2 {n['T2_s']:.5g} s, T3 {n['T3_s']:.5g} s)"
     L.append(t)
+    for side, e in lin.one_sided().items():  # at a kink: how much the side matters
+        c, k = e["course_stability"], e["nomoto"]
+        L.append(f"  {side} of the kink: course lambda {c['eigenvalue_per_s']:+.6f} 1/s"
+                 + (f", Nomoto K {k['K_per_s']:.5g} 1/s, T {k['T_s']:.5g} s" if "K_per_s" in k else ""))
     return "\n".join(L)
 
 
