@@ -297,6 +297,27 @@ def test_a_step_beyond_the_internal_step_cap_returns_early_and_goes_on(md, unzip
     s.freeInstance()
 
 
+@pytest.mark.parametrize("h_max", [0.001 + 31 * 0.0013, 0.0244])
+def test_a_capped_step_never_claims_the_whole_step(md, unzipped3, h_max):
+    """A hostile host's finding: where 50000 h_max rounds so that its quotient by h_max exceeds the cap by an ulp
+    (h_max 0.041299999999999996), the capped part was refused, retried internal step by internal step, and
+    returned as the whole step (OK, no earlyReturn, the FMU 1e6 s behind the host). The part now fits the cap,
+    and a part taken step by step is an early return too."""
+    log = Log()
+    s = started(md, unzipped3, log, early=True, params={"h_max": h_max})
+    for H in (1e6, 50000 * h_max * (1 + 1e-9)):
+        s.reset()
+        s.enterInitializationMode(startTime=0.0)
+        s.setFloat64([VR["h_max"]], [h_max])
+        s.exitInitializationMode()
+        ev, term, early, last = s.doStep(0.0, H)
+        assert (term, early) == (False, True) and 0.0 < last < H, (H, last)
+        assert s.getFloat64([VR_TIME])[0] == last
+        ev, term, early, last2 = s.doStep(last, 1.0)  # the host goes on from lastSuccessfulTime
+        assert (term, early) == (False, False) and last2 == pytest.approx(last + 1.0, abs=1e-9)
+    s.freeInstance()
+
+
 # ------------------------------------------------------------------------------------------ the state machine
 
 def test_calls_out_of_order_are_refused_with_fmi3_names(md, unzipped3):

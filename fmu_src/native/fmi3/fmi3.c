@@ -772,8 +772,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     long n = 0;
     double h = 0.0;
     int early = f->early_allowed && step_args_ok(inst, t, H);
+    int capped = 0; /* the step is longer than the cap: only its first part can be taken */
     if (early && !(H / h_max <= (double)MAX_SUBSTEPS && ship_substeps(H, h_max, MAX_SUBSTEPS, &n, &h) == 0)) {
         double part = (double)MAX_SUBSTEPS * h_max;
+        /* the product can round up so that part / h_max exceeds the cap by an ulp: the simulator would refuse it */
+        while (part / h_max > (double)MAX_SUBSTEPS) part = nextafter(part, 0.0);
+        capped = 1;
         f->holding = 1; /* as for a whole step below: a refusal within the part is logged by the retry */
         f->n_held = 0;
         fmi2Status s = fmi2DoStep(inst, t, part, noSetFMUStatePriorToCurrentPoint);
@@ -808,6 +812,13 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
             if (s > fmi2Warning) break;
         }
         *lastSuccessfulTime = inst->time;
+        if (k == n && capped) { /* the capped part, step by step: still short of t + H, an early return */
+            *earlyReturn = fmi3True;
+            LOG3(f, fmi3Warning, "fmi3DoStep: the step of %s s from t = %s s needs more than %ld internal steps of "
+                 "h_max: returned early at lastSuccessfulTime = %.17g s (%ld steps)", ship_py_repr(H, a, sizeof a),
+                 ship_py_repr(t, b, sizeof b), MAX_SUBSTEPS, inst->time, n);
+            return fmi3OK;
+        }
         if (k == n) return (fmi3Status)s; /* whole after all (waves: the phasors evaluated afresh) */
         *earlyReturn = fmi3True;
         *terminateSimulation = fmi3True;
