@@ -116,8 +116,8 @@ static int column(Instance *inst, const char *fn, const Simulator *s, const doub
         for (int i = 0; i < N_OUTPUTS; i++) col[N_STATES + i] = 0.0;
     for (int i = 0; i < N_STATES + N_OUTPUTS; i++) {
         if (!isfinite(col[i])) {
-            ship_log(inst, fmi2Error, "%s: the derivative of %s is not finite at this state (a kink where the "
-                     "derivative is infinite)", fn, i < N_STATES ? "a state derivative" : "an output");
+            ship_log(inst, fmi2Error, "%s: the derivative of %s along this seed is not finite (an infinite "
+                     "slope at a kink, or a seed so large that the product overflows)", fn, i < N_STATES ? "a state derivative" : "an output");
             return -1;
         }
     }

@@ -26,6 +26,7 @@ typedef struct {
     double ended;                    /* the time of an early return with terminateSimulation, else NaN */
     int holding;                     /* relay() keeps the messages (a whole step tried before an early return) */
     int n_held;
+    const char *answering;           /* the FMI 3 function being answered (BEGIN3): relay() names it */
     struct { fmi3Status status; const char *category; char text[1024]; } held[8];
 } Fmu3;
 
@@ -41,6 +42,7 @@ static const char *fmi3_name(const char *tok, size_t n) {
         {"fmi2FreeFMUstate", "fmi3FreeFMUState"}, {"fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"},
         {"fmi2SerializeFMUstate", "fmi3SerializeFMUState"}, {"fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"},
         {"fmi2FMUstate", "fmi3FMUState"}, {"fmi2Terminated", "terminateSimulation"},
+        {"fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives"},
         {"fmi2ModelExchange", "Model Exchange"}, {"fmi2CoSimulation", "Co-Simulation"},
     };
     for (size_t k = 0; k < sizeof map / sizeof map[0]; k++)
@@ -86,6 +88,11 @@ static void relay(fmi2ComponentEnvironment envp, fmi2String name, fmi2Status sta
         }
     }
     out[o] = '\0';
+    if (f->answering && strncmp(out, "fmi3", 4) != 0) { /* a line of the instance layer's that names no function */
+        char named[sizeof out];
+        snprintf(named, sizeof named, "%s: %s", f->answering, out);
+        memcpy(out, named, sizeof out);
+    }
     if (f->holding) { /* kept until the step is known to be complete (then sent) or not (then dropped) */
         Fmu3 *g = (Fmu3 *)envp;
         if (g->n_held < (int)(sizeof g->held / sizeof g->held[0])) {
@@ -113,6 +120,7 @@ static void release_held(Fmu3 *f, int send) {
     Fmu3 *f = (Fmu3 *)instance;                                                   \
     if (f == NULL || f->tag != TAG_FMI3) return fmi3Error;                        \
     Instance *inst = f->in;                                                       \
+    f->answering = (fn);                                                          \
     if (!(inst->state & (mask))) return (fmi3Status)ship_bad_state(inst, fn)
 
 #define NEED3(cond, fn, what)                                                    \
@@ -355,12 +363,14 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
     BEGIN3("fmi3SetBoolean", S_SET3);
     if (check3(f, "fmi3SetBoolean", vr, nvr, nValues, VT_BOOLEAN, 1)) return fmi3Error;
     NEED3(nvr == 0 || values, "fmi3SetBoolean", "values is NULL");
+    /* any nonzero byte is true: read as bytes, a host's 2 (through ctypes, say) is no invalid bool load */
+    const unsigned char *bytes = (const unsigned char *)values;
     for (size_t i = 0; i < nvr; i++) { /* checked whole first, as fmi2SetBoolean does */
-        fmi2Boolean b = values[i] ? fmi2True : fmi2False;
+        fmi2Boolean b = bytes[i * sizeof(fmi3Boolean)] ? fmi2True : fmi2False;
         if (fmi2SetBoolean(inst, vr + i, 0, &b) != fmi2OK) return fmi3Error;
     }
     for (size_t i = 0; i < nvr; i++) {
-        fmi2Boolean b = values[i] ? fmi2True : fmi2False;
+        fmi2Boolean b = bytes[i * sizeof(fmi3Boolean)] ? fmi2True : fmi2False;
         if (fmi2SetBoolean(inst, vr + i, 1, &b) != fmi2OK) return fmi3Error;
     }
     return fmi3OK;
@@ -603,7 +613,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     fmi2Status s = fmi2NewDiscreteStates(inst, &info); /* the inputs set at the event checked and held */
     if (s > fmi2Warning) return (fmi3Status)s;
     *discreteStatesNeedUpdate = info.newDiscreteStatesNeeded != fmi2False;
-    *terminateSimulation = info.terminateSimulation != fmi2False;
+    /* once terminateSimulation was returned it holds (until fmi3Reset or a restored FMU state), as in CS */
+    *terminateSimulation = info.terminateSimulation != fmi2False || !isnan(f->ended);
     *nominalsOfContinuousStatesChanged = info.nominalsOfContinuousStatesChanged != fmi2False;
     *valuesOfContinuousStatesChanged = info.valuesOfContinuousStatesChanged != fmi2False;
     *nextEventTimeDefined = info.nextEventTimeDefined != fmi2False;
@@ -636,7 +647,8 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetF
     fmi2Boolean e = fmi2False, t = fmi2False;
     fmi2Status s = fmi2CompletedIntegratorStep(inst, noSetFMUStatePriorToCurrentPoint, &e, &t);
     *enterEventMode = e != fmi2False;
-    *terminateSimulation = t != fmi2False;
+    if (t != fmi2False && isnan(f->ended)) f->ended = inst->time;
+    *terminateSimulation = t != fmi2False || !isnan(f->ended); /* it holds once returned */
     return (fmi3Status)s;
 }
 
