@@ -110,51 +110,140 @@ class OperatingPoint:
             raise LinearizeError(f"GM = {self.GM!r} m must be in (0, 10] m with roll")
 
     def state(self) -> list:
-        """The steady state [u, v, r, x, y, psi, p, phi, δ, n] (x = y = 0) from dynamics.steady_state."""
+        """The steady state [u, v, r, x, y, psi, p, phi, δ, n] (x = y = 0), found by continuation (_continuation)
+        and refused outside the model's validity (_check_valid)."""
         self.check()
         model = self.setup().model()
-        if self.wind_speed > 0.0:
-            return self._straight_in_wind(model)
-        try:
-            u, v, r, phi = steady_state(model, self.rudder, self.rpm, self.GM, self.loads, psi=self.psi,
-                                        env=self.env())
-        except RuntimeError as e:
-            raise LinearizeError(f"no steady state at rudder {math.degrees(self.rudder):g} deg, {self.rpm:g} rpm, "
-                                 f"GM {self.GM:g} m: {e}") from None
-        return [u, v, r, 0.0, 0.0, self.psi, 0.0, phi, self.rudder, self.rpm]
+        x = self._continuation(model)
+        self._check_valid(model, x)
+        return x
 
-    def _straight_in_wind(self, model) -> list:
-        """In a wind the loads turn with the heading, so the steady motion is a straight run (r = 0) at heading psi,
-        held by the rudder angle that balances the wind's yaw moment: Newton on (u, v, δ[, phi]) for u̇ = v̇ = ṙ
-        [= ṗ] = 0, with `rudder` the first guess."""
+    def _solve(self, model, s: float, guess):
+        """The steady state with the rudder, the loads, the current and the wind scaled by s (s = 1: this point),
+        Newton from `guess` ([u, v, r[, phi]] or, with wind, [u, v, δ[, phi]]); None where it does not converge."""
+        loads = tuple(s * v for v in self.loads)
+        env = self.env(s)
+        if self.wind_speed > 0.0:
+            return self._straight_in_wind(model, loads, env, guess)
+        try:
+            return steady_state(model, s * self.rudder, self.rpm, self.GM, loads, guess=guess, psi=self.psi, env=env)
+        except (RuntimeError, ZeroDivisionError, OverflowError, ValueError):
+            return None
+
+    def _continuation(self, model) -> list:
+        """Newton from the straight run in calm water with the rudder, the loads, the current and the wind scaled up
+        in steps s = 0 … 1, each solution the next guess, a step halved where Newton fails or the solution jumps
+        (more than 0.05 rad of heel or 0.5 m/s: a jump to another branch, e.g. a capsized one). Newton alone from
+        the straight run found such branches (25° rudder, son_nomoto: phi -92°). Where the steps shrink below
+        1/1024, a settled simulation of the Python core from the last solution gives the guess (_settle)."""
         frozen = self.roll_model == FROZEN_ROLL
-        env = self.env()
+        u0 = steady_straight_speed(model, self.rpm) or 1.0
+        z = [u0, 0.0, 0.0 if self.wind_speed == 0.0 else self.rudder] + ([] if frozen else [0.0])
+        s, ds = 0.0, 0.25
+        while s < 1.0:
+            s1 = min(1.0, s + ds)
+            z1 = self._solve(model, s1, z)
+            jump = z1 is None or not all(map(math.isfinite, z1)) or abs(z1[0] - z[0]) > 0.5 or \
+                (not frozen and abs(z1[3] - z[3]) > 0.05)
+            if not jump:
+                s, z, ds = s1, list(z1), min(2.0 * ds, 0.25)
+                continue
+            ds /= 2.0
+            if ds < 1.0 / 1024:
+                z1 = self._settle(model, z, s)
+                if z1 is None:
+                    raise LinearizeError(f"no steady state at rudder {math.degrees(self.rudder):g} deg, "
+                                         f"{self.rpm:g} rpm, GM {self.GM:g} m: Newton's continuation stops at "
+                                         f"{100 * s:.4g} % of the rudder and loads, and a simulation from there "
+                                         "does not settle")
+                return z1
+        return self._state_of(z)
+
+    def _state_of(self, z) -> list:
+        frozen = self.roll_model == FROZEN_ROLL
+        phi = 0.0 if frozen else z[3]
+        if self.wind_speed > 0.0:
+            return [float(z[0]), float(z[1]), 0.0, 0.0, 0.0, self.psi, 0.0, float(phi), float(z[2]), self.rpm]
+        return [float(z[0]), float(z[1]), float(z[2]), 0.0, 0.0, self.psi, 0.0, float(phi), self.rudder, self.rpm]
+
+    def _settle(self, model, z, s: float, t_max: float = 3000.0):
+        """A simulation of the Python core (simulator.Simulator, in calm water or the current) from the steady state
+        z at s, the rudder, loads, current held at this point's (s = 1); Newton from where it has settled (max |ẋ|
+        of u, v, r, p below 1e-6), the steady state or None. In a wind (its heading held by the rudder) None."""
+        if self.wind_speed > 0.0:
+            return None
+        from ..model.simulator import SimulationError, Simulator
+        sim = Simulator(self.setup(), rpm=self.rpm, rudder=self.rudder, GM=self.GM, model=model,
+                        state=self._state_of(z)[:8] + [s * self.rudder, self.rpm])
+        sim.loads = tuple(self.loads)
+        if self.current_speed:
+            sim.set_environment(self.current_speed, self.current_direction, 0.0, 0.0)
+        t = 0.0
+        try:
+            while t < t_max:
+                sim.advance(10.0)
+                t += 10.0
+                d = sim.rhs(sim.state)
+                if max(abs(d[i]) for i in (0, 1, 2, 6)) < 1e-6 and abs(sim.state[8] - self.rudder) < 1e-9:
+                    break
+        except SimulationError:
+            return None
+        x = sim.state
+        frozen = self.roll_model == FROZEN_ROLL
+        z1 = self._solve(model, 1.0, [x[0], x[1], x[2]] + ([] if frozen else [x[7]]))
+        return None if z1 is None else self._state_of(z1)
+
+    def _check_valid(self, model, x) -> None:
+        """Refuse a steady state outside the model's validity (docs/MODEL.md §9): |phi| beyond phi_valid (30°, the
+        deck edge's 29.6° with restoring wall_sided), a speed not ahead (u <= U_min) or beyond Fn_max."""
+        where = f"at rudder {math.degrees(x[8]):g} deg, {self.rpm:g} rpm, GM {self.GM:g} m"
+        lim = model.lim
+        if abs(x[7]) > lim.phi_valid:
+            raise LinearizeError(f"the steady state {where} heels phi = {math.degrees(x[7]):.4g} deg, beyond the "
+                                 f"model's validity |phi| <= {math.degrees(lim.phi_valid):.4g} deg (docs/MODEL.md §9): "
+                                 "no linear model about it")
+        U = math.hypot(x[0], x[1])
+        if not x[0] > lim.U_min or U > lim.Fn_max * math.sqrt(model.P.g * model.P.L):
+            raise LinearizeError(f"the steady state {where} has u = {x[0]:.4g} m/s, U = {U:.4g} m/s, outside the "
+                                 f"model's validity (u > U_min = {lim.U_min:g} m/s, Fn <= {lim.Fn_max:g}; "
+                                 "docs/MODEL.md §9): no linear model about it")
+
+    def _straight_in_wind(self, model, loads, env, guess):
+        """In a wind the loads turn with the heading, so the steady motion is a straight run (r = 0) at heading psi,
+        held by the rudder angle that balances the wind's yaw moment: Newton on z = (u, v, δ[, phi]) for u̇ = v̇ =
+        ṙ [= ṗ] = 0 from `guess`; None where it does not converge."""
+        frozen = self.roll_model == FROZEN_ROLL
 
         def state(z):
             return [z[0], z[1], 0.0, 0.0, 0.0, self.psi, 0.0, 0.0 if frozen else z[3], z[2], self.rpm]
 
         def F(z):
-            d = derivatives(model, state(z), z[2], self.rpm, self.GM, self.loads, env=env)
+            d = derivatives(model, state(z), z[2], self.rpm, self.GM, loads, env=env)
             return np.array([d[0], d[1], d[2]] + ([] if frozen else [d[6]]))
-        z = np.array([steady_straight_speed(model, self.rpm) or 1.0, 0.0, self.rudder] + ([] if frozen else [0.0]))
-        for _ in range(60):
-            f = F(z)
-            if np.max(np.abs(f)) < 1e-13:
-                break
-            J = np.column_stack([(F(z + h * e) - f) / h for h, e in
-                                 ((1e-7 * max(1.0, abs(zj)), np.eye(len(z))[j]) for j, zj in enumerate(z))])
-            z = z - np.linalg.solve(J, f)
-        else:
-            raise LinearizeError(f"no straight run at heading {math.degrees(self.psi):g} deg in a "
-                                 f"{self.wind_speed:g} m/s wind (residual {np.max(np.abs(F(z))):.3g})")
+        z = np.array(guess, float)
+        try:
+            for _ in range(60):
+                f = F(z)
+                if not np.all(np.isfinite(f)):
+                    return None
+                if np.max(np.abs(f)) < 1e-13:
+                    break
+                J = np.column_stack([(F(z + h * e) - f) / h for h, e in
+                                     ((1e-7 * max(1.0, abs(zj)), np.eye(len(z))[j]) for j, zj in enumerate(z))])
+                z = z - np.linalg.solve(J, f)
+            else:
+                return None
+        except (np.linalg.LinAlgError, ZeroDivisionError, OverflowError, ValueError):
+            return None
         if abs(z[2]) >= self.rudder_max - 1e-4:
             raise LinearizeError(f"the rudder that holds heading {math.degrees(self.psi):g} deg in this wind, "
                                  f"{math.degrees(z[2]):.3g} deg, is at its limit: no derivative")
-        return [float(a) for a in state(z)]
+        return [float(a) for a in z]
 
-    def env(self) -> tuple:
-        """The environment tuple of dynamics.derivatives (NO_ENV in calm water, as the FMU passes it)."""
-        e = environment(self.current_speed, self.current_direction, self.wind_speed, self.wind_direction)
+    def env(self, s: float = 1.0) -> tuple:
+        """The environment tuple of dynamics.derivatives (NO_ENV in calm water, as the FMU passes it); current and
+        wind speed scaled by s (the continuation's)."""
+        e = environment(s * self.current_speed, self.current_direction, s * self.wind_speed, self.wind_direction)
         return NO_ENV if e == (0.0, 0.0, 0.0, 0.0) else e
 
     def as_dict(self) -> dict:
@@ -237,7 +326,10 @@ class Linearization:
                 else:
                     B[der[k["row"]], self.inputs.index(k["column"])] = k[side]
             lin = replace(self, A=A, B=B, kinks=[])
-            entry = {"course_stability": lin.course_stability()}
+            try:
+                entry = {"course_stability": lin.course_stability()}
+            except LinearizeError as e:
+                entry = {"course_stability": {"error": str(e)}}
             try:
                 entry["nomoto"] = lin.nomoto()
             except (LinearizeError, np.linalg.LinAlgError, ValueError) as e:
@@ -246,14 +338,19 @@ class Linearization:
         return out
 
     def as_dict(self) -> dict:
-        cs = self.course_stability()
+        def either(f):  # where the roots hold no real sway-yaw pair (a heeled straight run) the reason, one line
+            try:
+                return f()
+            except (LinearizeError, np.linalg.LinAlgError) as e:
+                return {"error": str(e)}
+        cs = either(self.course_stability)
         return {"operating_point": self.point.as_dict(), "method": self.method,
                 "states": list(self.states), "inputs": list(self.inputs), "outputs": list(self.outputs),
                 "units": {n: BY_NAME[n].unit for n in set(self.states) | set(self.inputs) | set(self.outputs)},
                 "x0": self.x0.tolist(), "u0": self.u0.tolist(), "y0": self.y0.tolist(),
                 "A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
                 "residual": self.residual, "removed_for_modes": list(self.removed),
-                "modes": self.modes(), "course_stability": cs, "nomoto": self.nomoto(), "notes": self.notes,
+                "modes": self.modes(), "course_stability": cs, "nomoto": either(self.nomoto), "notes": self.notes,
                 "kinks": self.kinks, "one_sided": self.one_sided()}
 
 
@@ -650,7 +747,7 @@ def course_stability(A: np.ndarray, names: Sequence[str]) -> dict:
     block: Nomoto's -1/T1. Refuses when there is none."""
     sub, lam, _, sy = _sway_yaw_roots(A, names)
     if not sy:
-        raise LinearizeError(f"no real sway-yaw eigenvalue among {lam}")
+        raise LinearizeError("no real sway-yaw eigenvalue among " + ", ".join(f"{complex(l):.4g}" for l in lam))
     lam1 = sy[0]
     return {"eigenvalue_per_s": lam1, "course_stable": bool(lam1 < 0.0), "T1_s": -1.0 / lam1,
             "subsystem": sub, "subsystem_eigenvalues": [[complex(l).real, complex(l).imag] for l in lam]}
@@ -699,7 +796,7 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
              f"{ROLL_MODELS[p.roll_model]}, restoring {RESTORING[p.restoring]}"
              + (", free surface" if p.free_surface else "") + wind + cur + f" (derivatives: {lin.method})")
     x0 = lin.x0_of
-    L.append("operating point: " + ", ".join(f"{n} {x0[n]:.6g}" for n in lin.states)
+    L.append("operating point: " + ", ".join(f"{n} {x0[n]:.6g} {BY_NAME[n].unit}".rstrip() for n in lin.states)
              + f"; residual max|xdot| {lin.residual:.2e}")
     for n in lin.notes:
         L.append("note: " + n)
@@ -728,17 +825,24 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
             what = (f"period {m['period_s']:.4g} s, wn {m['natural_frequency_rad_s']:.4g} rad/s, "
                     f"zeta {m['damping_ratio']:.4g}")
         L.append(f"  {ev:<26} {m['name']:<36} {what:<44} [{', '.join(m['dominant'])}]")
-    cs = lin.course_stability()
-    L.append(f"\ncourse stability: lambda = {cs['eigenvalue_per_s']:+.6f} 1/s (the rightmost real sway-yaw root of "
-             f"{'-'.join(cs['subsystem'])}): {'stable' if cs['course_stable'] else 'UNSTABLE'}")
-    n = lin.nomoto()
-    t = f"Nomoto r/delta: K = {n['K_per_s']:.5g} 1/s, T = {n['T_s']:.5g} s"
-    if "T1_s" in n:
-        t += f" (T1 {n['T1_s']:.5g} s, T2 {n['T2_s']:.5g} s, T3 {n['T3_s']:.5g} s)"
+    try:
+        cs = lin.course_stability()
+        L.append(f"\ncourse stability: lambda = {cs['eigenvalue_per_s']:+.6f} 1/s (the rightmost real sway-yaw root "
+                 f"of {'-'.join(cs['subsystem'])}): {'stable' if cs['course_stable'] else 'UNSTABLE'}")
+    except LinearizeError as e:  # e.g. a heeled straight run whose sway-yaw roots are a complex pair
+        L.append(f"\ncourse stability: not defined here: {e}")
+    try:
+        n = lin.nomoto()
+        t = f"Nomoto r/delta: K = {n['K_per_s']:.5g} 1/s, T = {n['T_s']:.5g} s"
+        if "T1_s" in n:
+            t += f" (T1 {n['T1_s']:.5g} s, T2 {n['T2_s']:.5g} s, T3 {n['T3_s']:.5g} s)"
+    except (LinearizeError, np.linalg.LinAlgError) as e:
+        t = f"Nomoto r/delta: not defined here: {e}"
     L.append(t)
     for side, e in lin.one_sided().items():  # at a kink: how much the side matters
         c, k = e["course_stability"], e["nomoto"]
-        L.append(f"  {side} of the kink: course lambda {c['eigenvalue_per_s']:+.6f} 1/s"
+        L.append(f"  {side} of the kink: " + (f"course lambda {c['eigenvalue_per_s']:+.6f} 1/s"
+                                              if "eigenvalue_per_s" in c else "no real course root")
                  + (f", Nomoto K {k['K_per_s']:.5g} 1/s, T {k['T_s']:.5g} s" if "K_per_s" in k else ""))
     return "\n".join(L)
 
