@@ -27,7 +27,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..fmu.variables import BY_NAME, range_error, value_reference
+from ..fmu.variables import BY_NAME, GM_MAX, range_error, value_reference
 from ..model.data import FROZEN_ROLL, RESTORING, ROLL_MODELS
 from ..model.dynamics import NO_LOADS, derivatives, steady_state, steady_straight_speed
 from ..model.simulator import Setup
@@ -94,6 +94,11 @@ class OperatingPoint:
         if not 0.0 < self.rpm < 160.0:
             raise LinearizeError(f"rpm = {self.rpm!r} must be in (0, 160) rpm: the steady states are runs ahead, "
                                  "and at 160 rpm (the shaft limit) the order saturates: no derivative")
+        # the FMU's parameters rudder_max in (0, 90] deg and psi0 in [-360, 360] deg, said in degrees
+        if not 0.0 < self.rudder_max <= math.pi / 2:
+            raise LinearizeError(f"rudder_max = {math.degrees(self.rudder_max):g} deg must be in (0, 90] deg")
+        if not abs(self.psi) <= 2.0 * math.pi:
+            raise LinearizeError(f"psi = {math.degrees(self.psi):g} deg must be in [-360, 360] deg")
         # at the limit the steering gear's saturation has no derivative: a one-sided difference would halve it
         if abs(self.rudder) >= self.rudder_max - 1e-4:
             raise LinearizeError(f"rudder = {math.degrees(self.rudder):g} deg must be inside the rudder limit "
@@ -106,8 +111,11 @@ class OperatingPoint:
         errs = [e for e in (range_error(BY_NAME[k], float(v)) for k, v in vals.items()) if e]
         if errs:
             raise LinearizeError("; ".join(errs))
-        if self.roll_model != FROZEN_ROLL and not 0.0 < self.GM <= 10.0:
-            raise LinearizeError(f"GM = {self.GM!r} m must be in (0, 10] m with roll")
+        # (0, GM_MAX] for every roll model: frozen_roll ignores GM, but a value the FMU would refuse with roll is
+        # no operating point to report
+        if not 0.0 < self.GM <= GM_MAX:
+            raise LinearizeError(f"GM = {self.GM!r} m must be in (0, {GM_MAX:g}] m")
+
 
     def state(self) -> list:
         """The steady state [u, v, r, x, y, psi, p, phi, δ, n] (x = y = 0), found by continuation (_continuation)
@@ -457,22 +465,36 @@ def _diff(fp, fm, h, wrapped_mask=None):
 
 
 def _in_range(name: str, value: float) -> bool:
+    if name == "GM":  # its range (0, GM_MAX] is a rule of value_errors (with roll), not the table's min/max
+        return 0.0 < value <= GM_MAX
     v = BY_NAME[name]
     return (v.min is None or value >= v.min) and (v.max is None or value <= v.max)
 
 
+def _outside(name: str, v0: float, hh: float) -> int:
+    """+1 where the forward step v0 + 2 hh leaves an input's range, -1 where the backward step v0 - hh does, else 0
+    (the states have no range here)."""
+    if name not in BY_NAME or BY_NAME[name].causality != "input":
+        return 0
+    if not _in_range(name, v0 - hh):
+        return -1
+    return 1 if not _in_range(name, v0 + 2 * hh) else 0
+
+
 def _columns(f, names, values, richardson: bool, wrapped_mask=None) -> np.ndarray:
-    """Columns ∂f/∂(names) at `values` (f(name, value) -> vector) by central differences; a one-sided
-    second-order difference (-3 f0 + 4 f1 - f2)/2h where the backward step leaves an input's range (wind_speed
-    at 0). Richardson: (4 D(h/2) - D(h))/3, error O(h^4) instead of O(h^2)."""
+    """Columns ∂f/∂(names) at `values` (f(name, value) -> vector) by central differences; the inner one-sided
+    second-order difference ±(-3 f0 + 4 f(±h) - f(±2h))/2h where a step leaves an input's range (wind_speed at 0,
+    N_ext at its bound 2e9, GM at 10 m). Richardson: (4 D(h/2) - D(h))/3, error O(h^4) instead of O(h^2)."""
     cols = []
     for name, v0 in zip(names, values):
         h = _step(name, v0)
 
         def D(hh):
-            if name in BY_NAME and BY_NAME[name].causality == "input" and not _in_range(name, v0 - hh):
-                f0, f1, f2 = f(name, v0), f(name, v0 + hh), f(name, v0 + 2 * hh)
-                return _diff(4 * f1 - f2, 3 * f0, hh, None)
+            side = _outside(name, v0, hh)
+            if side:
+                g = -side * hh  # towards the inside
+                f0, f1, f2 = f(name, v0), f(name, v0 + g), f(name, v0 + 2 * g)
+                return _diff(4 * f1 - f2, 3 * f0, g, None)
             return _diff(f(name, v0 + hh), f(name, v0 - hh), hh, wrapped_mask)
         cols.append((4.0 * D(h / 2) - D(h)) / 3.0 if richardson else D(h))
     return np.column_stack(cols)
@@ -600,8 +622,8 @@ def _kinks(fx, fu, x0, u_vals: dict, rows: Sequence[str], mask=None) -> list:
     out = []
     cols = [(fx, n, v) for n, v in zip(STATES, x0)] + [(fu, n, v) for n, v in u_vals.items()]
     for f, name, v0 in cols:
-        if name in u_vals and not _in_range(name, v0 - _step(name, v0)):
-            continue  # differenced one-sided anyway
+        if name in u_vals and _outside(name, v0, _step(name, v0)):
+            continue  # at a range's edge: differenced one-sided, inwards (_columns); no outer side to compare
         f0 = np.asarray(f(name, v0))
         jumps = []
         for hh in (_step(name, v0), 0.1 * _step(name, v0)):
