@@ -219,21 +219,25 @@ def _linearize_parser(sub, number) -> None:
         description="Linearise the 4-DOF model about a steady state (dynamics.steady_state): a straight run "
                     "(--rudder 0) or a steady turn at a held rudder angle. Prints A, B, C, D, the eigenvalues with "
                     "their modes, the course-stability root and Nomoto's K, T (docs/LINEARIZE.md)."))
-    p.add_argument("--fmu", default="dist/ship-native.fmu",
-                   help="the FMU with Model Exchange (built when missing or stale)")
+    p.add_argument("--fmu", default=None,
+                   help="the FMU with Model Exchange (built when missing or stale; default dist/ship-native.fmu; "
+                        "not with --method python)")
     p.add_argument("--method", default="auto", choices=["auto", "exact", "central", "python"],
                    help="derivatives: auto (exact when the FMU provides directional derivatives, else central), "
                         "exact, central (differences on the FMU), python (the Python core; A and B only)")
-    p.add_argument("--richardson", action="store_true", help="Richardson-extrapolated central differences")
-    p.add_argument("--rudder", type=number, default=0.0, help="held rudder angle [deg]: 0 a straight run")
+    p.add_argument("--richardson", action="store_true",
+                   help="Richardson-extrapolated central differences (methods central and python; refused where the "
+                        "derivatives are exact)")
+    p.add_argument("--rudder", type=number, default=0.0, help="held rudder angle [deg]: 0 a straight run "
+                                                              "(default: %(default)s)")
     p.add_argument("--rpm", type=number, default=70.0, help="shaft speed [rpm]")
     p.add_argument("--gm", type=number, default=0.3, help="metacentric height [m]")
     p.add_argument("--roll-model", default="sohn_kim", choices=list(ROLL_MODELS.values()), help="roll-coupling model")
     p.add_argument("--restoring", default="linear", choices=list(RESTORING.values()), help="righting arm GZ")
     p.add_argument("--free-surface", action="store_true", help="Nonaka's free-surface correction")
     p.add_argument("--rudder-max", type=number, default=35.0, help="rudder limit [deg]")
-    p.add_argument("--psi", type=number, default=0.0, help="heading [deg]: of the kinematic rows; with --wind, of "
-                                                           "the steady run")
+    p.add_argument("--psi", type=number, default=0.0, help="heading [deg] in [-360, 360]: of the kinematic rows; "
+                                                           "with --wind, of the steady run (default: %(default)s)")
     from .trials.cli import CURRENT_HELP, WIND_HELP
     from .trials.environment import option_type, parse_speed_dir
     p.add_argument("--current", type=option_type(parse_speed_dir, "current"), default=None, metavar="SPEED,DIR",
@@ -242,20 +246,50 @@ def _linearize_parser(sub, number) -> None:
                    help=WIND_HELP.replace("held over the run", "at the operating point"))
     for k in ("X_ext", "Y_ext", "K_ext", "N_ext"):
         p.add_argument(f"--{k.lower().replace('_', '-')}", type=number, default=0.0, dest=k,
-                       help=f"external load {k} [{'N' if k[0] in 'XY' else 'N.m'}]")
+                       help=f"external load {k} [{'N' if k[0] in 'XY' else 'N.m'}] (default: %(default)s)")
     p.add_argument("--inputs", default=",".join(DEFAULT_INPUTS),
                    help="comma-separated inputs (also current_speed, current_direction, wind_speed, wind_direction)")
-    p.add_argument("--outputs", default=",".join(DEFAULT_OUTPUTS), help="comma-separated outputs")
+    p.add_argument("--outputs", default=None, help="comma-separated outputs (default: " + ",".join(DEFAULT_OUTPUTS)
+                   + "; none with --method python, which has no C, D)")
     p.add_argument("--json", default=None, help="write the linear model, modes and checks as JSON here")
     p.add_argument("--csv-dir", default=None, help="write A.csv, B.csv, C.csv, D.csv, modes.csv here")
     p.set_defaults(func=_linearize)
+    parse = p.parse_known_args  # the sub-parsers action calls this: negative exponent values rewritten first
+    p.parse_known_args = lambda args=None, namespace=None: parse(_negative_values(p, args), namespace)
+
+
+#: a negative number argparse takes for an option unless joined to it: -1e7, -2,90 (its own rule knows -5, -.5)
+_NEGATIVE = re.compile(r"^-(\d|\.\d)")
+
+
+def _negative_values(parser, args):
+    """`--opt -1e7` -> `--opt=-1e7` for the options of `parser` that take one value (argparse reads -1e7 as an
+    option, since the parser has none that looks like a negative number only for -5 or -.5)."""
+    if args is None:
+        return None
+    takes = {o for a in parser._actions if a.option_strings and a.nargs is None and a.const is None
+             for o in a.option_strings}
+    out, i = [], 0
+    while i < len(args):
+        a = args[i]
+        if a in takes and i + 1 < len(args) and _NEGATIVE.match(args[i + 1]):
+            out.append(f"{a}={args[i + 1]}")
+            i += 2
+            continue
+        if a == "--":
+            out.extend(args[i:])
+            break
+        out.append(a)
+        i += 1
+    return out
 
 
 def _linearize(args) -> int:
     import json
     import math
     from .model.data import RESTORING, ROLL_MODELS
-    from .tools.linearize import LinearizeError, OperatingPoint, format_table, linearize, to_json, write_csv
+    from .tools.linearize import (DEFAULT_OUTPUTS, LinearizeError, OperatingPoint, format_table, linearize, to_json,
+                                  write_csv)
     rm = {v: k for k, v in ROLL_MODELS.items()}[args.roll_model]
     gz = {v: k for k, v in RESTORING.items()}[args.restoring]
     prog = "shipfmu linearize"
@@ -272,12 +306,24 @@ def _linearize(args) -> int:
         seen: list = []
         for path, option, kind in output_kinds(args.json, args.csv_dir):
             try:  # before anything runs: only a new file or an earlier one of its kind is replaced
-                check_output(path, option, kind, inputs=[(Path(args.fmu), "the FMU")], others=seen)
+                check_output(path, option, kind, inputs=[(Path(args.fmu or "dist/ship-native.fmu"), "the FMU")],
+                             others=seen)
             except OutputRefused as e:
                 print(f"{prog}: error: {e}", file=sys.stderr)
                 return 1
             seen.append((path, f"also the {option} file"))
         fmu = None
+        if args.method == "python":
+            if args.fmu is not None:
+                raise LinearizeError("--fmu is not used by --method python (the Python core): drop it, or choose "
+                                     "a method on the FMU")
+            if args.outputs is not None:
+                raise LinearizeError("--outputs with --method python: the Python core gives A and B only (no "
+                                     "outputs, no C, D); use --method exact or central for C, D")
+        if args.richardson and args.method == "exact":
+            raise LinearizeError("--richardson is for central differences (--method central or python); the exact "
+                                 "derivatives have no step to extrapolate")
+        args.fmu = args.fmu or "dist/ship-native.fmu"
         if args.method != "python":
             from .fmu.archive import FMUPathError, fmu_kind
             from .fmu.ensure import ensure_fmu
@@ -289,12 +335,18 @@ def _linearize(args) -> int:
                 print(f"{prog}: error: --fmu {e}", file=sys.stderr)
                 return 1
         split = lambda s: tuple(x.strip() for x in s.split(",") if x.strip())  # noqa: E731
-        lin = linearize(point, fmu, method=args.method, inputs=split(args.inputs),
-                        outputs=() if args.method == "python" else split(args.outputs), richardson=args.richardson)
+        inputs = split(args.inputs)
+        if not inputs:
+            raise LinearizeError(f"--inputs {args.inputs!r} names no input; choose from rudder, rpm, GM, X_ext, "
+                                 "Y_ext, K_ext, N_ext, current_speed, current_direction, wind_speed, wind_direction")
+        lin = linearize(point, fmu, method=args.method, inputs=inputs,
+                        outputs=() if args.method == "python" else split(args.outputs or ",".join(DEFAULT_OUTPUTS)),
+                        richardson=args.richardson)
+        text = format_table(lin)
     except LinearizeError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 1
-    print(format_table(lin))
+    print(text)
     try:
         if args.json:
             out = Path(args.json)
@@ -302,7 +354,8 @@ def _linearize(args) -> int:
             out.write_text(json.dumps(to_json(lin), indent=1), encoding="utf-8")
             print("json:", out)
         if args.csv_dir:
-            print("csv:", ", ".join(str(f) for f in write_csv(lin, args.csv_dir)))
+            print("csv:", ", ".join(str(f) for f in write_csv(lin, args.csv_dir))
+                  + ("" if lin.outputs else " (no C.csv, D.csv: no outputs)"))
     except OSError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 1

@@ -534,6 +534,18 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
     for o in outputs:
         if o not in BY_NAME or BY_NAME[o].causality != "output":
             raise LinearizeError(f"output {o!r} is not an output of the FMU")
+    if not inputs:
+        raise LinearizeError("inputs is empty: B needs at least one input (e.g. rudder)")
+    for what, names in (("inputs", inputs), ("outputs", outputs)):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise LinearizeError(f"{what} name {', '.join(dup)} twice: each is one column of "
+                                 f"{'B, D' if what == 'inputs' else 'one row of C, D'}")
+    if method == "python" and outputs:
+        raise LinearizeError("outputs with method python: the Python core gives A and B only (no C, D)")
+    if richardson and method == "exact":
+        raise LinearizeError("richardson is for central differences (method central or python): exact derivatives "
+                             "have no step to extrapolate")
     x0 = point.state()
     u_vals = _input_values(point, inputs)  # its refusals first
     every = {**_input_values(point, ()), "rudder": x0[8]}  # in a wind δ is solved for
@@ -560,6 +572,9 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
                 raise LinearizeError(f"{fmu}: the FMU does not provide directional derivatives "
                                      "(providesDirectionalDerivative is not true); use method central")
             used = "exact" if (method == "exact" or (method == "auto" and inst.exact)) else "central"
+            if richardson and used == "exact":
+                raise LinearizeError(f"richardson is for central differences, and method auto takes exact "
+                                     f"derivatives from {fmu}: choose method central (--method central)")
             f0, y0 = inst.evaluate(x0, u_vals, outputs)
             fx, fu, mask = _fmu_functions(inst, x0, u_vals, outputs)
             if used == "exact":
@@ -870,7 +885,8 @@ def format_table(lin: Linearization, digits: int = 4) -> str:
 
 
 def write_csv(lin: Linearization, directory) -> list:
-    """A.csv, B.csv, C.csv, D.csv (a header row of column names, the row name first) and modes.csv."""
+    """A.csv, B.csv, C.csv, D.csv (a header row of column names, the row name first) and modes.csv; without
+    outputs (method python) no C.csv, D.csv."""
     import csv
     from pathlib import Path
     d = Path(directory)
@@ -879,6 +895,9 @@ def write_csv(lin: Linearization, directory) -> list:
     for name, M, rows, cols in (("A", lin.A, lin.states, lin.states), ("B", lin.B, lin.states, lin.inputs),
                                 ("C", lin.C, lin.outputs, lin.states), ("D", lin.D, lin.outputs, lin.inputs)):
         f = d / f"{name}.csv"
+        if name in "CD" and not lin.outputs:  # no outputs (method python): no C, D, and none left of an earlier run
+            f.unlink(missing_ok=True)
+            continue
         with f.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow([name] + list(cols))
