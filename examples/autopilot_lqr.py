@@ -14,13 +14,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from shipfmu.fmu.ensure import ensure_fmu, script_fmu
 from shipfmu.model.data import ROLL_MODELS
 from shipfmu.tools.drivers import Stepper, start_values
-from shipfmu.tools.linearize import OperatingPoint, linearize
+from shipfmu.tools.linearize import LinearizeError, OperatingPoint, linearize
 
 STATES = ("v", "r", "psi", "p", "phi", "rudder_angle")  #: the design model's states, then z = ∫(psi - psi_d)
 #: heading orders [deg] from these times [s]: steps of +10°, -10°, +20°, -20°
@@ -32,6 +34,9 @@ STEP = 0.1  #: communication step [s]
 WEIGHTS = {"psi": math.radians(2.0), "z": math.radians(2.0) * 40.0, "r": math.radians(0.3),
            "phi": math.radians(2.0), "delta_c": math.radians(10.0)}
 OMEGA_REF = 0.08  #: reference filter's natural frequency [rad/s] (critically damped)
+#: the FMU's heading may depart from the linear prediction by this much [deg] (docs/LINEARIZE.md: measured 0.23°
+#: at GM 0.3 m, 70 rpm; the test's bound); beyond it the linear design is outside its range: a warning
+HEADING_BOUND_DEG = 0.5
 
 
 def design(lin) -> dict:
@@ -146,11 +151,12 @@ def step_metrics(t, psi, order, band_deg: float = 1.0) -> list:
 def run(show_plot: bool = False, fmu=None, GM: float = 0.3, roll_model: str = "sohn_kim", rpm: float = 70.0,
         out="out/examples/autopilot_lqr.png") -> dict:
     """Design, fly, predict, plot; return {"design", "run", "linear", "metrics", "linear_metrics", "plot"}."""
+    check_out(out)  # before the 1200 s run, not after it in matplotlib
+    if roll_model == "frozen_roll":
+        raise ValueError("the design model holds roll (p, phi): use sohn_kim or son_nomoto")
     fmu = fmu or ensure_fmu("dist/ship-native.fmu")
     rm = {v: k for k, v in ROLL_MODELS.items()}[roll_model]
     lin = linearize(OperatingPoint(GM=GM, roll_model=rm, rpm=rpm), fmu)
-    if roll_model == "frozen_roll":
-        raise ValueError("the design model holds roll (p, phi): use sohn_kim or son_nomoto")
     des = design(lin)
     t = np.round(np.arange(0.0, STOP + STEP / 2, STEP), 9)
     order, psi_d = reference(t)
@@ -175,11 +181,59 @@ def run(show_plot: bool = False, fmu=None, GM: float = 0.3, roll_model: str = "s
     png = _plot(t, order, psi_d, res, pred, out, f"SR-108 LQR heading autopilot from the linear model, GM {GM:g} m, "
                                                 f"{roll_model}, {rpm:g} rpm: the FMU (native, CS) and the linear loop")
     print(f"  plot: {png}")
+    summary["warnings"] = departures(summary, lin.point.rudder_max)
+    for w in summary["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
     if show_plot:
         import webbrowser
         webbrowser.open(png.resolve().as_uri())
     return {"design": des, "linearization": lin, "run": res, "linear": pred, "order": order, "psi_d": psi_d,
             "metrics": m, "linear_metrics": ml, "summary": summary, "plot": png}
+
+
+def check_out(out) -> None:
+    """Refuse (ValueError) a figure file whose extension matplotlib cannot write."""
+    from matplotlib.backend_bases import FigureCanvasBase
+    ext = Path(out).suffix.lower().lstrip(".")
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    if ext not in kinds:
+        raise ValueError(f"--out {out}: {'.' + ext if ext else 'no extension'} is not a figure format matplotlib "
+                         f"writes; use .png (or {', '.join('.' + k for k in sorted(kinds) if k != 'png')})")
+
+
+def departures(summary: dict, rudder_max: float) -> list:
+    """Why the FMU's run is outside the linear design (each a line), [] when within HEADING_BOUND_DEG of the
+    linear prediction and off the rudder limit."""
+    out = []
+    d = summary["max_heading_difference_to_linear_deg"]
+    if d > HEADING_BOUND_DEG:
+        out.append(f"the FMU's heading departs {d:.3g} deg from the linear prediction, beyond the "
+                   f"{HEADING_BOUND_DEG:g} deg of docs/LINEARIZE.md: the linear design does not hold here")
+    if summary["max_rudder_deg"] >= math.degrees(rudder_max) - 0.01:
+        out.append(f"the rudder reached its limit {math.degrees(rudder_max):g} deg (saturated): the linear model "
+                   "knows no limit")
+    return out
+
+
+def main(argv=None) -> int:
+    """The command line: one line on stderr and exit 2 for what cannot be designed or written."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m] (default: 0.3)")
+    ap.add_argument("--roll-model", default="sohn_kim", choices=["sohn_kim", "son_nomoto"])
+    ap.add_argument("--rpm", type=float, default=70.0, help="shaft speed [rpm] (default: 70)")
+    ap.add_argument("--out", default="out/examples/autopilot_lqr.png",
+                    help="PNG to write (default: out/examples/autopilot_lqr.png; the manual's figure is "
+                         "docs/img/autopilot_lqr.png)")
+    ap.add_argument("--fmu", default="dist/ship-native.fmu", help="an FMU with Model Exchange and Co-Simulation "
+                                                                 "(the native one); built when missing or stale")
+    a = ap.parse_args(argv)
+    try:
+        check_out(a.out)
+        run(fmu=script_fmu(ap.prog, a.fmu), GM=a.gm, roll_model=a.roll_model, rpm=a.rpm, out=a.out)
+    except (LinearizeError, ValueError) as e:
+        print(f"{ap.prog}: error: {e}", file=sys.stderr)
+        return 2
+    return 0
 
 
 def _plot(t, order, psi_d, res, pred, out, title):
@@ -212,13 +266,4 @@ def _plot(t, order, psi_d, res, pred, out, title):
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--gm", type=float, default=0.3, help="metacentric height [m]")
-    ap.add_argument("--roll-model", default="sohn_kim", choices=["sohn_kim", "son_nomoto"])
-    ap.add_argument("--rpm", type=float, default=70.0, help="shaft speed [rpm]")
-    ap.add_argument("--out", default="out/examples/autopilot_lqr.png",
-                    help="PNG to write (docs/img/autopilot_lqr.png: the manual's figure)")
-    ap.add_argument("--fmu", default="dist/ship-native.fmu", help="an FMU with Model Exchange and Co-Simulation "
-                                                                 "(the native one); built when missing or stale")
-    a = ap.parse_args()
-    run(fmu=script_fmu(ap.prog, a.fmu), GM=a.gm, roll_model=a.roll_model, rpm=a.rpm, out=a.out)
+    sys.exit(main())

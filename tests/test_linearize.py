@@ -435,3 +435,176 @@ def test_autopilot_lqr_example(native_fmu, tmp_path, capsys):
     assert s["max_rudder_deg"] < 25.0 and s["max_rudder_order_rate_deg_s"] < 5.0 and s["max_roll_deg"] < 8.0
     assert s["max_heading_difference_to_linear_deg"] < 0.5
     assert Path(res["plot"]).stat().st_size > 30_000
+
+
+# ---------------------------------------------------------------- a newcomer's findings (docs/LINEARIZE.md)
+
+def _settle(fmu, start: dict, t_end: float = 2000.0) -> dict:
+    """The native FMU (CS, 5 s steps) from a straight run, the inputs of `start` held, after t_end [s]."""
+    from shipfmu.tools.drivers import Stepper, start_values
+    inputs = {k: start.pop(k) for k in ("rudder", "K_ext") if k in start}
+    with Stepper(fmu, start_values(**start)) as s:
+        for k, v in inputs.items():
+            s.set(k, v)
+        for _ in range(int(t_end / 5.0)):
+            s.step(5.0)
+        return s.outputs()
+
+
+@pytest.mark.parametrize("kw, start", [
+    (dict(rudder=math.radians(25.0), roll_model=2), dict(roll_model="son_nomoto", rudder=math.radians(25.0))),
+    (dict(loads=(0.0, 0.0, 1e7, 0.0)), dict(K_ext=1e7)),
+], ids=["son_nomoto-25deg", "K_ext-1e7"])
+def test_steady_state_is_where_the_fmu_settles(native_fmu, kw, start):
+    """Continuation from the straight run finds the steady state the FMU settles at (2000 s): at 25° rudder with
+    son_nomoto Newton from the straight run alone found a capsized branch (phi -92°, u 8.06 m/s), and at K_ext 1e7
+    N·m it did not converge. u, v, r, phi agree with the settled run within 1e-4 (relative, floors 1e-3 m/s,
+    1e-5 rad/s, 1e-4 rad): the run has settled to that (measured: 1e-7)."""
+    lin = linearize(OperatingPoint(**kw), method="python")
+    o = _settle(native_fmu, dict(start))
+    x0 = lin.x0_of
+    for n, floor in (("u", 1e-3), ("v", 1e-3), ("r", 1e-5), ("phi", 1e-4)):
+        assert x0[n] == pytest.approx(o[n], rel=1e-4, abs=floor * 1e-1), n
+    assert abs(x0["phi"]) < math.radians(30.0)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(loads=(0.0, 0.0, 5e8, 0.0)), r"heels phi = .* deg, beyond the model's validity \|phi\| <= 30 deg"),
+    (dict(loads=(0.0, 0.0, 1e8, 0.0)), r"beyond the model's validity \|phi\| <= 30 deg"),
+    # the FMU settles at phi 0.545 rad = 31.2 deg here: a steady state, but outside the data
+    (dict(loads=(0.0, 0.0, 3e7, 0.0)), r"heels phi = 31\.2\d* deg, beyond"),
+    (dict(GM=0.05, wind_speed=30.0, wind_direction=math.radians(90.0)), r"beyond the model's validity"),
+    (dict(loads=(-1e7, 0.0, 0.0, 0.0)), r"u = -.* outside the model's validity"),
+    (dict(GM=50.0, roll_model=3), r"GM = 50.0 m must be in \(0, 10\] m"),
+    (dict(rudder_max=0.0), r"rudder_max = 0 deg must be in \(0, 90\] deg"),
+    (dict(psi=math.radians(400.0)), r"psi = 400 deg must be in \[-360, 360\] deg"),
+], ids=["K5e8", "K1e8", "K3e7", "gm0.05-wind", "X-1e7", "frozen-gm50", "rudder_max0", "psi400"])
+def test_points_outside_the_model_are_refused(kw, match):
+    """Never a linear model about a capsized ship, sternway, or a parameter the FMU would refuse."""
+    with pytest.raises(LinearizeError, match=match):
+        linearize(OperatingPoint(**kw), method="python")
+
+
+@pytest.mark.parametrize("kw", [dict(loads=(0.0, 0.0, 0.0, 2e9), roll_model=3), dict(GM=10.0),
+                                dict(loads=(0.0, 1e6, 0.0, 0.0), GM=10.0)], ids=["N_ext-2e9", "GM-10", "GM-10-Y"])
+def test_values_at_a_range_edge_take_inner_differences(native_fmu, kw):
+    """At N_ext = 2e9 (its maximum) and GM = 10 m the FMU refuses a value beyond: the differences (central and the
+    kink detector's) step inwards, one-sided second order. Exact and central B agree within 1e-6 of each row's
+    largest entry, and there is no kink."""
+    p = OperatingPoint(**kw)
+    ex = linearize(p, native_fmu, method="exact")
+    ce = linearize(p, native_fmu, method="central")
+    assert ex.kinks == [] and ce.kinks == []
+    for M in ("A", "B"):
+        a, b = getattr(ce, M), getattr(ex, M)
+        assert np.max(np.abs(a - b) / (1e-300 + np.max(np.abs(b), axis=1, keepdims=True))) < 1e-6, M
+
+
+@pytest.mark.parametrize("args, value", [(["--y-ext", "-1e5"], ("Y_ext_N", -1e5)),
+                                         (["--x-ext", "-1e5"], ("X_ext_N", -1e5)),
+                                         (["--n-ext", "-2.5e6"], ("N_ext_Nm", -2.5e6))])
+def test_negative_numbers_in_exponent_form_parse(tmp_path, args, value):
+    """argparse reads -1e7 as an option (its negative-number rule knows -5 and -.5): the linearize options that
+    take a value get it joined (--y-ext=-1e5)."""
+    from shipfmu.cli import main
+    j = tmp_path / "lin.json"
+    assert main(["linearize", "--method", "python", *args, "--json", str(j)]) == 0
+    assert json.loads(j.read_text())["operating_point"]["loads"][value[0]] == value[1]
+
+
+def test_negative_current_parses_to_its_own_check(capsys):
+    from shipfmu.cli import main
+    with pytest.raises(SystemExit) as e:
+        main(["linearize", "--method", "python", "--current", "-2,90"])
+    assert e.value.code == 2
+    assert "speed -2 kn must be in" in capsys.readouterr().err  # the option's check, not "expected one argument"
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--richardson"], "richardson is for central differences, and method auto takes exact"),
+    (["--richardson", "--method", "exact"], "--richardson is for central differences"),
+    (["--method", "python", "--outputs", "r,psi"], "--outputs with --method python"),
+    (["--method", "python", "--fmu", "nosuch.fmu"], "--fmu is not used by --method python"),
+    (["--inputs", "rudder,rudder"], "inputs name rudder twice"),
+    (["--inputs", ""], "--inputs '' names no input"),
+    (["--rudder-max", "0"], r"rudder_max = 0 deg must be in \(0, 90\] deg"),
+    (["--psi", "400"], r"psi = 400 deg must be in \[-360, 360\] deg"),
+    (["--roll-model", "frozen_roll", "--gm", "50"], r"GM = 50.0 m must be in"),
+    (["--roll-model", "son_nomoto", "--rudder", "25", "--k-ext", "5e8"], "beyond the model's validity"),
+], ids=lambda a: " ".join(a) if isinstance(a, list) else None)
+def test_options_that_would_be_ignored_are_refused_in_one_line(native_fmu, capsys, args, match):
+    import re
+    from shipfmu.cli import main
+    fmu = [] if "--method" in args and "python" in args else ["--fmu", str(native_fmu)]
+    assert main(["linearize", *fmu, *args]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("shipfmu linearize: error: ") and re.search(match, err[0]), err
+
+
+def test_no_course_root_is_said_not_raised(native_fmu, capsys):
+    """Heeled by K_ext 1e7 (phi 0.197 rad) or about a 60° rudder (rudder_max 90°), the sway-yaw roots are complex:
+    the report says course stability is not defined there, in one line, instead of a traceback."""
+    from shipfmu.cli import main
+    for args in (["--k-ext", "1e7"], ["--rudder-max", "90", "--rudder", "60"]):
+        assert main(["linearize", "--fmu", str(native_fmu), *args]) == 0
+        out = capsys.readouterr().out
+        line = [l for l in out.splitlines() if l.startswith("course stability")]
+        assert len(line) == 1 and "not defined here: no real sway-yaw eigenvalue among" in line[0]
+    lin = linearize(OperatingPoint(loads=(0.0, 0.0, 1e7, 0.0)), native_fmu)
+    assert "error" in lin.as_dict()["course_stability"]
+
+
+def test_python_method_writes_no_empty_c_d_and_units_and_defaults_are_shown(tmp_path, capsys):
+    from shipfmu.cli import main
+    d = tmp_path / "csv"
+    assert main(["linearize", "--method", "python", "--csv-dir", str(d)]) == 0
+    out = capsys.readouterr().out
+    assert sorted(f.name for f in d.iterdir()) == ["A.csv", "B.csv", "modes.csv"] and "no C.csv, D.csv" in out
+    assert "phi 0 rad, rudder_angle 0 rad, shaft_rpm 70 rpm" in out and "u 7.32959 m/s" in out
+    with pytest.raises(SystemExit):
+        main(["linearize", "--help"])
+    h = " ".join(capsys.readouterr().out.split())
+    assert "a straight run (default: 0.0)" in h and "of the steady run (default: 0.0)" in h
+    assert "external load N_ext [N.m] (default: 0.0)" in h
+
+
+def _autopilot():
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parent.parent / "examples" / "autopilot_lqr.py"
+    spec = importlib.util.spec_from_file_location("autopilot_lqr", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--gm", "0"], "GM = 0.0 m must be in"), (["--rpm", "0"], "rpm = 0.0 must be in"),
+    (["--rpm", "200"], "rpm = 200.0 must be in"), (["--out", "x.csv"], ".csv is not a figure format"),
+    (["--fmu", "PYFMU"], "has no Model Exchange interface"),
+], ids=["gm0", "rpm0", "rpm200", "out-csv", "pythonfmu"])
+def test_autopilot_example_refuses_in_one_line(native_fmu, tmp_path, capsys, args, match):
+    """Before the 1200 s run (--out checked first): one line on stderr, exit 2, no file written."""
+    mod = _autopilot()
+    if "PYFMU" in args:
+        from shipfmu.fmu.build import build
+        args = ["--fmu", str(build(tmp_path / "ship.fmu"))]
+    fmu = [] if "--fmu" in args else ["--fmu", str(native_fmu)]
+    out = [] if "--out" in args else ["--out", str(tmp_path / "ap.png")]
+    assert mod.main([*fmu, *out, *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and match in err[0], err
+    assert not (tmp_path / "ap.png").exists()
+
+
+def test_autopilot_example_warns_where_the_linear_design_does_not_hold(native_fmu, tmp_path, capsys):
+    """At 20 rpm (2.1 m/s) the law saturates the rudder and the FMU's heading departs ~9.9° from the linear
+    prediction (the doc's bound 0.5°): the example warns, on stderr, and still writes its figure."""
+    mod = _autopilot()
+    assert mod.main(["--fmu", str(native_fmu), "--rpm", "20", "--out", str(tmp_path / "ap.png")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: the FMU's heading departs" in err and "beyond the 0.5 deg" in err
+    assert "warning: the rudder reached its limit 35 deg" in err
+    assert (tmp_path / "ap.png").exists()
+    assert mod.departures({"max_heading_difference_to_linear_deg": 0.23, "max_rudder_deg": 17.6},
+                          math.radians(35.0)) == []

@@ -519,16 +519,21 @@ def _input_values(point: OperatingPoint, inputs) -> dict:
 
 
 def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "auto",
-              inputs: Sequence[str] = DEFAULT_INPUTS, outputs: Sequence[str] = DEFAULT_OUTPUTS,
+              inputs: Sequence[str] = DEFAULT_INPUTS, outputs: Optional[Sequence[str]] = None,
               richardson: bool = False) -> Linearization:
     """A, B, C, D about `point` (default: the straight run at 70 rpm, GM 0.3 m, sohn_kim).
 
     method: "auto" (exact when the FMU provides directional derivatives, else central), "exact", "central"
     (both need `fmu`, an FMU with Model Exchange: dist/ship-native.fmu), or "python" (the Python core, A and B
-    only; C and D are left empty). Raises LinearizeError with the reason in one line.
+    only; C and D are left empty, and outputs given with it are refused). outputs: None, DEFAULT_OUTPUTS (none
+    with python). richardson: for central differences (refused where they are exact). Raises LinearizeError with
+    the reason in one line.
     """
     point = point or OperatingPoint()
-    inputs, outputs = tuple(inputs), tuple(outputs)
+    if method == "python" and outputs:
+        raise LinearizeError("outputs with method python: the Python core gives A and B only (no C, D)")
+    inputs = tuple(inputs)
+    outputs = (() if method == "python" else DEFAULT_OUTPUTS) if outputs is None else tuple(outputs)
     if method not in ("auto", "exact", "central", "python"):
         raise LinearizeError(f"method = {method!r} must be auto, exact, central or python")
     for o in outputs:
@@ -541,8 +546,6 @@ def linearize(point: Optional[OperatingPoint] = None, fmu=None, method: str = "a
         if dup:
             raise LinearizeError(f"{what} name {', '.join(dup)} twice: each is one column of "
                                  f"{'B, D' if what == 'inputs' else 'one row of C, D'}")
-    if method == "python" and outputs:
-        raise LinearizeError("outputs with method python: the Python core gives A and B only (no C, D)")
     if richardson and method == "exact":
         raise LinearizeError("richardson is for central differences (method central or python): exact derivatives "
                              "have no step to extrapolate")
