@@ -66,7 +66,8 @@ COMMANDS = {
     "shipfmu linearize": ("run", None, ""),
     "shipfmu linearize --rudder 10 --gm 1 --roll-model son_nomoto --json out/lin/turn10.json --csv-dir out/lin/turn10":
         ("run", None, ""),
-    "shipfmu linearize --inputs rudder,rpm,N_ext --outputs r,psi,U,beta --richardson": ("run", None, ""),
+    "shipfmu linearize --inputs rudder,rpm,N_ext --outputs r,psi,U,beta --method central --richardson":
+        ("run", None, ""),
     "shipfmu linearize --method python --roll-model frozen_roll": ("run", None, ""),
     "python examples/autopilot_lqr.py --out out/examples/autopilot_lqr.png": ("run", None, ""),
     "python examples/gm_study.py": ("run", f"python examples/gm_study.py --quick --no-progress {NATIVE}",
