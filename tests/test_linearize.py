@@ -454,11 +454,14 @@ def _settle(fmu, start: dict, t_end: float = 2000.0) -> dict:
 @pytest.mark.parametrize("kw, start", [
     (dict(rudder=math.radians(25.0), roll_model=2), dict(roll_model="son_nomoto", rudder=math.radians(25.0))),
     (dict(loads=(0.0, 0.0, 1e7, 0.0)), dict(K_ext=1e7)),
-], ids=["son_nomoto-25deg", "K_ext-1e7"])
+    # the continuation stops short here (a fold): the guess comes from a settled run of the Python core
+    (dict(rudder=math.radians(30.0), GM=0.05), dict(GM=0.05, rudder=math.radians(30.0))),
+], ids=["son_nomoto-25deg", "K_ext-1e7", "gm0.05-30deg-settled"])
 def test_steady_state_is_where_the_fmu_settles(native_fmu, kw, start):
     """Continuation from the straight run finds the steady state the FMU settles at (2000 s): at 25° rudder with
     son_nomoto Newton from the straight run alone found a capsized branch (phi -92°, u 8.06 m/s), and at K_ext 1e7
-    N·m it did not converge. u, v, r, phi agree with the settled run within 1e-4 (relative, floors 1e-3 m/s,
+    N·m it did not converge; at 30° and GM 0.05 m the continuation meets a fold, and a settled run of the Python
+    core gives Newton its guess. u, v, r, phi agree with the settled run within 1e-4 (relative, floors 1e-3 m/s,
     1e-5 rad/s, 1e-4 rad): the run has settled to that (measured: 1e-7)."""
     lin = linearize(OperatingPoint(**kw), method="python")
     o = _settle(native_fmu, dict(start))

@@ -208,8 +208,8 @@ class OperatingPoint:
         lim = model.lim
         if abs(x[7]) > lim.phi_valid:
             raise LinearizeError(f"the steady state {where} heels phi = {math.degrees(x[7]):.4g} deg, beyond the "
-                                 f"model's validity |phi| <= {math.degrees(lim.phi_valid):.4g} deg (docs/MODEL.md §9): "
-                                 "no linear model about it")
+                                 f"model's validity |phi| <= {math.degrees(lim.phi_valid):.4g} deg "
+                                 "(docs/MODEL.md §9): no linear model about it")
         U = math.hypot(x[0], x[1])
         if not x[0] > lim.U_min or U > lim.Fn_max * math.sqrt(model.P.g * model.P.L):
             raise LinearizeError(f"the steady state {where} has u = {x[0]:.4g} m/s, U = {U:.4g} m/s, outside the "
