@@ -593,3 +593,43 @@ def test_model_structure_is_the_fmi2_fmus(md, fmi2_fmu):
     assert pattern(md, md.outputs) == pattern(md2, md2.outputs)
     assert pattern(md, md.derivatives) == pattern(md2, md2.derivatives)
     assert pattern(md, md.derivatives)["der(phi)"] == [("p", "constant")]
+
+
+def test_model_exchange_terminate_simulation_holds_once_returned(md, unzipped3):
+    """A hostile host's finding: after fmi3CompletedIntegratorStep said terminateSimulation (a capsize), an event's
+    fmi3UpdateDiscreteStates said false. It now holds, as a CS run's end does, until fmi3Reset; and every line
+    names its FMI 3 function."""
+    from ctypes import byref, c_double
+    from fmpy.fmi3 import FMU3Model, fmi3Boolean
+    log = Log()
+    m = FMU3Model(guid=md.guid, unzipDirectory=unzipped3, modelIdentifier="ShipNative", instanceName="me")
+    m.instantiate(loggingOn=True, logMessage=log)
+    m.enterInitializationMode(startTime=0.0)
+    m.setFloat64([VR["GM"], VR["K_ext"]], [0.05, 2e9])
+    m.exitInitializationMode()
+    m.updateDiscreteStates()
+    m.enterContinuousTimeMode()
+    x, dx = (c_double * len(STATES))(), (c_double * len(STATES))()
+    ev, term, t = fmi3Boolean(), fmi3Boolean(), 0.0
+    for _ in range(2000):  # explicit Euler at 0.01 s until the FMU says the run cannot go on
+        m.fmi3GetContinuousStates(m.component, x, len(STATES))
+        m.fmi3GetContinuousStateDerivatives(m.component, dx, len(STATES))
+        t += 0.01
+        m.setTime(t)
+        m.fmi3SetContinuousStates(m.component, (c_double * len(STATES))(*[a + 0.01 * b for a, b in zip(x, dx)]),
+                                  len(STATES))
+        m.fmi3CompletedIntegratorStep(m.component, fmi3Boolean(True), byref(ev), byref(term))
+        if term.value:
+            break
+    assert term.value and t < 20.0
+    m.enterEventMode()
+    assert m.updateDiscreteStates()[1] is True  # terminateSimulation
+    m.enterContinuousTimeMode()
+    m.fmi3CompletedIntegratorStep(m.component, fmi3Boolean(True), byref(ev), byref(term))
+    assert term.value
+    assert all(text.startswith("fmi3") for text in log.texts()), log.texts()
+    m.reset()
+    m.enterInitializationMode(startTime=0.0)
+    m.exitInitializationMode()
+    assert m.updateDiscreteStates()[1] is False
+    m.freeInstance()

@@ -118,6 +118,16 @@ int main(int argc, char **argv) {
     fmi3ValueReference VR_ROLL = 19, VR_STEADY = 27;
     expect("NULL categories", SetDebugLogging(c, fmi3True, 1, NULL), fmi3Error);
     expect("NULL Boolean values", GetBoolean(c, &VR_STEADY, 1, NULL, 1), fmi3Error);
+    {   /* a Boolean's byte that is neither 0 nor 1 (a host's ctypes byte): true, no invalid bool load */
+        unsigned char two = 2;
+        fmi3Boolean back = fmi3False;
+        fmi3Instance c2 = cs(0);
+        expect("Boolean byte 2 set", SetBoolean(c2, &VR_STEADY, 1, (const fmi3Boolean *)&two, 1), fmi3OK);
+        expect("... initialisation", EnterInitializationMode(c2, fmi3False, 0.0, 0.0, fmi3False, 0.0), fmi3OK);
+        expect("Boolean byte 2 read back", GetBoolean(c2, &VR_STEADY, 1, &back, 1), fmi3OK);
+        expect("... is true", back == fmi3True ? fmi3OK : fmi3Error, fmi3OK);
+        FreeInstance(c2);
+    }
     expect("NULL Int32 values", SetInt32(c, &VR_ROLL, 1, NULL, 1), fmi3Error);
     expect("NULL Float64 values to set", SetFloat64(c, &VR_RUDDER, 1, NULL, 1), fmi3Error);
     expect("NULL FMU-state handle", GetFMUState(c, NULL), fmi3Error);
