@@ -108,12 +108,14 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
     }
     /* an integrator's trial state (ship_state_bound: u, v and phi to ten times their bounds, the others at
        them), nothing that is not finite */
+    static const char *const name[N_STATES] = {"u", "v", "r", "x", "y", "psi", "p", "phi", "rudder_angle",
+                                               "shaft_rpm"};
     for (size_t i = 0; i < N_STATES; i++) {
         double bound = ship_state_bound((int)i, inst->values[VR_rudder_max], 1);
         if (!(fabs(x[i]) <= bound)) { /* NaN fails too */
             char r[40], b[40];
-            ship_log(inst, fmi2Error, "fmi2SetContinuousStates: state %zu = %s beyond %s: refused, state kept", i,
-                  ship_py_repr(x[i], r, sizeof r), ship_py_repr(bound, b, sizeof b));
+            ship_log(inst, fmi2Error, "fmi2SetContinuousStates: state %zu (%s) = %s beyond %s: refused, state kept", i,
+                  name[i], ship_py_repr(x[i], r, sizeof r), ship_py_repr(bound, b, sizeof b));
             return fmi2Error;
         }
     }
