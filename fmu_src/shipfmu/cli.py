@@ -122,30 +122,8 @@ def _main(argv=None) -> int:
     if hasattr(args, "func"):
         return int(args.func(args) or 0)
 
-    if args.cmd == "build" and args.fmi3:
-        from .fmu.native import NativeBuildError
-        from .fmu.native3 import build_fmi3
-        alias = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}
-        plats = [alias.get(p, p) for p in args.platform] if args.platform else None
-        try:
-            if plats and "darwin64" in plats:
-                raise NativeBuildError("--fmi3 has x86_64-darwin and aarch64-darwin (one binary each), not darwin64")
-            print(build_fmi3(args.output or "dist/ship-fmi3.fmu", platforms=plats))
-        except NativeBuildError as e:
-            print(f"shipfmu build --fmi3: {e}", file=sys.stderr)
-            return 1
-    elif args.cmd == "build" and args.native:
-        from .fmu.native import NativeBuildError, build_native
-        try:
-            if args.platform and not set(args.platform) <= {"linux64", "win64", "darwin64"}:
-                raise NativeBuildError("--native builds linux64, win64 and darwin64; the FMI 3 tuples are for --fmi3")
-            print(build_native(args.output or "dist/ship-native.fmu", platforms=args.platform))
-        except NativeBuildError as e:
-            print(f"shipfmu build --native: {e}", file=sys.stderr)
-            return 1
-    elif args.cmd == "build":
-        from .fmu.build import build
-        print(build(args.output or "dist/ship.fmu"))
+    if args.cmd == "build":
+        return _build(args)
     elif args.cmd == "modeldescription":
         from .fmu.modeldescription import render
         out = Path(args.output)
@@ -160,6 +138,54 @@ def _main(argv=None) -> int:
         return _demo(d, args)
     elif args.cmd == "linearize":
         return _linearize(args)
+    return 0
+
+
+def _build(args) -> int:
+    """`shipfmu build`: the options checked and the output refused (one line, exit 2) before anything compiles;
+    a missing compiler one line, exit 1."""
+    from .fmu.native import NativeBuildError
+    from .fmu.output import check_fmu_output
+    from .tools.files import OutputRefused
+    kind = "fmi3" if args.fmi3 else "native" if args.native else "python"
+    flag = {"fmi3": " --fmi3", "native": " --native", "python": ""}[kind]
+
+    # status 2 and "error:" for a usage error; 1 for a platform it cannot build (as these two always were)
+    def refuse(message: str, status: int = 2) -> int:
+        print(f"shipfmu build{flag}: {'error: ' if status == 2 else ''}{message}", file=sys.stderr)
+        return status
+    if args.fmi3 and args.native:
+        flag = ""
+        return refuse("--native and --fmi3 build different FMUs (FMI 2.0 dist/ship-native.fmu, FMI 3.0 "
+                      "dist/ship-fmi3.fmu): pick one")
+    plats = args.platform
+    if plats and kind == "python":
+        return refuse("--platform is for --native or --fmi3: the pythonfmu FMU carries pythonfmu's own binaries "
+                      "(no platform choice)")
+    if plats and kind == "native" and not set(plats) <= {"linux64", "win64", "darwin64"}:
+        return refuse("--native builds linux64, win64 and darwin64; the FMI 3 tuples are for --fmi3", 1)
+    if plats and kind == "fmi3":
+        if "darwin64" in plats:
+            return refuse("--fmi3 has x86_64-darwin and aarch64-darwin (one binary each), not darwin64", 1)
+        alias = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}
+        plats = [alias.get(p, p) for p in plats]
+    out = args.output or {"fmi3": "dist/ship-fmi3.fmu", "native": "dist/ship-native.fmu",
+                          "python": "dist/ship.fmu"}[kind]
+    try:
+        check_fmu_output(out, kind, "-o")  # the builders check again; here it is said before any import of them
+        if kind == "fmi3":
+            from .fmu.native3 import build_fmi3
+            print(build_fmi3(out, platforms=plats))
+        elif kind == "native":
+            from .fmu.native import build_native
+            print(build_native(out, platforms=plats))
+        else:
+            from .fmu.build import build
+            print(build(out))
+    except OutputRefused as e:
+        return refuse(str(e))
+    except NativeBuildError as e:
+        return refuse(str(e), 1)
     return 0
 
 

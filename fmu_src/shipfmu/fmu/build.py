@@ -108,24 +108,24 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
     The archive is pythonfmu's runtime (its binaries and its Python package) with our package
     under a private name (see private_name) and a one-line slave module that imports it. In a
     source checkout the committed modeldescription/modelDescription.xml must equal the rendering
-    of shipfmu.fmu.variables (one source of truth): a stale file stops the build.
+    of shipfmu.fmu.variables (one source of truth): a stale file stops the build. `dest` must end in
+    .fmu and be new or an earlier FMU of ours (output.check_fmu_output: OutputRefused otherwise).
     """
     import pythonfmu  # build-time dependency only
+    from .output import check_fmu_output, replacing
 
+    dest = check_fmu_output(dest, None, "dest").resolve()  # before anything is written
     xml = render()
     curated = curated_xml_path()
     if curated is not None and curated.read_text(encoding="utf-8") != xml:
         raise RuntimeError(f"{curated} is out of date with shipfmu.fmu.variables; run `shipfmu modeldescription`")
-    dest = Path(dest).resolve()
-    dest.parent.mkdir(parents=True, exist_ok=True)
     pkg = private_name()
     runtime = Path(pythonfmu.__file__).parent
     binaries = sorted(p for p in (runtime / "resources" / "binaries").rglob("*")
                       if p.suffix in (".so", ".dll", ".dylib"))
     if not binaries:
         raise RuntimeError(f"pythonfmu at {runtime} carries no binaries")
-    tmp = dest.with_name(dest.name + ".part")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+    with replacing(dest) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("modelDescription.xml", stamp(xml))
         z.writestr("documentation/index.html", documentation_html())
         z.writestr("documentation/externalDependencies.txt", external_dependencies(binaries))
@@ -140,7 +140,6 @@ def build(dest: str | Path = "dist/ship.fmu") -> Path:
             z.write(PKG / name, f"resources/{pkg}/{name}")
         for f in sorted(runtime.glob("*.py")):  # the base class, for hosts without pythonfmu installed
             z.write(f, f"resources/pythonfmu/{f.name}")
-    tmp.replace(dest)
     return dest
 
 

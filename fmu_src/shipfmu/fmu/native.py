@@ -606,10 +606,11 @@ def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=
     """Build the native FMU at `dest` with every platform a compiler is there for; return its path.
 
     platforms: e.g. ["linux64"]; by default all of linux64, win64, darwin64 that can be built
-    (at least one must). Raises NativeBuildError saying what is missing.
+    (at least one must). Raises NativeBuildError saying what is missing. `dest` must end in .fmu and be
+    new or an earlier FMU of ours (output.check_fmu_output: OutputRefused, before compiling).
     """
-    dest = Path(dest).resolve()
-    dest.parent.mkdir(parents=True, exist_ok=True)
+    from .output import check_fmu_output, replacing
+    dest = check_fmu_output(dest, None, "dest").resolve()
     with tempfile.TemporaryDirectory(prefix="shipfmu_native_") as tmp:
         tmp = Path(tmp)
         src = _sources_dir(tmp / "sources")
@@ -617,7 +618,7 @@ def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=
         binaries = build_binaries(src, stage, platforms, log)
         from .modeldescription import stamp
         xml = stamp(render_xml())
-        with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
+        with replacing(dest) as part, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", xml)
             for plat, (_, name) in PLATFORMS.items():
                 if plat in binaries:
@@ -653,13 +654,25 @@ _INPUTS = ("fmu/native.py", "fmu/variables.py", "fmu/modeldescription.py", "fmu/
 
 def stale(path: str | Path) -> bool:
     """Whether the native FMU at `path` is missing or older than what it is built from."""
+    return stale_reason(path) is not None
+
+
+def stale_reason(path: str | Path) -> Optional[str]:
+    """Why the native FMU at `path` needs a build ("missing", "stale: older than fmu_src/native/model/hull.c"),
+    None when it is up to date."""
     path = Path(path)
     if not path.is_file():
-        return True
+        return "missing"
     src = csources()
     inputs = [PKG / n for n in _INPUTS] + ([src / f for f in FMU_SOURCES + C_HEADERS] if src else [])
-    newest = max(p.stat().st_mtime for p in inputs if p.is_file())
-    return path.stat().st_mtime < newest
+    newest = max((p for p in inputs if p.is_file()), key=lambda p: p.stat().st_mtime)
+    if path.stat().st_mtime >= newest.stat().st_mtime:
+        return None
+    try:
+        shown = newest.relative_to(PKG.parent.parent)
+    except ValueError:
+        shown = newest
+    return f"stale: older than {shown}"
 
 
 def host_platform() -> Optional[str]:
@@ -687,13 +700,14 @@ def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None
     """`path`, (re)built when missing or stale: a stale one with the platforms the old file had (those a
     compiler is there for), a missing one for this machine (host_platform; the tools that call this run it
     here, and a cross-build's first run compiles zig's C runtime, up to ~20 min: `shipfmu build --native`
-    builds every platform). A stale file that cannot be rebuilt here (no compiler) is used as it is; a
+    builds every platform), said first on stderr ("building PATH (stale: older than ...)"). A stale file that cannot be rebuilt here (no compiler) is used as it is; a
     missing one raises NativeBuildError saying which compiler is missing."""
     path = Path(path)
     if path.is_file() and b'fmiVersion="3.0"' in _model_description_head(path):
         raise NativeBuildError(f"{path} is the FMI 3.0 FMU (shipfmu build --fmi3, docs/FMI3.md): the tools run the "
                                "FMI 2.0 ones (dist/ship-native.fmu)")
-    if stale(path):
+    why = stale_reason(path)
+    if why is not None:
         old = []
         if path.is_file():
             with zipfile.ZipFile(path) as z:
@@ -703,6 +717,8 @@ def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None
                 return path.resolve()
             old = can
         host = host_platform()
+        # a build takes seconds (minutes for a first cross-build): said on stderr, stdout stays the tool's
+        print(f"building {path} ({why})", file=sys.stderr, flush=True)
         build_native(path, platforms=old or ([host] if host else None), log=log)
     return path.resolve()
 

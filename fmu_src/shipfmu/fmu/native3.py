@@ -237,11 +237,12 @@ def build_binaries3(src: Path, stage: Path, platforms=None, log=print) -> dict:
                 ("" if plat == "x86_64-linux" else "; built with zig cc")
         log(f"  binaries/{plat}/{lib.name}: {done[plat]}")
     if missing:
-        msg = (f"cannot build binaries for {', '.join(missing)}: the ziglang wheel is not installed (pip install "
-               "ziglang, or pip install '.[native]')")
+        which = ("no system C compiler (cc) and " if "x86_64-linux" in missing else "") + \
+                "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"
+        msg = f"cannot build binaries for {', '.join(missing)}: {which}"
         if platforms or not done:
             raise NativeBuildError(msg)
-        log(f"  skipped {', '.join(missing)}")
+        log(f"  skipped {', '.join(missing)}: {which}")
     return done
 
 
@@ -313,9 +314,12 @@ def reference_results(fmu: Path) -> dict:
 
 
 def build_fmi3(dest: str | Path = "dist/ship-fmi3.fmu", platforms=None, log=print) -> Path:
-    """Build the FMI 3.0 FMU at `dest` (platforms: FMI 3 tuples; default every one a compiler is there for)."""
-    dest = Path(dest).resolve()
-    dest.parent.mkdir(parents=True, exist_ok=True)
+    """Build the FMI 3.0 FMU at `dest` (platforms: FMI 3 tuples; default every one a compiler is there for).
+
+    `dest` must end in .fmu and be new or an earlier FMU of ours (output.check_fmu_output: OutputRefused, before
+    compiling); the archive is written beside it and renamed over it once complete."""
+    from .output import check_fmu_output, replacing
+    dest = check_fmu_output(dest, None, "dest").resolve()
     with tempfile.TemporaryDirectory(prefix="shipfmu_fmi3_") as tmp:
         tmp = Path(tmp)
         src = _sources_dir3(tmp / "sources")
@@ -323,24 +327,25 @@ def build_fmi3(dest: str | Path = "dist/ship-fmi3.fmu", platforms=None, log=prin
         binaries = build_binaries3(src, stage, platforms, log)
         from .modeldescription import stamp, terminals_xml
         xml = stamp(render_xml3())
-        with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", xml)
-            for plat in PLATFORMS3:
-                if plat in binaries:
-                    name = MODEL_IDENTIFIER + PLATFORMS3[plat][1]
-                    z.write(stage / "binaries" / plat / name, f"binaries/{plat}/{name}")
-            for f in C_SOURCES3 + C_HEADERS + FMI3_HEADERS + GENERATED + tuple("fmi2/" + h for h in FMI2_HEADERS):
-                z.write(src / f, f"sources/{f}")
-            z.writestr("sources/buildDescription.xml", build_description_xml3())
-            z.writestr("terminalsAndIcons/terminalsAndIcons.xml", terminals_xml())
-            z.writestr("documentation/index.html", documentation_html3(binaries))
-        # the reference results, run on this machine's binary (none when it was not built: said, not faked)
-        if "x86_64-linux" in binaries and host_platform3() == "x86_64-linux":
-            ref = reference_results(dest)
-            with zipfile.ZipFile(dest, "a", zipfile.ZIP_DEFLATED) as z:
-                for name, data in ref.items():
-                    z.writestr(f"{LS_REF}/{name}", data)
-        else:
-            log(f"  {LS_REF}/: left out (the reference results are run on an x86_64-linux binary built here)")
+        with replacing(dest) as part:
+            with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+                z.writestr("modelDescription.xml", xml)
+                for plat in PLATFORMS3:
+                    if plat in binaries:
+                        name = MODEL_IDENTIFIER + PLATFORMS3[plat][1]
+                        z.write(stage / "binaries" / plat / name, f"binaries/{plat}/{name}")
+                for f in C_SOURCES3 + C_HEADERS + FMI3_HEADERS + GENERATED + tuple("fmi2/" + h for h in FMI2_HEADERS):
+                    z.write(src / f, f"sources/{f}")
+                z.writestr("sources/buildDescription.xml", build_description_xml3())
+                z.writestr("terminalsAndIcons/terminalsAndIcons.xml", terminals_xml())
+                z.writestr("documentation/index.html", documentation_html3(binaries))
+            # the reference results, run on this machine's binary (none when it was not built: said, not faked)
+            if "x86_64-linux" in binaries and host_platform3() == "x86_64-linux":
+                ref = reference_results(part)
+                with zipfile.ZipFile(part, "a", zipfile.ZIP_DEFLATED) as z:
+                    for name, data in ref.items():
+                        z.writestr(f"{LS_REF}/{name}", data)
+            else:
+                log(f"  {LS_REF}/: left out (the reference results are run on an x86_64-linux binary built here)")
     return dest
 
