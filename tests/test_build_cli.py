@@ -253,6 +253,10 @@ def test_ensure_native_says_on_stderr_that_it_builds_and_why(monkeypatch, tmp_pa
     native.ensure_native(p)  # up to date now: nothing said, nothing built
     assert capsys.readouterr().err == "" and len(built) == 2
     assert native.stale_reason(p) is None and not native.stale(p)
+    monkeypatch.setattr(native, "system_cc", lambda: None)  # no compiler: only build_native's own error
+    monkeypatch.setattr(native, "zig_cc", lambda: None)
+    native.ensure_native(tmp_path / "other-native.fmu")
+    assert capsys.readouterr().err == "" and len(built) == 3
 
 
 def test_the_readme_lists_every_page_of_the_manual_and_the_fmi3_build():

@@ -717,8 +717,10 @@ def ensure_native(path: str | Path = "dist/ship-native.fmu", log=lambda *a: None
                 return path.resolve()
             old = can
         host = host_platform()
-        # a build takes seconds (minutes for a first cross-build): said on stderr, stdout stays the tool's
-        print(f"building {path} ({why})", file=sys.stderr, flush=True)
+        # a build takes seconds (minutes for a first cross-build): said on stderr, stdout stays the tool's;
+        # without any compiler build_native's one-line error is all there is to say
+        if system_cc() or zig_cc():
+            print(f"building {path} ({why})", file=sys.stderr, flush=True)
         build_native(path, platforms=old or ([host] if host else None), log=log)
     return path.resolve()
 
