@@ -96,17 +96,9 @@ def unstamp(xml: str) -> str:
     return re.sub(r' generationDateAndTime="[^"]*"', "", xml, count=1)
 
 
-def render() -> str:
-    """The modelDescription.xml text."""
-    L = ['<?xml version="1.0" encoding="UTF-8"?>']
-    root = {"fmiVersion": "2.0", "modelName": MODEL_NAME, "guid": guid(), "description": DESCRIPTION,
-            "author": "shipfmu developers", "version": __version__, "license": "MIT",
-            "generationTool": f"shipfmu {__version__} (pythonfmu runtime)",
-            "variableNamingConvention": "flat", "numberOfEventIndicators": "0"}
-    L.append("<fmiModelDescription " + " ".join(f"{k}={quoteattr(v)}" for k, v in root.items()) + ">")
-    caps = {"modelIdentifier": MODEL_IDENTIFIER, **CAPABILITIES}
-    L.append("  <CoSimulation " + " ".join(f"{k}={quoteattr(v)}" for k, v in caps.items()) + "/>")
-    L.append("  <UnitDefinitions>")
+def unit_definitions() -> list:
+    """The UnitDefinitions element's lines from the variable table's UNITS (the same in FMI 2.0 and 3.0)."""
+    L = ["  <UnitDefinitions>"]
     for name, (base, factor, displays) in UNITS.items():
         battrs = " ".join(f'{k}="{e}"' for k, e in base.items())
         if factor != 1.0:
@@ -118,6 +110,20 @@ def render() -> str:
             L.append(f'      <DisplayUnit name={quoteattr(dname)} factor="{_num(dfac)}"{off}/>')
         L.append("    </Unit>")
     L.append("  </UnitDefinitions>")
+    return L
+
+
+def render() -> str:
+    """The modelDescription.xml text."""
+    L = ['<?xml version="1.0" encoding="UTF-8"?>']
+    root = {"fmiVersion": "2.0", "modelName": MODEL_NAME, "guid": guid(), "description": DESCRIPTION,
+            "author": "shipfmu developers", "version": __version__, "license": "MIT",
+            "generationTool": f"shipfmu {__version__} (pythonfmu runtime)",
+            "variableNamingConvention": "flat", "numberOfEventIndicators": "0"}
+    L.append("<fmiModelDescription " + " ".join(f"{k}={quoteattr(v)}" for k, v in root.items()) + ">")
+    caps = {"modelIdentifier": MODEL_IDENTIFIER, **CAPABILITIES}
+    L.append("  <CoSimulation " + " ".join(f"{k}={quoteattr(v)}" for k, v in caps.items()) + "/>")
+    L += unit_definitions()
     used = [t for t in ENUMERATIONS if any(v.declared_type == t for v in VARIABLES)]
     if used:
         L.append("  <TypeDefinitions>")

@@ -592,14 +592,20 @@ def build_binaries(src: Path, out: Path, platforms=None, log=print) -> dict:
                                         "update), kernel32 only besides; built with zig cc (mingw-w64)",
                                "linux64": f"x86_64 Linux, {glibc_floor(lib)}, built with zig cc"}[plat])
         log(f"  binaries/{plat}/{name}: {done[plat]}")
-    if missing:
-        which = ("no system C compiler (cc) and " if "linux64" in missing else "") + \
-                "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"
-        msg = f"cannot build binaries for {', '.join(missing)}: {which}"
-        if platforms or not done:
-            raise NativeBuildError(msg)
-        log(f"  skipped {', '.join(missing)}: {which}")
+    refuse_or_skip(missing, "linux64" in missing, bool(platforms) or not done, log)
     return done
+
+
+def refuse_or_skip(missing: list, host_missing: bool, refuse: bool, log=print) -> None:
+    """The platforms whose binaries could not be built: refused (NativeBuildError) when they were asked for or
+    nothing was built, else a line saying which were skipped and why (both FMI 2 and FMI 3 builds)."""
+    if not missing:
+        return
+    which = ("no system C compiler (cc) and " if host_missing else "") + \
+            "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"
+    if refuse:
+        raise NativeBuildError(f"cannot build binaries for {', '.join(missing)}: {which}")
+    log(f"  skipped {', '.join(missing)}: {which}")
 
 
 def build_native(dest: str | Path = "dist/ship-native.fmu", platforms=None, log=print) -> Path:

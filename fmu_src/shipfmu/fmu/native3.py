@@ -84,7 +84,7 @@ def _variable(v, vr: int) -> str:
 
 
 def _render(tok) -> str:
-    from .modeldescription import DEFAULT_EXPERIMENT, DESCRIPTION, LOG_CATEGORIES, MODEL_NAME
+    from .modeldescription import DEFAULT_EXPERIMENT, DESCRIPTION, LOG_CATEGORIES, MODEL_NAME, unit_definitions
     L = ['<?xml version="1.0" encoding="UTF-8"?>']
     root = {"fmiVersion": "3.0", "modelName": MODEL_NAME, "instantiationToken": tok or "",
             "description": DESCRIPTION, "author": "shipfmu developers", "version": __version__, "license": "MIT",
@@ -100,18 +100,7 @@ def _render(tok) -> str:
               hasEventMode="false", providesIntermediateUpdate="false")
     L.append("  <ModelExchange " + " ".join(f"{k}={quoteattr(v)}" for k, v in me.items()) + "/>")
     L.append("  <CoSimulation " + " ".join(f"{k}={quoteattr(v)}" for k, v in cs.items()) + "/>")
-    L.append("  <UnitDefinitions>")
-    for name, (base, factor, displays) in UNITS.items():
-        battrs = " ".join(f'{k}="{e}"' for k, e in base.items())
-        if factor != 1.0:
-            battrs += f' factor="{_num(factor)}"'
-        L.append(f"    <Unit name={quoteattr(name)}>")
-        L.append(f"      <BaseUnit {battrs}/>")
-        for dname, (dfac, doff) in displays.items():
-            off = f' offset="{_num(doff)}"' if doff else ""
-            L.append(f'      <DisplayUnit name={quoteattr(dname)} factor="{_num(dfac)}"{off}/>')
-        L.append("    </Unit>")
-    L.append("  </UnitDefinitions>")
+    L += unit_definitions()
     # the enumerations' items, for a reader (roll_model and restoring are Int32 variables: libcosim and the FMI 2
     # FMUs set them as integers, so they keep that type here)
     L.append("  <TypeDefinitions>")
@@ -236,13 +225,7 @@ def build_binaries3(src: Path, stage: Path, platforms=None, log=print) -> dict:
                           "aarch64-darwin": "macOS 11 or later, arm64, libSystem only"}[plat] + \
                 ("" if plat == "x86_64-linux" else "; built with zig cc")
         log(f"  binaries/{plat}/{lib.name}: {done[plat]}")
-    if missing:
-        which = ("no system C compiler (cc) and " if "x86_64-linux" in missing else "") + \
-                "the ziglang wheel is not installed (pip install ziglang, or pip install '.[native]')"
-        msg = f"cannot build binaries for {', '.join(missing)}: {which}"
-        if platforms or not done:
-            raise NativeBuildError(msg)
-        log(f"  skipped {', '.join(missing)}: {which}")
+    native.refuse_or_skip(missing, "x86_64-linux" in missing, bool(platforms) or not done, log)
     return done
 
 
