@@ -361,7 +361,8 @@ def test_ctrl_c_in_a_python_host_reaches_the_host_and_the_instance_survives(fmu)
     import signal
     import time
     code = f"""
-import math, sys
+import math, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a host that takes Ctrl-C, whatever it inherited
 sys.path.insert(0, {str(HERE)!r})
 from fmihost import Host
 h = Host(sys.argv[1]); s = h.s; t = 0.0

@@ -1,4 +1,4 @@
-"""Where a builder may write its FMU, and how: the tools' output rule (shipfmu.tools.files.check_output) for the
+"""Where a builder may write its FMU, and how: the tools' output rule (shipfmu.outputs.check_output) for the
 three FMUs. `shipfmu build -o PATH` replaces only a new path or an earlier FMU of its own kind, told by its
 modelDescription.xml (fmiVersion, modelIdentifier, generationTool "shipfmu ..."), never by the file's name; the path
 must end in .fmu; a directory, a symbolic link, a CSV or the other kind of FMU is refused before anything compiles.
@@ -20,7 +20,7 @@ from typing import Iterator, Optional
 
 from .. import MODEL_IDENTIFIER
 from .archive import NATIVE_IDENTIFIER
-from ..tools.files import Kind, OutputRefused, check_output
+from ..outputs import Kind, OutputRefused, check_output
 
 #: (fmiVersion, modelIdentifier, what the generationTool says after "shipfmu VERSION") of each build
 KINDS = {"python": ("2.0", MODEL_IDENTIFIER, "(pythonfmu runtime)", "the pythonfmu FMI 2.0 FMU (shipfmu build)"),
