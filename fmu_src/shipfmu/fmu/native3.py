@@ -18,6 +18,7 @@ from .. import __version__
 from . import native
 from .native import (C_HEADERS, DERIVATIVE_CONSTANT, DERIVATIVE_DEPENDENCIES, GENERATED, MODEL_IDENTIFIER,
                      OUTPUT_DEPENDENCIES, STATES, NativeBuildError)
+from .modeldescription import _num  # the number format of both modelDescriptions
 from .variables import ENUMERATIONS, UNITS, VARIABLES
 
 C_FMI3 = ("fmi3/fmi3.c",)
@@ -54,14 +55,6 @@ def token() -> str:
     """instantiationToken: UUID-5 of the FMI 3 interface (changes with any variable, the version or the XML)."""
     payload = json.dumps([MODEL_IDENTIFIER, __version__, _render(None)], sort_keys=True)
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "urn:shipfmu-fmi3:" + payload)) + "}"
-
-
-def _num(x) -> str:
-    if isinstance(x, bool):
-        return "true" if x else "false"
-    if isinstance(x, int):
-        return str(x)
-    return repr(float(x))
 
 
 FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}
