@@ -1,74 +1,301 @@
-"""Benchmark: sweep throughput, runs per second serial versus on dask.distributed.
+"""Benchmark: sweep throughput in runs per CPU-second, against its baselines measured in the same run.
 
-    python benchmarks/bench_sweep.py [--runs 16] [--stop-time 600] [--workers 2]
-                                     [--scheduler tcp://head-node:8786] [--fmu dist/ship.fmu]
+    python benchmarks/bench_sweep.py [--runs 100] [--zigzags 100] [--workers 2] [--scaling-runs 400]
+                                     [--fmu dist/ship.fmu] [--native-fmu dist/ship-native.fmu] [--no-dask]
 
-The same sweep (N turning circles at 35 deg, GM spread over N values, 0.1 s communication step)
-runs with shipfmu.sweep.run_sweep in this process, then on a LocalCluster of --workers single-threaded
-processes, or on the cluster whose scheduler is --scheduler. Prints runs/s of each (cluster start-up
-and FMU upload excluded, printed apart), the speed-up, and checks that both tables are the same.
+1. Turning circles of 1200 s (35 deg, GM spread over the runs, 0.1 s communication step, the default metrics),
+   serially with shipfmu.sweep.run_sweep (this process's CPU time, start-up of each run, the metrics and the
+   table included), with the native FMU (shipfmu.tools.fastrun: its C loop) and the pythonfmu FMU; the
+   baselines in the same run: the same trial through fmpy.simulate_fmu (drivers.simulate_turn, the driver the
+   sweep used before: the FMU extracted per run), a plain fmpy loop (FMU2Slave.doStep + getReal of the 8 outputs
+   the metrics read, the FMU extracted once), and the C host (examples/c_host/host.c: its step loop alone,
+   instantiation and process start excluded: the floor).
+2. Zigzags 20/20 of 600 s (0.01 s step): the same, with and without strides, against the step-by-step
+   Python driver (drivers.simulate_zigzag); the metrics' largest relative difference to it.
+3. Scaling on a real dask scheduler (`dask scheduler` and `dask worker` processes, one thread each, started
+   here on loopback): 1 to --workers workers, runs per wall-second and each worker's runs per CPU-second
+   (psutil: the worker process's own CPU time, dask's share included).
+Every ratio is against a figure of this run. The metrics of the fast runs are compared with the baselines'
+(turning: to the bit; zigzag with strides: the largest relative difference is printed).
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import platform
+import re
+import subprocess
+import sys
 import tempfile
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
+from shipfmu.fmu import native
 from shipfmu.fmu.ensure import script_fmu
+from shipfmu.fmu.variables import value_reference as vr
 from shipfmu.sweep import Spec, run_sweep
+from shipfmu.tools import fastrun
+from shipfmu.tools.metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT8 = fastrun.TURN_OUTPUTS
+QUIET = {"progress": False, "log": lambda s: None}
 
 
-def _table(path) -> list:
-    with open(path, newline="") as f:
-        return [{k: v for k, v in r.items() if k not in ("wall_time_s", "worker")} for r in csv.DictReader(f)]
+def load() -> str:
+    return "load average %.2f %.2f %.2f" % os.getloadavg() if hasattr(os, "getloadavg") else "load n/a"
 
 
-def _mean_run_time(path) -> float:
-    """Mean wall time of one run inside its process [s]: contention shows here, overhead does not."""
-    with open(path, newline="") as f:
-        t = [float(r["wall_time_s"]) for r in csv.DictReader(f)]
-    return sum(t) / len(t)
+def spec(trial: str, n: int, fixed: dict) -> Spec:
+    metrics = list(TURNING_SUMMARY if trial == "turning" else ZIGZAG_SUMMARY)
+    return Spec.from_dict({"sweep": {"trial": trial, "name": f"bench_{trial}", "metrics": metrics},
+                           "fixed": fixed, "grid": {"GM": {"start": 0.3, "stop": 3.0, "num": n}}})
+
+
+TURN = {"rudder_deg": 35.0, "stop_time": 1200.0, "roll_model": "sohn_kim"}
+ZIG = {"A_deg": 20.0, "stop_time": 600.0}
+
+
+def serial(trial: str, n: int, fmu: Path, tmp: Path, fixed: dict) -> tuple:
+    """(runs per CPU-second of this process, per wall-second, the table's rows) of a serial sweep."""
+    out = tmp / f"{trial}-{fmu.stem}-{len(fixed)}.csv"
+    c0, w0 = time.process_time(), time.perf_counter()
+    res = run_sweep(spec(trial, n, fixed), fmu, out, serial=True, fresh=True, parquet=False, **QUIET)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    if res.n_failed:
+        raise SystemExit(f"{res.n_failed} of {n} runs failed: see {out}")
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return n / cpu, n / wall, rows
+
+
+def per_cpu(fn, n: int) -> float:
+    c0 = time.process_time()
+    for i in range(n):
+        fn(i)
+    return n / (time.process_time() - c0)
+
+
+def gm(i: int, n: int) -> float:
+    return float(np.linspace(0.3, 3.0, n)[i])
+
+
+def fmpy_loop(fmu: Path, n: int, runs: int) -> float:
+    """Runs per CPU-second of a plain FMU2Slave loop (doStep 0.1 s + getReal of the 8 outputs), extracted once."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    d = extract(str(fmu))
+    md = read_model_description(d, validate=False)
+    vrs = [vr(k) for k in OUT8]
+
+    def one(i):
+        s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="bench")
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setReal([vr("GM")], [gm(i, runs)])
+        s.exitInitializationMode()
+        s.setReal([vr("rudder")], [math.radians(35.0)])
+        rows = [s.getReal(vrs)]
+        for k in range(n):
+            s.doStep(currentCommunicationPoint=k * 0.1, communicationStepSize=0.1)
+            rows.append(s.getReal(vrs))
+        s.terminate()
+        s.freeInstance()
+    return per_cpu(one, runs)
+
+
+def c_host_turn_s(fmu: Path, tmp: Path) -> float:
+    """The C host's step loop of a 1200 s turn (12 000 doSteps of 0.1 s + getReal of the 8 outputs) [s], best
+    of 5; nan without a system cc."""
+    cc = native.system_cc()
+    if cc is None:
+        return math.nan
+    host = tmp / "host"
+    if not host.exists():
+        subprocess.run([cc, "-O2", "-o", str(host), str(ROOT / "examples/c_host/host.c"), "-ldl", "-lm"], check=True)
+    from fmpy import extract, read_model_description
+    d = extract(str(fmu))
+    guid = read_model_description(d, validate=False).guid
+    cmd = ["env", "-i", str(host), "-t", "1", d, guid, "1200", "0.1", str(vr("rudder")), repr(math.radians(35.0)),
+           *[str(vr(k)) for k in OUT8]]
+    best = math.inf
+    for _ in range(5):
+        out = subprocess.run(cmd, capture_output=True, text=True).stdout
+        best = min([best] + [float(m) for m in re.findall(r"doStep[^:]*: ([\d.]+) s", out)])
+    return best
+
+
+def rel_diff(a: dict, b: dict, keys) -> float:
+    worst = 0.0
+    for k in keys:
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, float) and isinstance(y, float) and math.isfinite(x) and x != 0.0:
+            worst = max(worst, abs(y - x) / abs(x))
+        elif x != y and not (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y)):
+            return math.inf
+    return worst
+
+
+# ------------------------------------------------------------------------------------------ dask scaling
+
+@contextmanager
+def dask_processes(n_workers: int, tmp: Path):
+    """A `dask scheduler` and n `dask worker` processes (one thread each, no nanny) on loopback."""
+    sf = tmp / f"scheduler-{n_workers}.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard", "--scheduler-file", str(sf)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(600):
+            if sf.exists() and sf.stat().st_size:
+                break
+            time.sleep(0.05)
+        for _ in range(n_workers):
+            procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
+                                           str(sf), "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                                           "--local-directory", str(tmp / "workers")],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+        with Client(scheduler_file=str(sf)) as client:
+            client.wait_for_workers(n_workers, timeout=120)
+            yield client
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def on_dask(trial: str, n: int, fmu: Path, n_workers: int, tmp: Path, fixed: dict) -> tuple:
+    """(runs per wall-second, [runs per CPU-second of each worker]) of a sweep on n_workers worker processes."""
+    import psutil
+    with dask_processes(n_workers, tmp) as client:
+        pid_of = client.run(os.getpid)  # {worker address: its process id}
+        procs = {a: psutil.Process(pid) for a, pid in pid_of.items()}
+        # warm-up: each worker loads the FMU and the loop library once, as in any long sweep
+        run_sweep(spec(trial, 2 * n_workers, fixed), fmu, tmp / f"warm-{n_workers}.csv", client=client, fresh=True,
+                  parquet=False, **QUIET)
+        cpu0 = {a: sum(p.cpu_times()[:2]) for a, p in procs.items()}
+        w0 = time.perf_counter()
+        out = tmp / f"dask-{trial}-{n_workers}.csv"
+        res = run_sweep(spec(trial, n, fixed), fmu, out, client=client, fresh=True, parquet=False, **QUIET)
+        wall = time.perf_counter() - w0
+        cpu = {a: sum(p.cpu_times()[:2]) - cpu0[a] for a, p in procs.items()}
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    done: dict = {}
+    pids = {pid: a for a, pid in pid_of.items()}
+    for r in rows:
+        pid = int(r["worker"].rsplit(":", 1)[1])
+        done[pids.get(pid)] = done.get(pids.get(pid), 0) + 1
+    if res.n_failed:
+        raise SystemExit(f"{res.n_failed} of {n} runs failed on dask: see {out}")
+    return n / wall, [done.get(a, 0) / cpu[a] for a in procs if cpu[a] > 0], rows
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=16, help="number of runs (GM values)")
-    ap.add_argument("--stop-time", type=float, default=600.0, help="turning-circle length [s]")
-    ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
-    ap.add_argument("--scheduler", help="dask scheduler address of a real cluster, e.g. tcp://head-node:8786")
+    ap.add_argument("--runs", type=int, default=100, help="turning circles of the native FMU's serial sweep")
+    ap.add_argument("--zigzags", type=int, default=100, help="zigzags of the native FMU's serial sweep")
+    ap.add_argument("--baseline-runs", type=int, default=5, help="runs of each slow baseline (fmpy, pythonfmu)")
+    ap.add_argument("--workers", type=int, default=2, help="dask workers to scale to (1, 2, ... this)")
+    ap.add_argument("--scaling-runs", type=int, default=400, help="turning circles of each dask sweep")
+    ap.add_argument("--no-dask", action="store_true", help="skip the dask scaling")
     ap.add_argument("--fmu", default="dist/ship.fmu")
+    ap.add_argument("--native-fmu", default="dist/ship-native.fmu")
     a = ap.parse_args()
-    fmu = script_fmu(ap.prog, a.fmu) if a.fmu == "dist/ship.fmu" else Path(a.fmu)
-    spec = Spec.from_dict({
-        "sweep": {"trial": "turning", "name": "bench",
-                  "metrics": ["tactical_diameter_180_m", "steady_heel_deg"]},
-        "fixed": {"rudder_deg": 35.0, "stop_time": a.stop_time, "roll_model": "sohn_kim"},
-        "grid": {"GM": {"start": 0.3, "stop": 3.0, "num": a.runs}},
-    })
-    quiet = {"progress": False, "log": lambda s: None}
-    load = ", load average %.2f %.2f %.2f" % os.getloadavg() if hasattr(os, "getloadavg") else ""
-    print(f"host: {platform.python_implementation()} {platform.python_version()} on {platform.machine()}, "
-          f"{os.cpu_count()} cores{load}")
-    print(f"{a.runs} turning circles of {a.stop_time:g} s (35 deg, GM 0.3-3.0 m, 0.1 s communication step)")
-    with tempfile.TemporaryDirectory(prefix="shipfmu_bench_sweep_") as tmp:
-        s = run_sweep(spec, fmu, Path(tmp) / "serial.csv", serial=True, fresh=True, **quiet)
-        d = run_sweep(spec, fmu, Path(tmp) / "dask.csv", scheduler=a.scheduler, n_workers=a.workers, fresh=True,
-                      cluster_kwargs={"dashboard_address": None} if not a.scheduler else None, **quiet)
-        same = _table(s.csv) == _table(d.csv)
-        per_run = _mean_run_time(s.csv), _mean_run_time(d.csv)
-    label = a.scheduler or f"LocalCluster, {a.workers} workers"
-    print(f"  {'':30s} {'total':>9s}   {'throughput':>13s}   {'speed-up':8s} {'one run':>8s}")
-    print(f"  {'serial (this process)':30.30s} {s.elapsed_s:7.2f} s   {s.runs_per_second:6.2f} runs/s   x1.00    "
-          f"{per_run[0]:6.3f} s")
-    print(f"  {label:30.30s} {d.elapsed_s:7.2f} s   {d.runs_per_second:6.2f} runs/s   "
-          f"x{d.runs_per_second / s.runs_per_second:<7.2f} {per_run[1]:6.3f} s   ({d.where})")
-    print(f"  cluster start-up and FMU upload (not in runs/s): {d.startup_s:.2f} s")
-    print(f"  tables identical (wall time and worker aside): {'yes' if same else 'NO'}")
-    if not same:
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # numpy's BLAS threads would spin on the other core
+    py = script_fmu(ap.prog, a.fmu) if a.fmu == "dist/ship.fmu" else Path(a.fmu)
+    nat = script_fmu(ap.prog, a.native_fmu) if a.native_fmu == "dist/ship-native.fmu" else Path(a.native_fmu)
+    print(f"bench_sweep {time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, {platform.python_implementation()} "
+          f"{platform.python_version()} on {platform.machine()}, {os.cpu_count()} cores, {load()}")
+    if fastrun.native_binary(nat) is None:
+        print(f"  the C loops are not available here ({fastrun.loop_unavailable()}): the native FMU runs "
+              "through fmpy")
+    nb = a.baseline_runs
+    with tempfile.TemporaryDirectory(prefix="shipfmu_bench_sweep_") as tmpdir:
+        tmp = Path(tmpdir)
+        # 1. turning circles
+        fast, fast_wall, rows = serial("turning", a.runs, nat, tmp, TURN)
+        host_s = c_host_turn_s(nat, tmp)
+        simfmu = per_cpu(lambda i: _old_turn_metrics(nat, gm(i, nb)), nb)
+        loop = fmpy_loop(nat, 12000, nb)
+        pyfmu, _, _ = serial("turning", nb, py, tmp, TURN)
+        # the metrics: the fast runs against simulate_turn's, to the bit
+        ref = [_old_turn_metrics(nat, float(r["GM"])) for r in rows[:3]]
+        same = all(float(r[k]) == v or (math.isnan(v) and r[k] in ("nan", "")) for r, m in zip(rows, ref)
+                   for k, v in m.items() if k in r and isinstance(v, float))
+        print(f"\n1200 s turning circles (35 deg, 0.1 s step), runs per CPU-second, {load()}:")
+        print(f"  {'native FMU, shipfmu sweep --serial (C loop)':52s} {fast:8.1f}   x1.00   ({fast_wall:.1f} per wall-s, "
+              f"{a.runs} runs)")
+        if math.isfinite(host_s):
+            print(f"  {'C host step loop alone (floor; no start-up, no metrics)':52s} {1 / host_s:8.1f}   "
+                  f"x{(1 / host_s) / fast:.2f}")
+        print(f"  {'native FMU, fmpy.simulate_fmu (the old sweep driver)':52s} {simfmu:8.1f}   x{simfmu / fast:.3f}")
+        print(f"  {'native FMU, plain fmpy loop (doStep + getReal)':52s} {loop:8.1f}   x{loop / fast:.3f}")
+        print(f"  {'pythonfmu FMU, shipfmu sweep --serial (fmpy)':52s} {pyfmu:8.2f}   x{pyfmu / fast:.4f}")
+        print(f"  metrics of the first 3 runs equal to simulate_turn's to the bit: {'yes' if same else 'NO'}")
+        # 2. zigzags
+        zfast, zwall, zrows = serial("zigzag", a.zigzags, nat, tmp, ZIG)
+        zstep, _, zsrows = serial("zigzag", min(a.zigzags, 20), nat, tmp, {**ZIG, "strides": False})
+        zold = per_cpu(lambda i: _old_zigzag_metrics(nat, gm(i, nb)), nb)
+        zpy, _, _ = serial("zigzag", max(2, nb // 2), py, tmp, ZIG)
+        worst = 0.0
+        for r in zrows[:5]:
+            m = _old_zigzag_metrics(nat, float(r["GM"]))
+            worst = max(worst, max(abs(float(r[k]) - v) / abs(v) for k, v in m.items()
+                                   if k in r and isinstance(v, float) and v))
+        print(f"\n600 s zigzags 20/20 (0.01 s step), runs per CPU-second, {load()}:")
+        print(f"  {'native FMU, sweep --serial, strides (C loop)':52s} {zfast:8.1f}   x1.00   ({zwall:.1f} per wall-s)")
+        print(f"  {'native FMU, sweep --serial, strides = false':52s} {zstep:8.1f}   x{zstep / zfast:.3f}")
+        print(f"  {'native FMU, drivers.simulate_zigzag (Python loop)':52s} {zold:8.1f}   x{zold / zfast:.3f}")
+        print(f"  {'pythonfmu FMU, sweep --serial (Python loop)':52s} {zpy:8.2f}   x{zpy / zfast:.4f}")
+        print(f"  metrics with strides against simulate_zigzag's: largest relative difference {worst:.2g}")
+        # 3. dask
+        if not a.no_dask:
+            print(f"\ndask: `dask scheduler` + k `dask worker` processes (1 thread each), {a.scaling_runs} turning "
+                  f"circles, native FMU, {load()}:")
+            base = None
+            for k in range(1, a.workers + 1):
+                rate, per_worker, _ = on_dask("turning", a.scaling_runs, nat, k, tmp, TURN)
+                base = base or rate
+                print(f"  {k} worker{'s' if k > 1 else ' '}: {rate:7.1f} runs per wall-second  x{rate / base:.2f}   "
+                      f"per worker: {', '.join(f'{x:.1f}' for x in per_worker)} runs per CPU-second   ({load()})")
+            zrate, zper, _ = on_dask("zigzag", a.scaling_runs, nat, a.workers, tmp, ZIG)
+            print(f"  zigzags, {a.workers} workers: {zrate:7.1f} runs per wall-second, per worker: "
+                  f"{', '.join(f'{x:.1f}' for x in zper)} runs per CPU-second")
+    if not same or worst > 1e-6:
         raise SystemExit(1)
+
+
+def _old_turn(fmu: Path, GM: float):
+    from shipfmu.tools.drivers import simulate_turn
+    return simulate_turn(fmu, rudder_deg=35.0, stop_time=1200.0, step=0.1, GM=GM)
+
+
+def _old_turn_metrics(fmu: Path, GM: float) -> dict:
+    from shipfmu.tools.metrics import turning_metrics
+    return turning_metrics(_old_turn(fmu, GM))
+
+
+def _old_zigzag(fmu: Path, GM: float):
+    from shipfmu.tools.drivers import simulate_zigzag
+    return simulate_zigzag(fmu, A_deg=20.0, stop_time=600.0, GM=GM)
+
+
+def _old_zigzag_metrics(fmu: Path, GM: float) -> dict:
+    from shipfmu.tools.metrics import zigzag_metrics
+    return zigzag_metrics(*_old_zigzag(fmu, GM), 20.0)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence
 
+from . import DASHBOARD
 from .spec import DEFAULT_MAX_RUNS, Run, Spec, SpecError
 from .table import TableLock, TableWriter, check_lock, check_output, check_parquet_twin, columns, read_rows, to_python
 from .trials import get_trial
@@ -72,6 +73,20 @@ def execute(trial_name: str, fmu: FmuRef, params: Mapping[str, Any], metrics: Se
     row["wall_time_s"] = None if wall is None else round(wall, 6)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return row
+
+
+def execute_many(trial_name: str, fmu: FmuRef, params: Sequence[Mapping[str, Any]], metrics: Sequence[str]) -> list:
+    """`execute` for each of `params` in turn (one dask task for several short runs); never raises."""
+    return [execute(trial_name, fmu, p, metrics) for p in params]
+
+
+def chunk_size(n_runs: int, n_workers: int, native: bool) -> int:
+    """Runs per dask task: 1 for the pythonfmu FMU (a run is a second or more: the scheduler's 1-3 ms per task
+    are nothing, and a Ctrl-C or a lost worker loses one run); for the native FMU's 20-40 ms runs, up to 32,
+    at least 4 tasks per worker so that the workers end together."""
+    if not native:
+        return 1
+    return max(1, min(32, -(-n_runs // (4 * max(1, n_workers)))))
 
 
 def _error_text(e: BaseException) -> str:
@@ -387,8 +402,11 @@ def _run(p: Plan, fmu: Path, data: bytes, output: Path, *, serial, client, sched
                 if trial.source is not None:  # a --trials-from file's trial: the workers load the file too
                     _dask.register_trials(cl, *trial.source)
                 startup = time.perf_counter() - t0
+                local = client is None and getattr(cl, "cluster", None) is not None
+                link = None if local and (cluster_kwargs or {}).get("dashboard_address", DASHBOARD) is None \
+                    else dashboard_link(cl)
                 log(f"sweep {spec.name}: {len(p.todo)} of {runs(len(p.runs))} to do on {where}"
-                    + (f", dashboard {cl.dashboard_link}" if getattr(cl, "dashboard_link", None) else ""))
+                    + (f", dashboard {link}" if link else ""))
                 bar = _progress(len(p.runs), len(p.done), progress)  # after the log line, which it would overwrite
                 t_start = time.perf_counter()
                 _run_on_cluster(cl, p, ref, writer, bar)
@@ -418,27 +436,49 @@ def _run(p: Plan, fmu: Path, data: bytes, output: Path, *, serial, client, sched
     return res
 
 
+def dashboard_link(client) -> Optional[str]:
+    """The scheduler's dashboard link when its HTTP server runs, else None. (A LocalCluster started with
+    `--dashboard none` runs the HTTP server with its health and metrics routes but no dashboard, and
+    Client.dashboard_link still names it: _run does not ask then.)"""
+    try:
+        if not client.scheduler_info().get("services", {}).get("dashboard"):
+            return None
+        return getattr(client, "dashboard_link", None) or None
+    except Exception:
+        return None
+
+
 def _run_on_cluster(client, p: Plan, ref: FmuRef, writer: TableWriter, bar) -> None:
     from distributed import as_completed
     if not p.todo:
         return
     n = len(p.todo)
     # one map, one graph: the scheduler sees all runs at once and queues them (a task reaches a
-    # worker when a thread is free), so a dying worker takes only its running task with it.
-    # The key names the run in the dashboard; the run_id makes it unique within the sweep.
-    keys = [f"shipfmu-run-{run.index}-{run.run_id}" for run in p.todo]
-    futures = client.map(execute, [p.spec.trial] * n, [ref] * n, [run.params for run in p.todo], [p.metrics] * n,
-                         key=keys)
-    by_key = dict(zip(keys, p.todo))
+    # worker when a thread is free), so a dying worker takes only its running task with it. A task is
+    # one run, or a few short runs of the native FMU (chunk_size). The key names the run(s) in the
+    # dashboard; the run_id makes it unique within the sweep.
+    from ..fmu.archive import is_native
+    try:
+        n_workers = max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
+    except Exception:  # a scheduler that does not say: count one
+        n_workers = 1
+    size = chunk_size(n, n_workers, is_native(ref.path))
+    chunks = [p.todo[i:i + size] for i in range(0, n, size)]
+    keys = [f"shipfmu-run-{c[0].index}-{c[0].run_id}" if len(c) == 1 else
+            f"shipfmu-runs-{c[0].index}-{c[-1].index}-{c[0].run_id}" for c in chunks]
+    futures = client.map(execute_many, [p.spec.trial] * len(chunks), [ref] * len(chunks),
+                         [[run.params for run in c] for c in chunks], [p.metrics] * len(chunks), key=keys)
+    by_key = dict(zip(keys, chunks))
     try:
         for fut in as_completed(futures):
-            run = by_key[fut.key]
+            chunk = by_key[fut.key]
             try:
-                result = fut.result()
-            except Exception as e:  # the task itself died (e.g. its worker was killed): record it
-                result = {"status": "failed", "error": _error_text(e), "wall_time_s": None, "worker": ""}
-            writer.add(_row(run, result))
-            bar.update(1)
+                results = fut.result()
+            except Exception as e:  # the task itself died (e.g. its worker was killed): record its runs
+                results = [{"status": "failed", "error": _error_text(e), "wall_time_s": None, "worker": ""}] * len(chunk)
+            for run, result in zip(chunk, results):
+                writer.add(_row(run, result))
+            bar.update(len(chunk))
             fut.release()
     finally:
         client.cancel([f for f in futures if not f.done()])

@@ -467,11 +467,11 @@ def _split(params: Mapping[str, Any], trial_keys: Iterable[str]) -> tuple:
 
 
 TURNING_KEYS = ("rudder_deg", "stop_time", "step", "output_interval", "window")
-ZIGZAG_KEYS = ("A_deg", "stop_time", "step", "record_every", "first")
+ZIGZAG_KEYS = ("A_deg", "stop_time", "step", "record_every", "first", "strides")
 _TURNING_KINDS = {"rudder_deg": "finite", "stop_time": "positive", "step": "positive",
                   "output_interval": "positive", "window": "positive"}
 _ZIGZAG_KINDS = {"A_deg": "finite", "stop_time": "positive", "step": "positive", "record_every": "count",
-                 "first": "side"}
+                 "first": "side", "strides": "bool"}
 
 #: every name shipfmu.tools.metrics.turning_metrics / zigzag_metrics may return (some only when the
 #: run reaches them: time_to_180deg_s, period_s, ...); a test checks them against full runs
@@ -496,14 +496,17 @@ def turning(fmu_path: str, params: dict) -> dict:
     output_interval [s] (= step), window [s] steady window of the metrics (100). Any other key is
     an FMU start value (GM [m], rpm, roll_model or restoring name or number, h_max [s], rudder_max_deg [deg], ...).
     Returns shipfmu.tools.metrics.turning_metrics. Raises TrialError when the FMU stops short.
+    The native FMU runs in shipfmu.tools.fastrun's C loop (the same values to the bit, 10-20x faster).
     """
     from fmpy.fmi1 import FMICallException
+    from ..tools import fastrun
     from ..tools.drivers import FMURefused, simulate_turn
     from ..tools.metrics import turning_metrics
     trial, fmu = _split(params, TURNING_KEYS)
     kw = {k: float(trial[k]) for k in ("rudder_deg", "stop_time", "step", "output_interval") if k in trial}
     try:
-        run = simulate_turn(fmu_path, **kw, **fmu)
+        b = fastrun.native_binary(fmu_path)
+        run = fastrun.turn(b, **kw, **fmu) if b is not None else simulate_turn(fmu_path, **kw, **fmu)
     except (FMICallException, FMURefused) as e:
         raise TrialError(f"FMU refused the run: {e}") from e
     return turning_metrics(run, window=float(trial.get("window", 100.0)))
@@ -516,6 +519,10 @@ STRAIGHT_METRICS = (
     "wave_elevation_std_m", "heave_std_m", "pitch_std_deg", "roll_std_deg", "roll_max_deg", "roll_mean_deg",
     "X_drift_mean_N", "Y_drift_mean_N", "N_drift_mean_Nm", "U_mean_m_s", "heading_change_deg", "x_end_m", "y_end_m",
     "sideways_drift_m")
+
+
+#: the outputs `straight` reads
+STRAIGHT_OUTPUTS = ("wave_elevation", "heave", "pitch", "phi", "X_drift", "Y_drift", "N_drift", "U", "psi", "x", "y")
 
 
 def straight(fmu_path: str, params: dict) -> dict:
@@ -532,11 +539,14 @@ def straight(fmu_path: str, params: dict) -> dict:
     import numpy as np
     from fmpy.fmi1 import FMICallException
     from ..tools.drivers import FMURefused, simulate_turn
+    from ..tools import fastrun
     trial, fmu = _split(params, STRAIGHT_KEYS)
     stop, step = float(trial.get("stop_time", 300.0)), float(trial.get("step", 0.1))
+    kw = dict(rudder_deg=float(trial.get("rudder_deg", 0.0)), stop_time=stop, step=step)
     try:
-        run = simulate_turn(fmu_path, rudder_deg=float(trial.get("rudder_deg", 0.0)), stop_time=stop, step=step,
-                            **fmu)
+        b = fastrun.native_binary(fmu_path)
+        run = fastrun.turn(b, outputs=STRAIGHT_OUTPUTS, **kw, **fmu) if b is not None else \
+            simulate_turn(fmu_path, **kw, **fmu)
     except (FMICallException, FMURefused) as e:
         raise TrialError(f"FMU refused the run: {e}") from e
     t = run["time"]
@@ -559,9 +569,13 @@ def zigzag(fmu_path: str, params: dict) -> dict:
 
     Trial keys: A_deg [deg] rudder angle and switching heading (20), stop_time [s] (600),
     step [s] communication step (0.01), record_every [steps] (10), first (+1 starboard first,
-    -1 port). Other keys are FMU start values as for `turning`. Returns shipfmu.tools.metrics.zigzag_metrics.
+    -1 port), strides (true: the native FMU takes up to 0.1 s per doStep where no reversal and no kink of the
+    steering gear can fall, shipfmu.tools.fastrun; the same reversals, metrics within 1e-8 of the step-by-step
+    run; false: step by step, the pythonfmu FMU's results to the bit). Other keys are FMU start values as for
+    `turning`. Returns shipfmu.tools.metrics.zigzag_metrics.
     """
     from fmpy.fmi1 import FMICallException
+    from ..tools import fastrun
     from ..tools.drivers import FMURefused, simulate_zigzag
     from ..tools.metrics import zigzag_metrics
     trial, fmu = _split(params, ZIGZAG_KEYS)
@@ -569,7 +583,11 @@ def zigzag(fmu_path: str, params: dict) -> dict:
     kw = {k: float(trial[k]) for k in ("stop_time", "step") if k in trial}
     kw.update({k: int(trial[k]) for k in ("record_every", "first") if k in trial})
     try:
-        run, reversals = simulate_zigzag(fmu_path, A_deg=A, **kw, **fmu)
+        b = fastrun.native_binary(fmu_path)
+        if b is not None:
+            run, reversals = fastrun.zigzag(b, A_deg=A, strides=bool(trial.get("strides", True)), **kw, **fmu)
+        else:
+            run, reversals = simulate_zigzag(fmu_path, A_deg=A, **kw, **fmu)
     except (FMICallException, FMURefused) as e:
         raise TrialError(f"FMU refused the run: {e}") from e
     return zigzag_metrics(run, reversals, A)

@@ -1,0 +1,158 @@
+"""shipfmu.tools.fastrun: the trial drivers' C loops on the native FMU give the fmpy drivers' values.
+
+The turning-circle loop makes fmpy.simulate_fmu's calls (drivers.simulate_turn): every recorded value equal to the
+bit, also with wind, current, waves, another roll model, an output interval and a stop time off the grid; its
+refusals are the drivers' (the same messages). The zigzag loop without strides is drivers.simulate_zigzag to the
+bit; with strides it takes the same reversal steps and its metrics agree within 1e-6 relative (the issue's bound;
+measured 2e-8), and a stride that would pass the switching heading makes it rerun step by step.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from native_helpers import REASON, build_once
+from shipfmu.tools import fastrun
+from shipfmu.tools.drivers import FMURefused, simulate_turn, simulate_zigzag
+from shipfmu.tools.metrics import turning_metrics, zigzag_metrics
+
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"native FMU not buildable here: {REASON}")
+
+
+@pytest.fixture(scope="module")
+def native(tmp_path_factory):
+    return build_once(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def binary(native):
+    b = fastrun.native_binary(native)
+    if b is None:
+        pytest.skip(f"the C loops cannot be built here: {fastrun.loop_unavailable()}")
+    return b
+
+
+def _same(ref: dict, fast: dict) -> None:
+    for k, v in fast.items():
+        if k in ("fmu_warnings", "strides", "stride_missed"):
+            continue
+        assert np.array_equal(ref[k], v), k
+    assert fast["fmu_warnings"] == ref["fmu_warnings"]
+
+
+CASES = {
+    "default": dict(stop_time=300.0),
+    "son_nomoto_GM1": dict(stop_time=300.0, roll_model="son_nomoto", GM=1.0, rudder_deg=-20.0),
+    "frozen_roll": dict(stop_time=200.0, roll_model="frozen_roll"),
+    "wind_current": dict(stop_time=300.0, wind_speed=15.0, wind_direction=1.0, current_speed=1.0,
+                         current_direction=0.5, rudder_deg=10.0),
+    "waves": dict(stop_time=120.0, wave_Hs=3.0, wave_Tp=9.0, wave_direction=0.7, rudder_deg=0.0),
+    "free_surface_cross_curves": dict(stop_time=200.0, free_surface=True, restoring="cross_curves", GM=0.5),
+    "interval_off_grid": dict(stop_time=123.45, step=0.1, output_interval=0.7),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_turn_equals_simulate_turn_to_the_bit(native, binary, case):
+    kw = dict(CASES[case])
+    outputs = fastrun.TURN_OUTPUTS + (("wave_elevation", "heave", "X_drift", "U", "sog", "X_wind")
+                                      if case in ("waves", "wind_current") else ())
+    ref = simulate_turn(native, **kw)
+    fast = fastrun.turn(binary, outputs=outputs, **kw)
+    assert len(fast["time"]) == len(ref["time"]) > 100
+    _same(ref, fast)
+
+
+def test_turn_metrics_of_the_1200_s_circle_are_the_same(native, binary):
+    assert turning_metrics(fastrun.turn(binary, GM=0.5)) == turning_metrics(simulate_turn(native, GM=0.5))
+
+
+def test_refused_start_value_is_the_drivers_refusal(native, binary):
+    with pytest.raises(FMURefused) as ref:
+        simulate_turn(native, stop_time=10.0, GM=-1.0)
+    with pytest.raises(FMURefused) as fast:
+        fastrun.turn(binary, stop_time=10.0, GM=-1.0)
+    assert str(fast.value) == str(ref.value) and "GM" in str(fast.value)
+    assert fast.value.function == ref.value.function
+
+
+def test_refused_step_ends_where_the_drivers_end(native, binary):
+    """A heel moment that capsizes the ship: the step is refused (fmi2Discard, terminated) at the same time."""
+    kw = dict(stop_time=200.0, K_ext=2e9, rudder_deg=0.0)
+    with pytest.raises(FMURefused) as ref:
+        simulate_turn(native, **kw)
+    with pytest.raises(FMURefused) as fast:
+        fastrun.turn(binary, **kw)
+    assert str(fast.value) == str(ref.value)
+    assert fast.value.time == ref.value.time < 200.0
+    assert "capsizes" in str(fast.value)
+
+
+def test_many_instances_in_turn_leave_nothing_behind(binary):
+    """The binary is loaded once; each run instantiates and frees its own instance: runs repeat to the bit."""
+    a = fastrun.turn(binary, stop_time=50.0, GM=0.7)
+    for _ in range(20):
+        fastrun.turn(binary, stop_time=50.0, GM=2.0)
+    b = fastrun.turn(binary, stop_time=50.0, GM=0.7)
+    _same(a, b)
+
+
+def test_pythonfmu_fmu_is_not_taken(fmu):
+    assert fastrun.native_binary(fmu) is None  # it keeps fmpy's drivers and its results
+
+
+ZIGZAGS = {"20/20": dict(A_deg=20.0), "10/10 port first GM 1": dict(A_deg=10.0, first=-1, GM=1.0),
+           "son_nomoto 15/15": dict(A_deg=15.0, roll_model="son_nomoto", stop_time=400.0),
+           "slow rudder, record every 5": dict(A_deg=20.0, rudder_rate_max=math.radians(2.32), record_every=5,
+                                              stop_time=400.0)}
+
+
+@pytest.mark.parametrize("case", list(ZIGZAGS))
+def test_zigzag_without_strides_equals_simulate_zigzag_to_the_bit(native, binary, case):
+    kw = ZIGZAGS[case]
+    ref, rev_ref = simulate_zigzag(native, **kw)
+    fast, rev = fastrun.zigzag(binary, strides=False, **kw)
+    assert rev == rev_ref and len(rev) >= 3
+    _same(ref, fast)
+    assert fast["strides"] == 0
+
+
+@pytest.mark.parametrize("case", list(ZIGZAGS))
+def test_zigzag_with_strides_reverses_at_the_same_steps_metrics_within_1e6(native, binary, case):
+    kw = ZIGZAGS[case]
+    A = kw["A_deg"]
+    ref, rev_ref = simulate_zigzag(native, **kw)
+    fast, rev = fastrun.zigzag(binary, strides=True, **kw)
+    assert rev == rev_ref
+    assert fast["strides"] > 0.8 * len(fast["time"])  # strides taken almost everywhere: the test can fail
+    np.testing.assert_array_equal(fast["time"], ref["time"])
+    m_ref, m = zigzag_metrics(ref, rev_ref, A), zigzag_metrics(fast, rev, A)
+    assert m.keys() == m_ref.keys()
+    for k, v in m_ref.items():
+        if isinstance(v, float):
+            assert m[k] == pytest.approx(v, rel=1e-6, abs=1e-12), k
+    for e, e_ref in zip(m["heading_extrema"], m_ref["heading_extrema"]):
+        assert e["overshoot_deg"] == pytest.approx(e_ref["overshoot_deg"], rel=1e-6)
+    # the heading everywhere within 1e-6 deg: the strides are not only right at the metrics
+    assert np.max(np.abs(fast["psi"] - ref["psi"])) < math.radians(1e-6)
+
+
+def test_zigzag_strides_off_below_the_shaft_switch(binary):
+    """Below 1.5 x 18 rpm (the shaft's 0.3 rev/s switch) the loop steps one communication step at a time."""
+    run, rev = fastrun.zigzag(binary, A_deg=10.0, stop_time=60.0, rpm=20.0)
+    assert run["strides"] == 0
+
+
+def test_a_stride_past_the_switching_heading_reruns_step_by_step(native, binary, monkeypatch):
+    """No physical input turns the SR-108 fast enough to beat the stride test's margin (3 |r| S + 1e-3 rad: 40x its
+    largest yaw acceleration), so the margin is made negative: strides then run past +-A, the loop notices, and
+    reruns step by step; the reversals and the run are simulate_zigzag's to the bit."""
+    monkeypatch.setattr(fastrun, "STRIDE_MARGIN", -1.0)
+    kw = dict(A_deg=10.0, stop_time=120.0)
+    ref, rev_ref = simulate_zigzag(native, **kw)
+    fast, rev = fastrun.zigzag(binary, strides=True, **kw)
+    assert fast["stride_missed"] and fast["strides"] == 0
+    assert rev == rev_ref
+    _same(ref, fast)
