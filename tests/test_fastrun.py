@@ -16,7 +16,7 @@ import pytest
 from native_helpers import REASON, build_once
 from shipfmu.tools import fastrun
 from shipfmu.tools.drivers import FMURefused, simulate_turn, simulate_zigzag
-from shipfmu.tools.metrics import turning_metrics, zigzag_metrics
+from shipfmu.tools.metrics import TURNING_SUMMARY, turning_metrics, zigzag_metrics
 
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"native FMU not buildable here: {REASON}")
 
@@ -156,3 +156,54 @@ def test_a_stride_past_the_switching_heading_reruns_step_by_step(native, binary,
     assert fast["stride_missed"] and fast["strides"] == 0
     assert rev == rev_ref
     _same(ref, fast)
+
+
+# --- through the sweep ------------------------------------------------------------------------------------
+
+QUIET = {"progress": False, "log": lambda s: None}
+
+
+def _spec(trial: str, n: int, fixed: dict):
+    from shipfmu.sweep import Spec
+    from shipfmu.tools.metrics import TURNING_SUMMARY, ZIGZAG_SUMMARY
+    return Spec.from_dict({"sweep": {"trial": trial, "name": f"fast_{trial}",
+                                     "metrics": list(TURNING_SUMMARY if trial == "turning" else ZIGZAG_SUMMARY)},
+                           "fixed": fixed, "grid": {"GM": {"start": 0.3, "stop": 2.0, "num": n}}})
+
+
+def test_turning_sweep_of_the_native_fmu_holds_simulate_turns_metrics(native, binary, tmp_path):
+    from shipfmu.sweep import read_table, run_sweep
+    res = run_sweep(_spec("turning", 3, {"stop_time": 400.0}), native, tmp_path / "t.csv", serial=True, **QUIET)
+    rows = read_table(res.csv)
+    assert [r["status"] for r in rows] == ["ok"] * 3
+    for r in rows:
+        m = turning_metrics(simulate_turn(native, stop_time=400.0, GM=r["GM"]))
+        for k in TURNING_SUMMARY:
+            assert r[k] == pytest.approx(m[k], rel=1e-15, abs=0), k  # the CSV's 17 digits: the same double
+
+
+def test_chunks_of_native_runs_per_dask_task():
+    from shipfmu.sweep.runner import chunk_size
+    assert chunk_size(1000, 2, native=False) == 1  # pythonfmu: one run per task, as before
+    assert chunk_size(1000, 2, native=True) == 32
+    assert chunk_size(40, 2, native=True) == 5  # at least 4 tasks per worker
+    assert chunk_size(3, 8, native=True) == 1
+
+
+def test_zigzag_sweep_on_two_dask_workers_is_the_serial_table(native, binary, tmp_path):
+    """Chunks of native runs on a LocalCluster: the rows, in order, as serial; no dashboard link when none."""
+    pytest.importorskip("distributed")
+    import csv
+    from shipfmu.sweep import run_sweep
+    spec = _spec("zigzag", 12, {"stop_time": 150.0, "A_deg": 10.0})
+    serial = run_sweep(spec, native, tmp_path / "s.csv", serial=True, **QUIET)
+    lines: list = []
+    dist = run_sweep(spec, native, tmp_path / "d.csv", n_workers=2, cluster_kwargs={"dashboard_address": None},
+                     progress=False, log=lines.append)
+
+    def rows(p):
+        with open(p, newline="") as f:
+            return [{k: v for k, v in r.items() if k not in ("wall_time_s", "worker")} for r in csv.DictReader(f)]
+    assert dist.n_ok == serial.n_ok == 12
+    assert rows(dist.csv) == rows(serial.csv)
+    assert not any("dashboard" in line for line in lines), lines

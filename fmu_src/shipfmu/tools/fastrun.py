@@ -91,27 +91,47 @@ def _compile(out: Path) -> None:
             tmp.unlink()
 
 
+def _own_dir(d: Path) -> Path:
+    """`d`, created 0700 if missing, refused unless it is a directory of ours that nobody else may write: the
+    library loaded from it is code (a shared /tmp would let another user put theirs there)."""
+    d.mkdir(mode=0o700, parents=True, exist_ok=True)
+    st = d.lstat()
+    import stat
+    if not stat.S_ISDIR(st.st_mode) or (hasattr(os, "getuid") and st.st_uid != os.getuid()) or st.st_mode & 0o022:
+        raise PermissionError(f"{d}: not a directory of this user's that only this user may write")
+    return d
+
+
 def loop_library() -> Optional[ctypes.CDLL]:
     """steploop.c compiled (once per machine, in ~/.cache/shipfmu, named by the source's hash) and loaded;
-    None when it cannot be built here (`loop_unavailable()` says why)."""
+    None when it cannot be built here (`loop_unavailable()` says why, and it is said once on stderr)."""
     global _LOOP, _LOOP_ERROR
     with _LOCK:
         if _LOOP is not None or _LOOP_ERROR is not None:
             return _LOOP
         digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
         name = f"steploop-{digest}-{sys.platform}-{platform.machine()}.so"
+        uid = os.getuid() if hasattr(os, "getuid") else 0
+        path, why = None, []
         try:
-            for d in (_cache_dir(), Path(tempfile.gettempdir()) / f"shipfmu-{os.getuid() if hasattr(os, 'getuid') else 0}"):
-                path = d / name
+            for d in (_cache_dir(), Path(tempfile.gettempdir()) / f"shipfmu-{uid}"):
                 try:
+                    path = _own_dir(d) / name
                     if not path.is_file():
                         _compile(path)
+                    elif hasattr(os, "getuid") and path.stat().st_uid != uid:
+                        raise PermissionError(f"{path} is not this user's")
                     break
-                except PermissionError:
-                    continue
+                except PermissionError as e:
+                    why.append(str(e))
+                    path = None
+            if path is None:
+                raise OSError("; ".join(why))
             lib = ctypes.CDLL(str(path))
         except (OSError, subprocess.SubprocessError) as e:
             _LOOP_ERROR = str(e)
+            print(f"shipfmu: the native FMU's trial loops cannot be built here ({e}): its runs go through fmpy "
+                  "(the same results, 10-20x slower)", file=sys.stderr)
             return None
         P, D, L, I, S = ctypes.c_void_p, ctypes.c_double, ctypes.c_long, ctypes.c_int, ctypes.c_size_t
         u32p, dp = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
