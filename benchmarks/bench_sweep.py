@@ -2,6 +2,7 @@
 
     python benchmarks/bench_sweep.py [--runs 100] [--zigzags 100] [--workers 2] [--scaling-runs 400]
                                      [--fmu dist/ship.fmu] [--native-fmu dist/ship-native.fmu] [--no-dask]
+                                     [--scheduler tcp://head-node:8786]
 
 1. Turning circles of 1200 s (35 deg, GM spread over the runs, 0.1 s communication step, the default metrics),
    serially with shipfmu.sweep.run_sweep (this process's CPU time, start-up of each run, the metrics and the
@@ -14,7 +15,7 @@
    Python driver (drivers.simulate_zigzag); the metrics' largest relative difference to it.
 3. Scaling on a real dask scheduler (`dask scheduler` and `dask worker` processes, one thread each, started
    here on loopback): 1 to --workers workers, runs per wall-second and each worker's runs per CPU-second
-   (psutil: the worker process's own CPU time, dask's share included).
+   (the worker process's own CPU time, dask's share included); --scheduler: also on that cluster.
 Every ratio is against a figure of this run. The metrics of the fast runs are compared with the baselines'
 (turning: to the bit; zigzag with strides: the largest relative difference is printed).
 """
@@ -176,31 +177,40 @@ def dask_processes(n_workers: int, tmp: Path):
                 p.kill()
 
 
-def on_dask(trial: str, n: int, fmu: Path, n_workers: int, tmp: Path, fixed: dict) -> tuple:
-    """(runs per wall-second, [runs per CPU-second of each worker]) of a sweep on n_workers worker processes."""
-    import psutil
-    with dask_processes(n_workers, tmp) as client:
-        pid_of = client.run(os.getpid)  # {worker address: its process id}
-        procs = {a: psutil.Process(pid) for a, pid in pid_of.items()}
-        # warm-up: each worker loads the FMU and the loop library once, as in any long sweep
-        run_sweep(spec(trial, 2 * n_workers, fixed), fmu, tmp / f"warm-{n_workers}.csv", client=client, fresh=True,
-                  parquet=False, **QUIET)
-        cpu0 = {a: sum(p.cpu_times()[:2]) for a, p in procs.items()}
-        w0 = time.perf_counter()
-        out = tmp / f"dask-{trial}-{n_workers}.csv"
-        res = run_sweep(spec(trial, n, fixed), fmu, out, client=client, fresh=True, parquet=False, **QUIET)
-        wall = time.perf_counter() - w0
-        cpu = {a: sum(p.cpu_times()[:2]) - cpu0[a] for a, p in procs.items()}
+def _cpu_s() -> float:
+    """This process's CPU time [s] (run in each worker by client.run)."""
+    t = os.times()
+    return t.user + t.system
+
+
+def on_dask(client, trial: str, n: int, fmu: Path, tmp: Path, fixed: dict) -> tuple:
+    """(runs per wall-second, [runs per CPU-second of each worker]) of a sweep on the client's workers (each
+    worker's own CPU time, dask's share included, asked from the worker itself)."""
+    k = len(client.scheduler_info()["workers"])
+    # warm-up: each worker loads the FMU and the loop library once, as in any long sweep
+    run_sweep(spec(trial, 2 * k, fixed), fmu, tmp / f"warm-{trial}-{k}.csv", client=client, fresh=True,
+              parquet=False, **QUIET)
+    pid_of = client.run(os.getpid)  # {worker address: its process id}
+    cpu0 = client.run(_cpu_s)
+    w0 = time.perf_counter()
+    out = tmp / f"dask-{trial}-{k}.csv"
+    res = run_sweep(spec(trial, n, fixed), fmu, out, client=client, fresh=True, parquet=False, **QUIET)
+    wall = time.perf_counter() - w0
+    cpu1 = client.run(_cpu_s)
+    if res.n_failed:
+        raise SystemExit(f"{res.n_failed} of {n} runs failed on dask: see {out}")
     with open(out, newline="") as f:
         rows = list(csv.DictReader(f))
     done: dict = {}
-    pids = {pid: a for a, pid in pid_of.items()}
     for r in rows:
-        pid = int(r["worker"].rsplit(":", 1)[1])
-        done[pids.get(pid)] = done.get(pids.get(pid), 0) + 1
-    if res.n_failed:
-        raise SystemExit(f"{res.n_failed} of {n} runs failed on dask: see {out}")
-    return n / wall, [done.get(a, 0) / cpu[a] for a in procs if cpu[a] > 0], rows
+        done[r["worker"]] = done.get(r["worker"], 0) + 1
+    per = []
+    for a, pid in pid_of.items():
+        runs = sum(v for w, v in done.items() if w.endswith(f":{pid}"))
+        cpu = cpu1[a] - cpu0[a]
+        if runs and cpu > 0:
+            per.append(runs / cpu)
+    return n / wall, per, rows
 
 
 def main() -> None:
@@ -211,6 +221,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2, help="dask workers to scale to (1, 2, ... this)")
     ap.add_argument("--scaling-runs", type=int, default=400, help="turning circles of each dask sweep")
     ap.add_argument("--no-dask", action="store_true", help="skip the dask scaling")
+    ap.add_argument("--scheduler", help="also measure on this dask cluster (e.g. tcp://head-node:8786), all its workers")
     ap.add_argument("--fmu", default="dist/ship.fmu")
     ap.add_argument("--native-fmu", default="dist/ship-native.fmu")
     a = ap.parse_args()
@@ -267,13 +278,21 @@ def main() -> None:
                   f"circles, native FMU, {load()}:")
             base = None
             for k in range(1, a.workers + 1):
-                rate, per_worker, _ = on_dask("turning", a.scaling_runs, nat, k, tmp, TURN)
+                with dask_processes(k, tmp) as client:
+                    rate, per_worker, _ = on_dask(client, "turning", a.scaling_runs, nat, tmp, TURN)
+                    if k == a.workers:
+                        zrate, zper, _ = on_dask(client, "zigzag", a.scaling_runs, nat, tmp, ZIG)
                 base = base or rate
                 print(f"  {k} worker{'s' if k > 1 else ' '}: {rate:7.1f} runs per wall-second  x{rate / base:.2f}   "
                       f"per worker: {', '.join(f'{x:.1f}' for x in per_worker)} runs per CPU-second   ({load()})")
-            zrate, zper, _ = on_dask("zigzag", a.scaling_runs, nat, a.workers, tmp, ZIG)
             print(f"  zigzags, {a.workers} workers: {zrate:7.1f} runs per wall-second, per worker: "
                   f"{', '.join(f'{x:.1f}' for x in zper)} runs per CPU-second")
+        if a.scheduler:
+            from distributed import Client
+            with Client(a.scheduler) as client:
+                rate, per_worker, _ = on_dask(client, "turning", a.scaling_runs, nat, tmp, TURN)
+            print(f"  {a.scheduler}: {rate:7.1f} runs per wall-second, per worker: "
+                  f"{', '.join(f'{x:.1f}' for x in per_worker)} runs per CPU-second")
     if not same or worst > 1e-6:
         raise SystemExit(1)
 
