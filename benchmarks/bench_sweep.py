@@ -75,6 +75,24 @@ def serial(trial: str, n: int, fmu: Path, tmp: Path, fixed: dict) -> tuple:
     return n / cpu, n / wall, rows
 
 
+def cli_serial(n: int, fmu: Path, tmp: Path) -> tuple:
+    """(runs per CPU-second, per wall-second) of `shipfmu sweep SPEC --serial` as a user runs it: a new process,
+    its imports, the FMU's extraction and the loop library's loading included."""
+    import resource
+    spec_file = tmp / "cli.toml"
+    spec_file.write_text(
+        '[sweep]\ntrial = "turning"\nname = "bench_cli"\n'
+        f'[fixed]\nrudder_deg = 35.0\nstop_time = 1200.0\n[grid]\nGM = {{ start = 0.3, stop = 3.0, num = {n} }}\n')
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "shipfmu.cli", "sweep", str(spec_file), "--serial", "--fmu", str(fmu),
+                    "-o", str(tmp / "cli.csv"), "--fresh", "--no-parquet"], check=True, capture_output=True)
+    wall = time.perf_counter() - w0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return n / cpu, n / wall
+
+
 def per_cpu(fn, n: int) -> float:
     c0 = time.process_time()
     for i in range(n):
@@ -238,6 +256,7 @@ def main() -> None:
         tmp = Path(tmpdir)
         # 1. turning circles
         fast, fast_wall, rows = serial("turning", a.runs, nat, tmp, TURN)
+        cli, cli_wall = cli_serial(a.runs, nat, tmp)
         host_s = c_host_turn_s(nat, tmp)
         simfmu = per_cpu(lambda i: _old_turn_metrics(nat, gm(i, nb)), nb)
         loop = fmpy_loop(nat, 12000, nb)
@@ -249,6 +268,8 @@ def main() -> None:
         print(f"\n1200 s turning circles (35 deg, 0.1 s step), runs per CPU-second, {load()}:")
         print(f"  {'native FMU, shipfmu sweep --serial (C loop)':52s} {fast:8.1f}   x1.00   ({fast_wall:.1f} per wall-s, "
               f"{a.runs} runs)")
+        print(f"  {'the same, `shipfmu sweep --serial` in a new process':52s} {cli:8.1f}   x{cli / fast:.2f}   "
+              f"({cli_wall:.1f} per wall-s, start-up included)")
         if math.isfinite(host_s):
             print(f"  {'C host step loop alone (floor; no start-up, no metrics)':52s} {1 / host_s:8.1f}   "
                   f"x{(1 / host_s) / fast:.2f}")

@@ -31,6 +31,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import zipfile
 from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
@@ -155,10 +156,10 @@ class _Binary:
     """The native FMU of one file, extracted and its binary loaded and bound once per process."""
 
     def __init__(self, fmu: Path):
-        from fmpy import extract, read_model_description
+        from fmpy import read_model_description
         from fmpy import sharedLibraryExtension
         from fmpy import platform as fmpy_platform
-        self.unzipdir = Path(extract(str(fmu)))
+        self.unzipdir = _extract(fmu, fmpy_platform)
         atexit.register(shutil.rmtree, self.unzipdir, True)
         md = read_model_description(str(self.unzipdir), validate=False)
         self.md = md
@@ -193,6 +194,24 @@ class _Binary:
                     for n in ("fmi2DoStep", "fmi2GetReal", "fmi2SetReal", "fmi2GetBooleanStatus", "fmi2GetRealStatus")}
 
 
+def _extract(fmu: Path, plat: str) -> Path:
+    """What an instance needs of the FMU (modelDescription.xml, binaries/<plat>/, resources/) in a new temporary
+    directory: a third of the time of extracting all 14 MB (three platforms' binaries, the sources)."""
+    d = Path(tempfile.mkdtemp(prefix="shipfmu_fastrun_"))
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            for name in z.namelist():
+                parts = Path(name).parts
+                if not parts or name.startswith(("/", "\\")) or ".." in parts or ":" in parts[0]:
+                    raise ValueError(f"{fmu}: member {name!r} would land outside the extraction directory")
+                if name == "modelDescription.xml" or name.startswith((f"binaries/{plat}/", "resources/")):
+                    z.extract(name, d)
+    except BaseException:
+        shutil.rmtree(d, ignore_errors=True)
+        raise
+    return d
+
+
 def native_binary(fmu) -> Optional[_Binary]:
     """The native FMU at `fmu`, ready to instantiate, when it is the native FMU (modelIdentifier ShipNative)
     with a binary for this platform and the C loops build here; else None (use shipfmu.tools.drivers)."""
@@ -210,7 +229,7 @@ def native_binary(fmu) -> Optional[_Binary]:
         return None
     try:
         b = _Binary(path)
-    except (OSError, AttributeError, ValueError, KeyError):
+    except (OSError, AttributeError, ValueError, KeyError, zipfile.BadZipFile):
         return None  # no binary for this platform (or not a readable FMU): fmpy's drivers say why
     with _LOCK:
         _BINARIES[key] = b
