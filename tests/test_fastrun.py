@@ -207,3 +207,141 @@ def test_zigzag_sweep_on_two_dask_workers_is_the_serial_table(native, binary, tm
     assert dist.n_ok == serial.n_ok == 12
     assert rows(dist.csv) == rows(serial.csv)
     assert not any("dashboard" in line for line in lines), lines
+
+
+# --- after the hostile review ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kw", [dict(wave_Hs=3.0, wave_Tp=9.0), dict(free_surface=True)], ids=["waves", "free_surface"])
+def test_no_strides_where_substeps_do_not_stand_for_steps(native, binary, kw):
+    """In waves (loads held over a substep) and with the free-surface correction (set per internal step) a 0.1 s
+    stride is not ten 0.01 s steps (1e-3 in the metrics): strides are off there, the run is simulate_zigzag's."""
+    ref, rev_ref = simulate_zigzag(native, A_deg=10.0, stop_time=120.0, **kw)
+    fast, rev = fastrun.zigzag(binary, A_deg=10.0, stop_time=120.0, strides=True, **kw)
+    assert fast["strides"] == 0 and rev == rev_ref
+    _same(ref, fast)
+
+
+def test_strides_with_h_max_at_the_step_are_the_steps(native, binary):
+    ref, rev_ref = simulate_zigzag(native, A_deg=10.0, stop_time=120.0, h_max=0.01, wave_Hs=2.0)
+    fast, rev = fastrun.zigzag(binary, A_deg=10.0, stop_time=120.0, strides=True, h_max=0.01, wave_Hs=2.0)
+    assert fast["strides"] > 0 and rev == rev_ref
+    assert np.max(np.abs(fast["psi"] - ref["psi"])) < 1e-12
+
+
+def test_a_refused_stride_gives_the_step_by_step_refusal(native, binary):
+    """A capsize inside a stride would end the run at the stride's start: it reruns step by step instead, and the
+    refusal (time, message) is simulate_zigzag's."""
+    kw = dict(A_deg=20.0, stop_time=60.0, K_ext=2e9, GM=0.3)
+    with pytest.raises(FMURefused) as ref:
+        simulate_zigzag(native, **kw)
+    with pytest.raises(FMURefused) as fast:
+        fastrun.zigzag(binary, strides=True, **kw)
+    assert str(fast.value) == str(ref.value) and fast.value.time == ref.value.time
+
+
+@pytest.mark.parametrize("which", ["turn", "zigzag"])
+def test_ctrl_c_stops_a_long_c_loop_at_once(binary, which):
+    """The loops hand back to Python every BUDGET doSteps: a KeyboardInterrupt is raised within milliseconds, not
+    at the end of a run of 10^6 steps."""
+    import _thread
+    import threading
+    import time
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    t0 = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            if which == "turn":
+                fastrun.turn(binary, stop_time=100_000.0, step=0.1)  # 10^6 steps, 2-4 s of FMU
+            else:
+                fastrun.zigzag(binary, stop_time=10_000.0, step=0.01, strides=False)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - t0 < 1.5
+
+
+def test_output_interval_counts_in_the_step_limit(tmp_path):
+    from shipfmu.sweep import Spec, SpecError, run_sweep
+    spec = Spec.from_dict({"sweep": {"trial": "turning", "metrics": ["advance_90_m"]},
+                           "fixed": {"stop_time": 1200.0, "output_interval": 1e-4}, "grid": {"GM": [0.3]}})
+    with pytest.raises(SpecError, match="output_interval"):
+        run_sweep(spec, __file__, tmp_path / "x.csv", serial=True, **QUIET)  # refused before the FMU is looked at
+
+
+def test_a_damaged_loop_library_is_compiled_again(tmp_path, monkeypatch):
+    """A truncated or replaced library in the cache does not verify against its sidecar digest: compiled again
+    (a truncated one would be a bus error when loaded)."""
+    import subprocess
+    import sys
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    code = ("from shipfmu.tools import fastrun; assert fastrun.loop_library() is not None, fastrun.loop_unavailable();"
+            "print(next(__import__('pathlib').Path(fastrun._cache_dir()).glob('steploop-*.so')))")
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    lib = first.stdout.strip()
+    with open(lib, "r+b") as f:
+        f.truncate(100)
+    again = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert __import__("os").path.getsize(lib) > 1000
+
+
+def test_a_cache_directory_that_is_not_a_directory_falls_back_to_a_private_tmp(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+    (tmp_path / "shipfmu").write_text("not a directory")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    code = "from shipfmu.tools import fastrun; lib = fastrun.loop_library(); print(lib is not None, lib and lib._name)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.startswith("True"), r.stdout + r.stderr
+    assert str(tmp_path) not in r.stdout
+
+
+def test_a_native_fmu_without_this_platforms_binary_is_tried_once(native, tmp_path):
+    import zipfile
+    from fmpy import platform as plat
+    stripped = tmp_path / "nobin-native.fmu"
+    with zipfile.ZipFile(native) as zin, zipfile.ZipFile(stripped, "w") as zout:
+        for item in zin.infolist():
+            if not item.filename.startswith(f"binaries/{plat}/"):
+                zout.writestr(item, zin.read(item.filename))
+    import glob
+    import tempfile
+    before = set(glob.glob(tempfile.gettempdir() + "/shipfmu_fastrun_*"))
+    for _ in range(5):
+        assert fastrun.native_binary(stripped) is None
+    assert set(glob.glob(tempfile.gettempdir() + "/shipfmu_fastrun_*")) == before  # nothing left behind
+
+
+def test_dying_worker_fails_only_its_own_run_of_a_chunk(native, binary, tmp_path):
+    """Native runs go in chunks; a worker that dies takes its chunk down, whose runs are then run again one per task:
+    only the run that kills its worker is recorded as failed."""
+    pytest.importorskip("distributed")
+    import textwrap
+    import dask
+    from shipfmu.sweep import Spec, load_trials_file, read_table, run_sweep
+    from shipfmu.sweep._dask import connect
+    mod = tmp_path / "fast_crash_trials.py"
+    mod.write_text(textwrap.dedent('''
+        import os
+        from shipfmu.sweep import register_trial
+        from shipfmu.sweep.trials import turning
+
+        @register_trial("die_or_turn_fast", metrics=["u_steady_m_s"])
+        def die_or_turn_fast(fmu_path, params):
+            if params["rudder_deg"] in (3.0, 11.0):
+                os._exit(3)
+            return {"u_steady_m_s": turning(fmu_path, {"stop_time": 20.0, "rudder_deg": params["rudder_deg"]})["u_steady_m_s"]}
+    '''))
+    load_trials_file(mod)
+    spec = Spec.from_dict({"sweep": {"trial": "die_or_turn_fast", "metrics": ["u_steady_m_s"]},
+                           "grid": {"rudder_deg": [float(x) for x in range(1, 17)]}})
+    # (worker-saturation 1: no task waits on a worker that dies: it would be blamed too, allowed-failures being 0)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}):
+        with connect(n_workers=2, dashboard_address=None) as (client, _):
+            res = run_sweep(spec, native, tmp_path / "crash.csv", client=client, **QUIET)
+    rows = read_table(res.csv)
+    assert len(rows) == 16  # in chunks of 2 (16 runs, 2 workers)
+    failed = {r["rudder_deg"] for r in rows if r["status"] == "failed"}
+    assert failed == {3.0, 11.0}
+    assert all("KilledWorker" in r["error"] for r in rows if r["status"] == "failed")

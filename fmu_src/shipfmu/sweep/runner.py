@@ -58,6 +58,9 @@ def execute(trial_name: str, fmu: FmuRef, params: Mapping[str, Any], metrics: Se
     wall = None
     try:
         trial = get_trial(trial_name)
+        if trial.name in ("turning", "zigzag", "straight"):
+            from .trials import prepare
+            prepare(fmu.local_path())  # the once-per-process set-up, not in this run's wall time
         with _RUN_LOCK, warnings.catch_warnings():
             # numpy's empty-window warnings would flood worker logs; the NaN in the table says it
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -469,16 +472,34 @@ def _run_on_cluster(client, p: Plan, ref: FmuRef, writer: TableWriter, bar) -> N
     futures = client.map(execute_many, [p.spec.trial] * len(chunks), [ref] * len(chunks),
                          [[run.params for run in c] for c in chunks], [p.metrics] * len(chunks), key=keys)
     by_key = dict(zip(keys, chunks))
+    pending = as_completed(futures)
+    after: dict = {}  # key of a run resubmitted alone -> the runs of its dead chunk still to resubmit
+
+    def alone(runs_left: list) -> None:
+        run, rest = runs_left[0], runs_left[1:]
+        k = f"shipfmu-run-{run.index}-{run.run_id}"
+        by_key[k], after[k] = [run], rest
+        f = client.submit(execute_many, p.spec.trial, ref, [run.params], p.metrics, key=k)
+        futures.append(f)
+        pending.add(f)
     try:
-        for fut in as_completed(futures):
+        for fut in pending:
             chunk = by_key[fut.key]
             try:
                 results = fut.result()
-            except Exception as e:  # the task itself died (e.g. its worker was killed): record its runs
-                results = [{"status": "failed", "error": _error_text(e), "wall_time_s": None, "worker": ""}] * len(chunk)
+            except Exception as e:  # the task itself died (e.g. its worker was killed)
+                if len(chunk) > 1:
+                    # its runs again, one task each and one after the other: only the run that kills its worker
+                    # fails, none of its chunk is a bystander of that death
+                    alone(chunk)
+                    fut.release()
+                    continue
+                results = [{"status": "failed", "error": _error_text(e), "wall_time_s": None, "worker": ""}]
             for run, result in zip(chunk, results):
                 writer.add(_row(run, result))
             bar.update(len(chunk))
+            if after.get(fut.key):
+                alone(after.pop(fut.key))
             fut.release()
     finally:
         client.cancel([f for f in futures if not f.done()])

@@ -411,11 +411,15 @@ def _value_checker(trial_kinds: Mapping[str, str]):
     return check
 
 
-def _steps_checker(stop_time: float, step: float):
+def _steps_checker(stop_time: float, step: float, interval: Optional[str] = None):
+    """Refuses a run of more than MAX_STEPS communication steps; `interval`: the key that, when given, is the
+    communication step instead of step (turning's output_interval: simulate_fmu steps at it)."""
     def check(params: Mapping[str, Any]) -> Optional[str]:
-        n = float(params.get("stop_time", stop_time)) / float(params.get("step", step))
+        key = interval if interval and params.get(interval) is not None else "step"
+        h = params.get(key, step)
+        n = float(params.get("stop_time", stop_time)) / float(h)
         if n > MAX_STEPS:
-            return (f"stop_time / step = {params.get('stop_time', stop_time):g} / {params.get('step', step):g} "
+            return (f"stop_time / {key} = {params.get('stop_time', stop_time):g} / {h:g} "
                     f"is {n:.3g} communication steps, more than {MAX_STEPS} per run")
         return None
     return check
@@ -425,6 +429,17 @@ def _steps_checker(stop_time: float, step: float):
 #: checks them, by TrialSetup itself, so that rpm = 1e200 is a failed run naming it, not a run at the FMU's
 #: 160 rpm saturation recorded as ok (roll_model is left to the FMU: a sweep may give its raw number)
 SETUP_CHECKED = ("GM", "rpm", "rudder_max_deg", "h_max", "U_min")
+
+
+def prepare(fmu_path: str) -> None:
+    """What every run of the built-in trials on this FMU needs once per process (the native FMU extracted and
+    bound, the C loops compiled or loaded): done before a run's clock starts, so that its wall_time_s is the
+    run's. Never raises (a run that then fails says why)."""
+    try:
+        from ..tools import fastrun
+        fastrun.native_binary(fmu_path)
+    except Exception:
+        pass
 
 
 def check_setup_values(params: Mapping[str, Any]) -> None:
@@ -594,7 +609,7 @@ def zigzag(fmu_path: str, params: dict) -> dict:
 
 
 register_trial("turning", TURNING_SUMMARY, _name_checker(TURNING_KEYS, "rudder_deg"), metrics=TURNING_METRICS,
-               check_value=_value_checker(_TURNING_KINDS), check_run=_steps_checker(1200.0, 0.1))(turning)
+               check_value=_value_checker(_TURNING_KINDS), check_run=_steps_checker(1200.0, 0.1, "output_interval"))(turning)
 register_trial("zigzag", ZIGZAG_SUMMARY, _name_checker(ZIGZAG_KEYS, "A_deg"), metrics=ZIGZAG_METRICS,
                check_value=_value_checker(_ZIGZAG_KINDS), check_run=_steps_checker(600.0, 0.01))(zigzag)
 register_trial("straight", STRAIGHT_METRICS, _name_checker(STRAIGHT_KEYS, "rudder_deg"), metrics=STRAIGHT_METRICS,

@@ -11,7 +11,8 @@ run extracts the FMU afresh (0.1 s for its 5 MB) and builds fmpy's ctypes bindin
   `turn` (the loop of fmpy.simulate_fmu that `drivers.simulate_turn` uses) gives the same values to the last
   bit; `zigzag` gives those of `drivers.simulate_zigzag` to the bit without strides and, with strides (several
   communication steps as one doStep where no rudder reversal and no kink of the steering gear can fall: see
-  steploop.c), its metrics to 1e-8 relative (tests/test_fastrun.py measures it);
+  steploop.c; in calm water without the free-surface correction only), its metrics to 1e-7 relative
+  (tests/test_fastrun.py measures it);
 - only the outputs the metrics need are read (the native FMU reads state outputs straight from the state).
 
 Only the native FMU takes this path (`native_binary`): the pythonfmu FMU keeps fmpy's drivers and its results
@@ -42,7 +43,9 @@ from .drivers import DISCARD, ERROR, HOST_CATEGORIES, WARNING, FMULog, FMURefuse
 
 SOURCE = Path(__file__).with_name("steploop.c")
 #: steploop.c's Result.outcome and Result.function
-DONE, REFUSED, STRIDE_MISSED, FULL = range(4)
+DONE, REFUSED, STRIDE_MISSED, FULL, PAUSED = range(5)
+#: doSteps per call of a C loop: a few milliseconds of the native FMU, then Python again (Ctrl-C is seen there)
+BUDGET = 5000
 _FUNCTIONS = {1: "fmi2DoStep", 2: "fmi2GetReal", 3: "fmi2SetReal"}
 #: the outputs the turning-circle and zigzag metrics read (shipfmu.tools.metrics), all of them states
 TURN_OUTPUTS = ("x", "y", "psi", "phi", "u", "v", "r", "rudder_angle")
@@ -62,7 +65,8 @@ _LOOP_ERROR: Optional[str] = None
 class _Result(ctypes.Structure):
     _fields_ = [("rows", ctypes.c_long), ("steps", ctypes.c_long), ("t_end", ctypes.c_double),
                 ("outcome", ctypes.c_int), ("status", ctypes.c_int), ("function", ctypes.c_int),
-                ("terminated", ctypes.c_int), ("reversals", ctypes.c_long), ("strides", ctypes.c_long)]
+                ("terminated", ctypes.c_int), ("reversals", ctypes.c_long), ("strides", ctypes.c_long),
+                ("started", ctypes.c_int), ("k", ctypes.c_long), ("time", ctypes.c_double), ("cmd", ctypes.c_double)]
 
 
 # ------------------------------------------------------------------------------------------- the C loops
@@ -73,23 +77,50 @@ def _cache_dir() -> Path:
 
 
 def _compile(out: Path) -> None:
+    """Compile steploop.c into `out` with the system cc, else zig (for the baseline CPU of this architecture:
+    zig's default is the build machine's own, and the cache may be a home directory other machines share), and
+    write `out`.sha256 beside it (a library whose bytes do not match it is compiled again, never loaded)."""
     from ..fmu.native import system_cc, zig_cc
-    cc = system_cc()
-    cmd = [cc] if cc else zig_cc()
-    if not cmd:
+    cc, zig = system_cc(), zig_cc()
+    compilers = ([[cc]] if cc else []) + ([[*zig, "-mcpu=baseline"]] if zig else [])
+    if not compilers:
         raise OSError("no C compiler (cc, or the ziglang wheel) to build the trial loops")
-    out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")
-    args = [*cmd, "-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-o", str(tmp),
-            str(SOURCE), "-lm"]
+    why = []
     try:
-        p = subprocess.run(args, capture_output=True, text=True, timeout=300)
-        if p.returncode != 0:
-            raise OSError(f"compiling {SOURCE.name} failed: {(p.stderr or p.stdout).strip()[:500]}")
-        os.replace(tmp, out)  # whole or absent: two workers compiling at once both end with a good file
+        for cmd in compilers:
+            args = [*cmd, "-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-o",
+                    str(tmp), str(SOURCE), "-lm"]
+            try:
+                p = subprocess.run(args, capture_output=True, text=True, timeout=300)
+            except (OSError, subprocess.SubprocessError) as e:
+                why.append(f"{cmd[0]}: {e}")
+                continue
+            if p.returncode == 0 and tmp.is_file():
+                digest = hashlib.sha256(tmp.read_bytes()).hexdigest()
+                os.replace(tmp, out)  # whole or absent: two workers compiling at once both end with a good file
+                side = out.with_name(f"{out.name}.sha256.{os.getpid()}.tmp")
+                side.write_text(digest)
+                os.replace(side, out.with_name(out.name + ".sha256"))
+                return
+            why.append(f"{' '.join(cmd)} exited with {p.returncode}: {(p.stderr or p.stdout).strip()[:300] or 'no message'}")
+        raise OSError(f"compiling {SOURCE.name} failed: " + "; ".join(why))
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def _verified(path: Path) -> bool:
+    """Whether the library at `path` is the one compiled there: its sidecar digest matches, and the file is ours
+    and nobody else's to write."""
+    try:
+        st = path.stat()
+        if hasattr(os, "getuid") and st.st_uid != os.getuid() or st.st_mode & 0o022:
+            return False
+        want = path.with_name(path.name + ".sha256").read_text().strip()
+        return hashlib.sha256(path.read_bytes()).hexdigest() == want
+    except OSError:
+        return False
 
 
 def _own_dir(d: Path) -> Path:
@@ -118,12 +149,12 @@ def loop_library() -> Optional[ctypes.CDLL]:
             for d in (_cache_dir(), Path(tempfile.gettempdir()) / f"shipfmu-{uid}"):
                 try:
                     path = _own_dir(d) / name
-                    if not path.is_file():
+                    if not _verified(path):  # missing, truncated, replaced: compiled again
                         _compile(path)
-                    elif hasattr(os, "getuid") and path.stat().st_uid != uid:
-                        raise PermissionError(f"{path} is not this user's")
+                        if not _verified(path):
+                            raise OSError(f"{path}: the compiled library does not verify")
                     break
-                except PermissionError as e:
+                except OSError as e:  # read-only, full, not a directory, not ours: the next place
                     why.append(str(e))
                     path = None
             if path is None:
@@ -136,10 +167,10 @@ def loop_library() -> Optional[ctypes.CDLL]:
             return None
         P, D, L, I, S = ctypes.c_void_p, ctypes.c_double, ctypes.c_long, ctypes.c_int, ctypes.c_size_t
         u32p, dp = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
-        lib.shipfmu_record.argtypes = [P, P, P, P, P, D, D, D, I, u32p, S, dp, L, ctypes.POINTER(_Result)]
+        lib.shipfmu_record.argtypes = [P, P, P, P, P, D, D, D, I, u32p, S, dp, L, L, ctypes.POINTER(_Result)]
         lib.shipfmu_record.restype = I
         lib.shipfmu_zigzag.argtypes = [P, P, P, P, D, L, L, u32p, S, S, S, S, ctypes.c_uint, ctypes.c_uint, D, D, L,
-                                       D, D, D, dp, L, dp, L, ctypes.POINTER(_Result)]
+                                       D, D, D, dp, L, dp, L, L, ctypes.POINTER(_Result)]
         lib.shipfmu_zigzag.restype = I
         _LOOP = lib
         return lib
@@ -160,7 +191,14 @@ class _Binary:
         from fmpy import sharedLibraryExtension
         from fmpy import platform as fmpy_platform
         self.unzipdir = _extract(fmu, fmpy_platform)
+        try:
+            self._bind(fmu, read_model_description, sharedLibraryExtension, fmpy_platform)
+        except BaseException:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            raise
         atexit.register(shutil.rmtree, self.unzipdir, True)
+
+    def _bind(self, fmu, read_model_description, sharedLibraryExtension, fmpy_platform) -> None:
         md = read_model_description(str(self.unzipdir), validate=False)
         self.md = md
         ident = md.coSimulation.modelIdentifier
@@ -187,7 +225,9 @@ class _Binary:
         f.fmi2SetInteger.argtypes = [P, u32p, S, ctypes.POINTER(ctypes.c_int)]
         f.fmi2SetBoolean.argtypes = [P, u32p, S, ctypes.POINTER(ctypes.c_int)]
         f.fmi2GetReal.argtypes = [P, u32p, S, ctypes.POINTER(ctypes.c_double)]
-        for n in ("fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "fmi2EnterInitializationMode",
+        f.fmi2GetBoolean.argtypes = [P, u32p, S, ctypes.POINTER(ctypes.c_int)]
+        for n in ("fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "fmi2GetBoolean",
+                  "fmi2EnterInitializationMode",
                   "fmi2ExitInitializationMode", "fmi2SetupExperiment", "fmi2Terminate", "fmi2SetDebugLogging"):
             getattr(f, n).restype = I
         self.ptr = {n: ctypes.cast(getattr(f, n), ctypes.c_void_p).value
@@ -221,18 +261,19 @@ def native_binary(fmu) -> Optional[_Binary]:
         st = path.stat()
     except OSError:
         return None
-    key = (str(path), st.st_size, st.st_mtime_ns)
+    # a file rewritten in place changes its ctime (which no one can set) even when size and mtime are kept
+    key = (str(path), st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
     with _LOCK:
         if key in _BINARIES:
             return _BINARIES[key]
-    if model_identifier(path) != NATIVE_IDENTIFIER or loop_library() is None:
-        return None
-    try:
-        b = _Binary(path)
-    except (OSError, AttributeError, ValueError, KeyError, zipfile.BadZipFile):
-        return None  # no binary for this platform (or not a readable FMU): fmpy's drivers say why
+    b = None
+    if model_identifier(path) == NATIVE_IDENTIFIER and loop_library() is not None:
+        try:
+            b = _Binary(path)
+        except (OSError, AttributeError, ValueError, KeyError, zipfile.BadZipFile):
+            b = None  # no binary for this platform (or not a readable FMU): fmpy's drivers say why
     with _LOCK:
-        _BINARIES[key] = b
+        _BINARIES[key] = b  # also a None: not tried (and extracted) again for every run
     return b
 
 
@@ -246,7 +287,7 @@ class Instance:
                  stepper: bool = False):
         from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
-        self.b, self.log, self.t = b, FMULog(), 0.0
+        self.b, self.log, self.t, self.stepper = b, FMULog(), 0.0, stepper
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(self.log)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
@@ -287,10 +328,10 @@ class Instance:
         mark = self.log.mark()
         st = getattr(self.b.lib, fn)(self.c, *args)
         if st > WARNING:
-            if fn == "fmi2ExitInitializationMode":  # the native FMU refuses its start values here (fmi2Error)
+            if fn == "fmi2ExitInitializationMode" and not self.stepper:  # simulate_fmu's words (fmi2Error here)
                 what = f"the FMU refused its start values ({fn}, {_STATUS.get(st, st)})"
             else:
-                what = f"the FMU refused {fn} ({_STATUS.get(st, st)})"
+                what = f"the FMU refused {fn} ({_STATUS.get(st, st)})" + (f" at t = {self.t:g} s" if self.stepper else "")
             raise FMURefused(what, self.log, self.t, function=fn, status=st, since=mark)
         return st
 
@@ -311,6 +352,12 @@ class Instance:
             self._call("fmi2SetBoolean", vr, 1, (ctypes.c_int * 1)(1 if value else 0))
         else:
             raise ValueError(f"{v.name}: cannot set a {v.type}")
+
+    def get_boolean(self, name: str) -> bool:
+        vr = (ctypes.c_uint * 1)(value_reference(name))
+        out = (ctypes.c_int * 1)()
+        self._call("fmi2GetBoolean", vr, 1, out)
+        return bool(out[0])
 
     def get(self, names: Sequence[str]) -> list:
         vr = (ctypes.c_uint * len(names))(*[value_reference(n) for n in names])
@@ -363,10 +410,14 @@ def turn(b: _Binary, rudder_deg: float = 35.0, stop_time: float = 1200.0, step: 
     out = np.empty((n_rows, len(names) + 1))
     res = _Result()
     p = b.ptr
+    vrs = _vrs(names)
+    data = out.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
     with Instance(b, sv, stop_time) as inst:
-        _LOOP.shipfmu_record(p["fmi2DoStep"], p["fmi2GetReal"], p["fmi2GetBooleanStatus"], p["fmi2GetRealStatus"],
-                             inst.c, 0.0, float(stop_time), interval, int(b.variable_step), _vrs(names), len(names),
-                             out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), n_rows, ctypes.byref(res))
+        while _LOOP.shipfmu_record(p["fmi2DoStep"], p["fmi2GetReal"], p["fmi2GetBooleanStatus"],
+                                   p["fmi2GetRealStatus"], inst.c, 0.0, float(stop_time), interval,
+                                   int(b.variable_step), vrs, len(names), data, n_rows, BUDGET,
+                                   ctypes.byref(res)) == PAUSED:
+            pass  # Python's turn between the pieces: a pending KeyboardInterrupt is raised here
         if res.outcome == FULL:
             raise RuntimeError(f"fastrun.turn: {n_rows} rows were not enough")  # a bug here, not the FMU
         if res.outcome == REFUSED:
@@ -389,15 +440,16 @@ def zigzag(b: _Binary, A_deg: float = 20.0, stop_time: float = 600.0, step: floa
     """drivers.simulate_zigzag on the native FMU `b`, looped in C: (run, reversal times), the run holding
     `outputs` (at least psi, r and rudder_angle), time, delta and fmu_warnings. Without strides the values
     are simulate_zigzag's to the last bit; with them (up to STRIDE_MAX_S per doStep where steploop.c finds it
-    safe) the reversals are the same steps and the metrics agree to 1e-8 (tests/test_fastrun.py). Strides
-    are used only while the shaft turns above its 0.3 rev/s switch and the speed is above U_min (the other
-    kinks of the right-hand side); a stride that ends past the switching heading reruns the zigzag without."""
+    safe) the reversals are the same steps and the metrics agree to 1e-7 (tests/test_fastrun.py). Strides are
+    used only where their substeps of h_max stand for the steps (`_strides_exact_enough`: calm water, no
+    free-surface correction, away from the shaft's and U_min's kinks); a stride that ends past the switching
+    heading, or is refused, reruns the zigzag step by step."""
     check_span(stop_time, step)
+    if not (isinstance(record_every, int) and record_every >= 1):
+        raise ValueError(f"record_every = {record_every!r} must be an integer >= 1")
     A = math.radians(A_deg)
     names = list(dict.fromkeys([*outputs, "psi", "r", "rudder_angle"]))
     n = int(round(stop_time / step))
-    sv = start_values(**params)
-    sv["rudder"] = first * A
     m = max(1, int(STRIDE_MAX_S / step * (1.0 + 1e-9))) if strides else 1
     n_rows = n // record_every + 2
     max_rev = n + 1
@@ -407,20 +459,21 @@ def zigzag(b: _Binary, A_deg: float = 20.0, stop_time: float = 600.0, step: floa
         rev = np.empty(max_rev)
         res = _Result()
         p = b.ptr
-        with Instance(b, sv, None, stepper=True) as inst:
-            rate, dmax, U_min, rpm = inst.get(["rudder_rate_max", "rudder_max", "U_min", "rpm"])
-            u0, v0 = inst.get(["u", "v"])
-            # the kinks strides may not cross: none while the shaft stays above 0.3 rev/s and U above U_min
-            # (1.5x margins: a zigzag at a steady order changes both by a few percent)
-            use = m if abs(rpm) > 1.5 * 18.0 and math.hypot(u0, v0) > 1.5 * U_min else 1
-            _LOOP.shipfmu_zigzag(p["fmi2DoStep"], p["fmi2GetReal"], p["fmi2SetReal"], inst.c, float(step), n,
-                                 int(record_every), _vrs(names), len(names), names.index("psi"), names.index("r"),
-                                 names.index("rudder_angle"), value_reference("psi"), value_reference("rudder"),
-                                 A, first * A, use, STRIDE_MARGIN, dmax, rate, out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-                                 n_rows, rev.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), max_rev,
-                                 ctypes.byref(res))
-            if res.outcome == STRIDE_MISSED and m > 1:
-                m = 1  # a stride passed the switching heading: the whole run again, step by step
+        vrs = _vrs(names)
+        with Instance(b, start_values(**params), None, stepper=True) as inst:
+            inst._set(b.variables["rudder"], first * A)  # after initialisation, as simulate_zigzag sets it
+            use = m if m > 1 and _strides_exact_enough(inst, step) else 1
+            rate, dmax = inst.get(["rudder_rate_max", "rudder_max"])
+            while _LOOP.shipfmu_zigzag(p["fmi2DoStep"], p["fmi2GetReal"], p["fmi2SetReal"], inst.c, float(step), n,
+                                       int(record_every), vrs, len(names), names.index("psi"), names.index("r"),
+                                       names.index("rudder_angle"), value_reference("psi"), value_reference("rudder"),
+                                       A, first * A, use, STRIDE_MARGIN, dmax, rate,
+                                       out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), n_rows,
+                                       rev.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), max_rev, BUDGET,
+                                       ctypes.byref(res)) == PAUSED:
+                pass  # Python's turn between the pieces: a pending KeyboardInterrupt is raised here
+            if res.outcome == STRIDE_MISSED and use > 1:
+                m = 1  # a stride passed the switching heading, or was refused: the whole run again, step by step
                 missed = True
                 continue
             if res.outcome == FULL:
@@ -437,6 +490,17 @@ def zigzag(b: _Binary, A_deg: float = 20.0, stop_time: float = 600.0, step: floa
     run["strides"] = int(res.strides)
     run["stride_missed"] = missed
     return run, [float(x) for x in rev[:res.reversals]]
+
+
+def _strides_exact_enough(inst: Instance, step: float) -> bool:
+    """Whether a stride's RK4 substeps of h_max may stand for the run's steps of `step` to 1e-7: in calm water
+    with the free-surface correction off (the wave loads are held over a substep and the correction is set per
+    internal step: both first order in the substep, 1e-3 in a zigzag's metrics), unless h_max <= step (then the
+    substeps are the steps); and away from the other kinks of the right-hand side: the shaft above its 0.3 rev/s
+    switch and the speed above U_min (1.5x margins: a zigzag at a steady order moves both by a few percent)."""
+    h_max, Hs, U_min, rpm, u, v = inst.get(["h_max", "wave_Hs", "U_min", "rpm", "u", "v"])
+    smooth = h_max <= step or (Hs == 0.0 and not inst.get_boolean("free_surface"))
+    return smooth and abs(rpm) > 1.5 * 18.0 and math.hypot(u, v) > 1.5 * U_min
 
 
 def _refused_step(inst: Instance, res: _Result) -> FMURefused:

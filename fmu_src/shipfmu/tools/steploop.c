@@ -14,6 +14,8 @@
  *                   (several communication steps as one doStep) where no reversal and no kink of the
  *                   steering gear can fall inside the stride (see shipfmu_zigzag).
  *
+ * Each call makes at most `budget` doSteps and then returns PAUSED, to be called again with the same Result:
+ * the caller's Python gets control every few milliseconds, so that Ctrl-C is not held up by a long run.
  * Compiled with -O2 -ffp-contract=off: the time arithmetic rounds as Python's does.
  */
 #include <math.h>
@@ -31,7 +33,7 @@ enum { LAST_SUCCESSFUL_TIME = 2, TERMINATED = 3 }; /* fmi2StatusKind */
 /* which call ended a loop early (Result.function) */
 enum { F_NONE = 0, F_DOSTEP = 1, F_GETREAL = 2, F_SETREAL = 3 };
 /* Result.outcome */
-enum { DONE = 0, REFUSED = 1, STRIDE_MISSED = 2, FULL = 3 };
+enum { DONE = 0, REFUSED = 1, STRIDE_MISSED = 2, FULL = 3, PAUSED = 4 };
 
 typedef struct {
     long rows;        /* rows written to out */
@@ -43,6 +45,11 @@ typedef struct {
     int terminated;   /* fmi2Terminated after a discarded doStep */
     long reversals;   /* shipfmu_zigzag: reversal times written */
     long strides;     /* shipfmu_zigzag: doSteps that covered more than one communication step */
+    /* where a PAUSED loop goes on from: the caller passes the same Result again (started = 0 the first time) */
+    int started;
+    long k;           /* communication steps done (shipfmu_record: fmpy's n_steps) */
+    double time;      /* shipfmu_record: the communication point reached */
+    double cmd;       /* shipfmu_zigzag: the rudder order now */
 } Result;
 
 /* math.isclose(a, b) with its defaults (rel_tol 1e-9, abs_tol 0), as CPython computes it */
@@ -77,16 +84,25 @@ static int sample(GetRealF getReal, Component c, double t, const unsigned *vr, s
    loop ends at the refused point (fmpy would retry the same step; shipfmu's drivers stop there). */
 int shipfmu_record(DoStepF doStep, GetRealF getReal, GetBooleanStatusF getBooleanStatus,
                    GetRealStatusF getRealStatus, Component c, double t0, double stop, double interval,
-                   int variable_step, const unsigned *vr, size_t nvr, double *out, long max_rows, Result *res) {
-    double time = t0;
-    long n_steps = 0;
-    res->rows = res->steps = res->reversals = res->strides = 0;
+                   int variable_step, const unsigned *vr, size_t nvr, double *out, long max_rows, long budget,
+                   Result *res) {
+    if (!res->started) {
+        res->rows = res->steps = res->reversals = res->strides = res->k = 0;
+        res->status = res->function = res->terminated = 0;
+        res->time = res->t_end = t0;
+        res->started = 1;
+        res->outcome = DONE;
+        if (sample(getReal, c, res->time, vr, nvr, out, max_rows, res)) return res->outcome;
+    }
     res->outcome = DONE;
-    res->status = res->function = res->terminated = 0;
-    res->t_end = t0;
-    if (sample(getReal, c, time, vr, nvr, out, max_rows, res)) return res->outcome;
+    double time = res->time;
+    long n_steps = res->k, made = 0;
     for (;;) {
         if (time > stop || isclose(time, stop)) break;
+        if (made++ >= budget) {
+            res->outcome = PAUSED;
+            break;
+        }
         double next_regular = t0 + (double)(n_steps + 1) * interval;
         double next = next_regular;
         if (next > stop && !isclose(next, stop)) {
@@ -113,14 +129,16 @@ int shipfmu_record(DoStepF doStep, GetRealF getReal, GetBooleanStatusF getBoolea
                 }
             }
             res->t_end = time;
-            return res->outcome;
+            break;
         }
         res->steps++;
         time = next;
         res->t_end = time;
-        if (sample(getReal, c, time, vr, nvr, out, max_rows, res)) return res->outcome;
+        if (sample(getReal, c, time, vr, nvr, out, max_rows, res)) break;
         if (isclose(time, next_regular)) n_steps++;
     }
+    res->time = time;
+    res->k = n_steps;
     return res->outcome;
 }
 
@@ -153,21 +171,32 @@ static int step_from(DoStepF doStep, Component c, long k, long m, double step, R
  * loses its order, and the run would differ from the step-by-step one by 1e-6, not 1e-9). The other
  * non-smooth parts of the right-hand side are not crossed by a zigzag at a steady rpm above the shaft's
  * 0.3 rev/s switch and a speed above U_min: the caller disables strides otherwise. Should a stride still
- * end past the switching heading, the loop stops with STRIDE_MISSED (the caller reruns without strides). */
+ * end past the switching heading, or a stride be refused (the refusal of a step-by-step run comes at another
+ * time), the loop stops with STRIDE_MISSED (the caller reruns without strides). */
 int shipfmu_zigzag(DoStepF doStep, GetRealF getReal, SetRealF setReal, Component c, double step, long n,
                    long record_every, const unsigned *vr, size_t nvr, size_t i_psi, size_t i_r, size_t i_delta,
                    unsigned vr_psi, unsigned vr_rudder, double A, double order, long stride_steps, double margin,
                    double delta_max, double rate_max, double *out, long max_rows, double *reversals,
-                   long max_reversals, Result *res) {
-    double cmd = order, psi = 0.0;
-    long k = 0;
-    res->rows = res->steps = res->reversals = res->strides = 0;
+                   long max_reversals, long budget, Result *res) {
+    if (!res->started) {
+        res->rows = res->steps = res->reversals = res->strides = res->k = 0;
+        res->status = res->function = res->terminated = 0;
+        res->t_end = res->time = 0.0;
+        res->cmd = order;
+        res->started = 1;
+        res->outcome = DONE;
+        if (sample(getReal, c, 0.0, vr, nvr, out, max_rows, res)) return res->outcome;
+    }
     res->outcome = DONE;
-    res->status = res->function = res->terminated = 0;
-    res->t_end = 0.0;
-    if (sample(getReal, c, 0.0, vr, nvr, out, max_rows, res)) return res->outcome;
-    const double *last = out; /* the last recorded row: [t, v...] */
+    double cmd = res->cmd, psi = 0.0;
+    long k = res->k, made = 0;
+    /* the last recorded row: [t, v...] */
+    const double *last = out + (size_t)(res->rows - 1) * (nvr + 1);
     while (k < n) {
+        if (made++ >= budget) {
+            res->outcome = PAUSED;
+            break;
+        }
         long m = 1;
         if (stride_steps > 1 && k % record_every == 0) {
             long to_record = record_every, left = n - k;
@@ -183,13 +212,15 @@ int shipfmu_zigzag(DoStepF doStep, GetRealF getReal, SetRealF setReal, Component
                 if (!(gap > 3.0 * fabs(r) * S + margin) || kink) m = 1;
             }
         }
-        if (step_from(doStep, c, k, m, step, res)) return res->outcome;
+        if (step_from(doStep, c, k, m, step, res)) {
+            if (m > 1) res->outcome = STRIDE_MISSED; /* a refused stride: the caller reruns step by step */
+            break;
+        }
         k += m;
         double t = (double)k * step;
         res->t_end = t;
-        int recorded = k % record_every == 0;
-        if (recorded) {
-            if (sample(getReal, c, t, vr, nvr, out, max_rows, res)) return res->outcome;
+        if (k % record_every == 0) {
+            if (sample(getReal, c, t, vr, nvr, out, max_rows, res)) break;
             last = out + (size_t)(res->rows - 1) * (nvr + 1);
             psi = last[1 + i_psi];
         } else {
@@ -198,13 +229,13 @@ int shipfmu_zigzag(DoStepF doStep, GetRealF getReal, SetRealF setReal, Component
                 res->outcome = REFUSED;
                 res->status = st;
                 res->function = F_GETREAL;
-                return res->outcome;
+                break;
             }
         }
         if ((cmd > 0.0 && psi >= A) || (cmd < 0.0 && psi <= -A)) {
             if (m > 1) {
                 res->outcome = STRIDE_MISSED;
-                return res->outcome;
+                break;
             }
             cmd = -cmd;
             int st = setReal(c, &vr_rudder, 1, &cmd);
@@ -212,14 +243,16 @@ int shipfmu_zigzag(DoStepF doStep, GetRealF getReal, SetRealF setReal, Component
                 res->outcome = REFUSED;
                 res->status = st;
                 res->function = F_SETREAL;
-                return res->outcome;
+                break;
             }
             if (res->reversals >= max_reversals) {
                 res->outcome = FULL;
-                return res->outcome;
+                break;
             }
             reversals[res->reversals++] = t;
         }
     }
+    res->k = k;
+    res->cmd = cmd;
     return res->outcome;
 }
