@@ -47,6 +47,7 @@ int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const L
     m->restoring = RESTORING_LINEAR;
     m->base_linear[0] = c->Y_v; m->base_linear[1] = c->Y_r;
     m->base_linear[2] = c->N_v; m->base_linear[3] = c->N_r;
+    m->rho_D4 = m->P.rho * pow(m->P.D, 4.0); /* the first product of rho * D ** 4 * KTnn: the same bits */
     return 0;
 }
 #endif
@@ -99,7 +100,7 @@ void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, 
     real uP = ship_u_P(c, u, v, r) * U;
     real KTnn = ship_KT_n_abs_n(c, n, uP, P->D); /* K_T n|n|, all four quadrants (the fit's K_T n² ahead) */
     real q = 0.5 * P->rho * L * L * U * U; /* force scale ½ρL²U² */
-    real XP = ship_X_P(c, P->rho * pow(P->D, 4.0) * KTnn, u_d, n, P->D) / q; /* ρD⁴ K_T n|n| = ship_thrust */
+    real XP = ship_X_P(c, m->rho_D4 * KTnn, u_d, n, P->D) / q; /* ρD⁴ K_T n|n| = ship_thrust */
     real R[4];
     ship_rudder_forces(c, P, delta, ship_u_R(c, uP, KTnn, P->D) / U, ship_v_R(c, v, r), R);
     real XR = R[0], YR = R[1], KR = R[2], NR = R[3];

@@ -152,6 +152,7 @@ typedef struct {
     double base_linear[4];  /* Y_v, Y_r, N_v, N_r */
     Windage W;
     int restoring; /* RESTORING_*: the righting arm GZ(phi) */
+    double rho_D4; /* rho D^4 [kg/m]: the thrust's scale, once at init (pow() was 8 % of a doStep) */
 } ShipModel;
 int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const Limits *lim,
                     int free_surface, double Fn_ref);  /* W: SR108's windage, restoring linear; set them after */

@@ -44,6 +44,7 @@ class ShipModel:
     # derived constants, filled in __post_init__
     M_inv: tuple = field(init=False, repr=False, compare=False)
     base_linear: tuple = field(init=False, repr=False, compare=False)  #: (Y_v, Y_r, N_v, N_r)
+    rho_D4: float = field(init=False, repr=False, compare=False)  #: ρD⁴ [kg/m], the thrust's scale
 
     def __post_init__(self):
         if self.roll_model not in ROLL_MODELS:
@@ -52,6 +53,8 @@ class ShipModel:
             raise ValueError(f"restoring must be one of {sorted(RESTORING)}, got {self.restoring!r}")
         object.__setattr__(self, "M_inv", _mass_matrix_inverse(self.c, self.roll_model == FROZEN_ROLL))
         object.__setattr__(self, "base_linear", (self.c.Y_v, self.c.Y_r, self.c.N_v, self.c.N_r))
+        # the first product of ρ * D ** 4 * KTnn, once: the same double (dynamics.c: m->rho_D4)
+        object.__setattr__(self, "rho_D4", self.P.rho * self.P.D ** 4)
 
     def linear(self, Fn: float) -> tuple:
         """(Y_v, Y_r, N_v, N_r) at Froude number Fn: scaled by the free-surface factors when on."""
@@ -115,7 +118,7 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
     uP = u_P(c, u, v, r) * U
     KTnn = KT_n_abs_n(c, n, uP, P.D)  # K_T n|n|, all four quadrants (the fit's K_T n² ahead)
     q = 0.5 * P.rho * L * L * U * U  # force scale ½ρL²U²
-    XP = X_P(c, P.rho * P.D ** 4 * KTnn, u_d, n, P.D) / q  # ρD⁴ K_T n|n| = propeller.thrust
+    XP = X_P(c, model.rho_D4 * KTnn, u_d, n, P.D) / q  # ρD⁴ K_T n|n| = propeller.thrust
     XR, YR, KR, NR = rudder_forces(c, P, delta, u_R(c, uP, KTnn, P.D) / U, v_R(c, v, r))
 
     X_e, Y_e, K_e, N_e = loads
