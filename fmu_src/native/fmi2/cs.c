@@ -59,7 +59,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         snprintf(text, sizeof text, "step refused: %s", inst->failed_msg);
         return refuse_step(inst, t, H, text);
     }
-    if (!ship_inputs_ok(inst->values)) ship_input_errors(inst->values, errs, sizeof errs);
+    if (!ship_inputs_ok_now(inst)) ship_input_errors(inst->values, errs, sizeof errs);
     if (!(H > 0.0) || !isfinite(H)) {
         snprintf(m, sizeof m, "communicationStepSize = %s s must be finite and > 0", ship_py_repr(H, a, sizeof a));
         ship_append(errs, sizeof errs, m);

@@ -84,6 +84,8 @@ typedef struct {
     int logging_on, categories;
     MachineState state;
     double values[N_VARIABLES]; /* inputs and parameters (outputs are computed from the state) */
+    int inputs_ok;              /* ship_inputs_ok(values) held when last asked and no value was written since: cleared
+                                   by every write to values (fmi2Set*, reset, a restored state: ship_values_written) */
     double time, stop_time;     /* stop_time: HUGE_VAL when fmi2SetupExperiment gave none */
     int failed;                 /* a parameter or start value was refused at initialisation */
     char setup_error[256];      /* why the last fmi2SetupExperiment was refused ("": it was not); refuses the exit
@@ -135,6 +137,8 @@ void ship_reset_values(Instance *inst);
 Setup ship_setup_of(const double *v);
 void ship_value_errors(const double *v, int params, int inputs, char *errs, size_t size);
 int ship_inputs_ok(const double *v);
+int ship_inputs_ok_now(Instance *inst);     /* ship_inputs_ok(inst->values), checked once per change of the values */
+void ship_values_written(Instance *inst);   /* after every write to inst->values: the inputs are checked again */
 void ship_parameter_errors(const double *v, char *errs, size_t size);
 void ship_input_errors(const double *v, char *errs, size_t size);
 /* the simulator of values v into sim, its seaway (if any) in the instance's storage `which` (0 its own, 1 scratch):

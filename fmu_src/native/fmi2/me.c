@@ -22,7 +22,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     /* no discrete states and no events: the saturations and the rate limiter are inside the rhs, and the
        states never jump (a changed current enters the kinematics only: docs/MODEL.md §13). The inputs set at
        this event are checked as a doStep checks them. */
-    if (!inst->failed && !ship_inputs_ok(inst->values)) {
+    if (!inst->failed && !ship_inputs_ok_now(inst)) {
         char m[MSG] = "", a[40];
         ship_input_errors(inst->values, m, sizeof m);
         ship_log(inst, fmi2Error, "fmi2NewDiscreteStates: event at t = %s s refused, state kept: %s",
@@ -69,7 +69,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
         *terminateSimulation = fmi2True;
         return fmi2OK;
     }
-    if (!inst->failed && !ship_inputs_ok(inst->values)) { /* as fmi2NewDiscreteStates: never hold a bad input */
+    if (!inst->failed && !ship_inputs_ok_now(inst)) { /* as fmi2NewDiscreteStates: never hold a bad input */
         char e[MSG] = "", a[40];
         ship_input_errors(inst->values, e, sizeof e);
         ship_log(inst, fmi2Error, "fmi2CompletedIntegratorStep: at t = %s s refused, the inputs last accepted kept: %s",

@@ -270,6 +270,7 @@ static fmi2Status restore(Instance *inst, const char *fn, const unsigned char *b
         }
     }
     memcpy(inst->values, tmp.values, sizeof inst->values);
+    ship_values_written(inst);
     inst->time = tmp.time;
     inst->stop_time = tmp.stop_time;
     inst->failed = tmp.failed;

@@ -11,6 +11,7 @@ const char *ship_type_name(int t) {
 
 void ship_reset_values(Instance *inst) {
     for (int i = 0; i < N_VARIABLES; i++) inst->values[i] = VARIABLES[i].start;
+    ship_values_written(inst);
 }
 
 Setup ship_setup_of(const double *v) {
@@ -120,6 +121,15 @@ int ship_inputs_ok(const double *v) {
     return (int)v[VR_roll_model] == FROZEN_ROLL || (v[VR_GM] > 0.0 && v[VR_GM] <= GM_MAX);
 }
 
+/* The inputs are checked once after they change, not at every doStep (the check was 5 % of a calm doStep): only
+   a pass is remembered, so a bad input is found again at every call that asks */
+int ship_inputs_ok_now(Instance *inst) {
+    if (!inst->inputs_ok) inst->inputs_ok = ship_inputs_ok(inst->values);
+    return inst->inputs_ok;
+}
+
+void ship_values_written(Instance *inst) { inst->inputs_ok = 0; }
+
 void ship_parameter_errors(const double *v, char *errs, size_t size) { ship_value_errors(v, 1, 0, errs, size); }
 void ship_input_errors(const double *v, char *errs, size_t size) { ship_value_errors(v, 0, 1, errs, size); }
 
@@ -184,7 +194,7 @@ static void restore_held(Simulator *s, const Held *h) {
    the ModelStructure declares); while an input is out of range, of the inputs last accepted. Co-Simulation: of
    the state at the communication point and the inputs held over the step that led there. */
 static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
-    if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok(inst->values)) {
+    if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok_now(inst)) {
         Held held;
         save_held(&inst->sim, &held);
         hold_inputs_into(inst, &inst->sim);
@@ -236,7 +246,7 @@ int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
             snprintf(errs, sizeof errs, "no model for these values (or no memory for the sea)");
         if (!errs[0]) derivatives_of(inst, &s, dx);
     } else {
-        ship_input_errors(inst->values, errs, sizeof errs);
+        if (!ship_inputs_ok_now(inst)) ship_input_errors(inst->values, errs, sizeof errs);
         if (!errs[0]) {
             Held held;
             save_held(&inst->sim, &held);
@@ -376,6 +386,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, "fmi2SetReal", vr[i], VT_REAL, 1, value[i])) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) inst->values[vr[i]] = value[i];
+    ship_values_written(inst);
     return fmi2OK;
 }
 
@@ -385,6 +396,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, "fmi2SetInteger", vr[i], VT_INTEGER, 1, (double)value[i])) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) inst->values[vr[i]] = (double)value[i];
+    ship_values_written(inst);
     return fmi2OK;
 }
 
@@ -394,6 +406,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, "fmi2SetBoolean", vr[i], VT_BOOLEAN, 1, value[i] ? 1.0 : 0.0)) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) inst->values[vr[i]] = value[i] != fmi2False ? 1.0 : 0.0;
+    ship_values_written(inst);
     return fmi2OK;
 }
 
