@@ -323,10 +323,16 @@ static int wants_waves(const fmi2ValueReference vr[], size_t nvr) {
     return 0;
 }
 
+/* the state behind each output that is a state (OUT_x .. OUT_shaft_rpm, as ship_calm_outputs copies them) */
+static const int STATE_OF_OUTPUT[OUT_shaft_rpm + 1] = {3, 4, 5, 7, 0, 1, 2, 6, 8, 9};
+
 static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueReference vr[], size_t nvr, int type,
                              double *out) {
     double o[N_OUTPUTS], dx[N_STATES];
     int have_o = 0, have_dx = 0;
+    /* after initialisation every output is of inst->sim's state (outputs()): the states are read from it, the other
+       outputs (atan2s, hypots, wind loads: most of a getReal) computed only when one of them is asked for */
+    const int from_state = !(inst->state & (S_INSTANTIATED | S_INIT));
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, fn, vr[i], type, 0, 0.0)) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) {
@@ -337,8 +343,13 @@ static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueRefe
             }
             out[i] = dx[vr[i] - VR_DER0];
         } else if (VARIABLES[vr[i]].output) {
+            int k = VARIABLES[vr[i]].output - 1;
+            if (from_state && k <= OUT_shaft_rpm) {
+                out[i] = inst->sim.state[STATE_OF_OUTPUT[k]];
+                continue;
+            }
             if (!have_o) { outputs(inst, o, wants_waves(vr, nvr)); have_o = 1; }
-            out[i] = o[VARIABLES[vr[i]].output - 1];
+            out[i] = o[k];
         } else {
             out[i] = inst->values[vr[i]];
         }
