@@ -48,6 +48,9 @@ int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const L
     m->base_linear[0] = c->Y_v; m->base_linear[1] = c->Y_r;
     m->base_linear[2] = c->N_v; m->base_linear[3] = c->N_r;
     m->rho_D4 = m->P.rho * pow(m->P.D, 4.0); /* the first product of rho * D ** 4 * KTnn: the same bits */
+    m->half_rho_L2 = 0.5 * m->P.rho * m->P.L * m->P.L;
+    m->rho_g_nabla = m->P.rho * m->P.g * m->P.nabla;
+    m->sqrt_gL = sqrt(m->P.g * m->P.L);
     return 0;
 }
 #endif
@@ -69,7 +72,7 @@ real ship_speed(real u, real v, double U_min) { return ship_py_max(sqrt(u * u + 
 
 /* U/√(gL) with U floored at U_min as in the right-hand side */
 real ship_froude(const ShipModel *m, const real x[N_STATES]) {
-    return ship_speed(x[0], x[1], m->lim.U_min) / sqrt(m->P.g * m->P.L);
+    return ship_speed(x[0], x[1], m->lim.U_min) / m->sqrt_gL;
 }
 
 /* ẋ for state x, the right-hand side of docs/MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
@@ -89,7 +92,7 @@ void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, 
 
     real lin_here[4];
     if (lin == NULL) {
-        ship_model_linear(m, U / sqrt(P->g * L), lin_here);
+        ship_model_linear(m, U / m->sqrt_gL, lin_here);
         lin = lin_here;
     }
     real H[4];
@@ -99,7 +102,7 @@ void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, 
     /* propeller and rudder (dimensional inflow, then back to primes) */
     real uP = ship_u_P(c, u, v, r) * U;
     real KTnn = ship_KT_n_abs_n(c, n, uP, P->D); /* K_T n|n|, all four quadrants (the fit's K_T n² ahead) */
-    real q = 0.5 * P->rho * L * L * U * U; /* force scale ½ρL²U² */
+    real q = m->half_rho_L2 * U * U; /* force scale ½ρL²U² */
     real XP = ship_X_P(c, m->rho_D4 * KTnn, u_d, n, P->D) / q; /* ρD⁴ K_T n|n| = ship_thrust */
     real R[4];
     ship_rudder_forces(c, P, delta, ship_u_R(c, uP, KTnn, P->D) / U, ship_v_R(c, v, r), R);
@@ -124,7 +127,7 @@ void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, 
         dr = (Mi[1][0] * Y + Mi[1][1] * N) * Ms / L;
         dp = dphi = 0.0;
     } else {
-        real W = P->rho * P->g * P->nabla / q;
+        real W = m->rho_g_nabla / q;
         real K_GZ;
         if (m->restoring == RESTORING_LINEAR) K_GZ = W * (GM / L) * phi; /* the papers' linear restoring, as ever */
         else K_GZ = W * (ship_GZ(m->restoring, phi, GM, P->KM - P->KB) / L); /* GZ beyond small heel (§3a) */

@@ -22,7 +22,7 @@ void ship_calm_outputs(const ShipModel *m, const real s[N_STATES], real GM, cons
     out[OUT_shaft_rpm] = s[9];
     out[OUT_U] = U;
     out[OUT_beta] = (u != 0.0 || v != 0.0) ? atan2(-v, u) : (real)0.0;
-    out[OUT_Fn] = U / sqrt(m->P.g * m->P.L);
+    out[OUT_Fn] = U / m->sqrt_gL;
     /* over the ground: the kinematics of derivatives() (ship_derivatives) */
     real psi = s[5], phi = s[7];
     real c_N = env[0], c_E = env[1], w_N = env[2], w_E = env[3];

@@ -41,7 +41,10 @@ real ship_C_T_star(real b) {
 
 /* K_T n|n| = T/(ρD⁴) [1/s²]: the fit's K_T n² in its range, else s C_T*(β)(π/8)(u_P² + (0.7πnD)²)/D² */
 real ship_KT_n_abs_n(const Coefficients *c, real n, real uP, double D) {
-    if (ship_ahead(c, n, uP, D)) return ship_KT_n2(c, n, uP, D);
+    if (n > 0.0 && uP >= 0.0) { /* ship_ahead with its K_T n² kept: evaluated once, not twice */
+        real KTn2 = ship_KT_n2(c, n, uP, D);
+        if (KTn2 >= 0.0) return KTn2;
+    }
     real Vt = K07 * n * D;
     if (uP == 0.0 && Vt == 0.0) return 0.0;
     return ship_C_T_star(atan2(uP, Vt)) * (PY_PI / 8.0) * (uP * uP + Vt * Vt) / (D * D);

@@ -153,6 +153,9 @@ typedef struct {
     Windage W;
     int restoring; /* RESTORING_*: the righting arm GZ(phi) */
     double rho_D4; /* rho D^4 [kg/m]: the thrust's scale, once at init (pow() was 8 % of a doStep) */
+    /* the right-hand side's other constants, once at init as the first operations of the same expressions (the
+       same bits): ½ρL² [kg/m] of q = ½ρL²U², ρg∇ [N] of the restoring, √(gL) [m/s] of the Froude number */
+    double half_rho_L2, rho_g_nabla, sqrt_gL;
 } ShipModel;
 int ship_model_init(ShipModel *m, int roll_model, const Coefficients *c, const Limits *lim,
                     int free_surface, double Fn_ref);  /* W: SR108's windage, restoring linear; set them after */
@@ -225,6 +228,8 @@ typedef struct {
     double stage_gz[3][3];   /* (lambda/L, H, xi) of the effective wave at a substep's start, middle, end */
     double W_fk;             /* rho g nabla [N] */
     double wave_factor;      /* the input wave_height_factor */
+    double sub_H, sub_h_max, sub_h; /* ship_substeps(sub_H, sub_h_max) = (sub_n, sub_h), a pure cache (NAN: none) */
+    long sub_n;
 } Simulator;
 
 enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };

@@ -92,6 +92,7 @@ int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double r
     sim->t = 0.0;
     sim->w = NULL;
     sim->wave_factor = 1.0;
+    sim->sub_H = sim->sub_h_max = NAN;
     sim->W_fk = (sim->model.P.rho * sim->model.P.g) * sim->model.P.nabla;
     if (setup->wave_restoring < 0 || setup->wave_restoring > 1) return -1;
     if (setup->wave_Hs != 0.0) {
@@ -216,12 +217,22 @@ void ship_simulator_set_environment(Simulator *sim, double current_speed, double
     }
 }
 
+/* ship_py_hypot(u, v) < U_min (CPython's exact hypot, simulator.py) decided from u² + v² where its few roundings
+   (< 1e-15 relative) cannot change the answer, the exact hypot within 1e-9 of U_min (the hypot was 2.5 % of a
+   doStep); the plain test when U_min² is too small for the margin to hold (not an input's range) */
+static int below_U_min(double u, double v, double U_min) {
+    double s = u * u + v * v, m = U_min * U_min;
+    if (m > 1e-250 && s > m * (1.0 + 1e-9)) return 0;
+    if (m > 1e-250 && s < m * (1.0 - 1e-9)) return 1;
+    return ship_py_hypot(u, v) < U_min;
+}
+
 int ship_simulator_check_validity(Simulator *sim) {
     const double *s = sim->state;
     double u = s[0], v = s[1], phi = s[7];
     const Limits *lim = &sim->model.lim;
     int bad = 0, fresh;
-    if (ship_py_hypot(u, v) < lim->U_min) bad |= WARN_U_MIN;
+    if (below_U_min(u, v, lim->U_min)) bad |= WARN_U_MIN;
     if (fabs(phi) > lim->phi_valid) bad |= WARN_PHI;
     if (u < 0.0) bad |= WARN_REVERSE; /* sternway: the hull's lateral data end (astern thrust is in the model) */
     if (fabs(sim->rpm) > lim->n_max_rpm) bad |= WARN_RPM_MAX;
@@ -259,12 +270,11 @@ void ship_simulator_warning(const Simulator *sim, int which, char *buf, size_t s
 /* _refuse_invalid of simulator.py: why an internal step ended where the model has no meaning */
 static int refuse_invalid(const Simulator *sim, const double x[N_STATES], char *msg, size_t msg_size) {
     const Limits *lim = &sim->model.lim;
-    const MainParticulars *P = &sim->model.P;
     if (!(isfinite(x[7]) && isfinite(x[0]) && isfinite(x[1]))) {
         snprintf(msg, msg_size, "the state became non-finite; state kept");
         return SIM_NONFINITE;
     }
-    double U = ship_py_hypot(x[0], x[1]), root = sqrt(P->g * P->L);
+    double U = ship_py_hypot(x[0], x[1]), root = sim->model.sqrt_gL;
     if (U > lim->Fn_max * root)
         snprintf(msg, msg_size, "speed U = %.3g m/s (Fn %.3g) beyond Fn %g, far outside the model's data; state kept",
                  U, U / root, lim->Fn_max);
@@ -297,11 +307,20 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
     const double h_max = sim->setup.h_max, cap = sim->model.lim.phi_capsize;
     const double U2_max = (sim->model.lim.Fn_max * sim->model.P.g) * sim->model.P.L * sim->model.lim.Fn_max;
     *new_warnings = 0;
-    if (!(H / h_max <= (double)MAX_SUBSTEPS) || ship_substeps(H, h_max, MAX_SUBSTEPS, &n, &h) != 0) {
-        snprintf(msg, msg_size, "communicationStepSize = %s s needs %.3g internal steps of h_max = %s s, more than "
-                 "the %ld allowed per doStep; use shorter communication steps", ship_py_repr(H, a, sizeof a), H / h_max,
-                 ship_py_repr(h_max, b, sizeof b), MAX_SUBSTEPS);
-        return SIM_TOO_MANY_STEPS;
+    if (H == sim->sub_H && h_max == sim->sub_h_max) { /* the split of the last step of this size */
+        n = sim->sub_n;
+        h = sim->sub_h;
+    } else {
+        if (!(H / h_max <= (double)MAX_SUBSTEPS) || ship_substeps(H, h_max, MAX_SUBSTEPS, &n, &h) != 0) {
+            snprintf(msg, msg_size, "communicationStepSize = %s s needs %.3g internal steps of h_max = %s s, more "
+                     "than the %ld allowed per doStep; use shorter communication steps", ship_py_repr(H, a, sizeof a),
+                     H / h_max, ship_py_repr(h_max, b, sizeof b), MAX_SUBSTEPS);
+            return SIM_TOO_MANY_STEPS;
+        }
+        sim->sub_H = H;
+        sim->sub_h_max = h_max;
+        sim->sub_n = n;
+        sim->sub_h = h;
     }
     memcpy(x, sim->state, sizeof x);
     const double t0 = sim->t;

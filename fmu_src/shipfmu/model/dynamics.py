@@ -45,6 +45,10 @@ class ShipModel:
     M_inv: tuple = field(init=False, repr=False, compare=False)
     base_linear: tuple = field(init=False, repr=False, compare=False)  #: (Y_v, Y_r, N_v, N_r)
     rho_D4: float = field(init=False, repr=False, compare=False)  #: ρD⁴ [kg/m], the thrust's scale
+    #: ½ρL² [kg/m] of q = ½ρL²U², ρg∇ [N] of the restoring, √(gL) [m/s] of the Froude number
+    half_rho_L2: float = field(init=False, repr=False, compare=False)
+    rho_g_nabla: float = field(init=False, repr=False, compare=False)
+    sqrt_gL: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.roll_model not in ROLL_MODELS:
@@ -55,6 +59,10 @@ class ShipModel:
         object.__setattr__(self, "base_linear", (self.c.Y_v, self.c.Y_r, self.c.N_v, self.c.N_r))
         # the first product of ρ * D ** 4 * KTnn, once: the same double (dynamics.c: m->rho_D4)
         object.__setattr__(self, "rho_D4", self.P.rho * self.P.D ** 4)
+        # the right-hand side's other constants, as the first operations of the same expressions: the same doubles
+        object.__setattr__(self, "half_rho_L2", 0.5 * self.P.rho * self.P.L * self.P.L)
+        object.__setattr__(self, "rho_g_nabla", self.P.rho * self.P.g * self.P.nabla)
+        object.__setattr__(self, "sqrt_gL", math.sqrt(self.P.g * self.P.L))
 
     def linear(self, Fn: float) -> tuple:
         """(Y_v, Y_r, N_v, N_r) at Froude number Fn: scaled by the free-surface factors when on."""
@@ -83,7 +91,7 @@ def _mass_matrix_inverse(c: Coefficients, frozen: bool) -> tuple:
 
 def froude(model: ShipModel, x: Sequence[float]) -> float:
     """Froude number U/√(gL) of state x, with U floored at U_min as in the right-hand side."""
-    return speed(x[0], x[1], model.lim.U_min) / math.sqrt(model.P.g * model.P.L)
+    return speed(x[0], x[1], model.lim.U_min) / model.sqrt_gL
 
 
 def speed(u: float, v: float, U_min: float) -> float:
@@ -111,13 +119,13 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
     u, v, r, p = u_d / U, v_d / U, r_d * L / U, p_d * L / U
     n = n_rpm / 60.0  # rev/s
 
-    Y_v, Y_r, N_v, N_r = lin if lin is not None else model.linear(U / math.sqrt(P.g * L))
+    Y_v, Y_r, N_v, N_r = lin if lin is not None else model.linear(U / model.sqrt_gL)
     XH, YH, KH, NH = hull_forces(c, u, v, r, p, phi, model.roll_model, Y_v, Y_r, N_v, N_r)
 
     # propeller and rudder (dimensional inflow, then back to primes)
     uP = u_P(c, u, v, r) * U
     KTnn = KT_n_abs_n(c, n, uP, P.D)  # K_T n|n|, all four quadrants (the fit's K_T n² ahead)
-    q = 0.5 * P.rho * L * L * U * U  # force scale ½ρL²U²
+    q = model.half_rho_L2 * U * U  # force scale ½ρL²U²
     XP = X_P(c, model.rho_D4 * KTnn, u_d, n, P.D) / q  # ρD⁴ K_T n|n| = propeller.thrust
     XR, YR, KR, NR = rudder_forces(c, P, delta, u_R(c, uP, KTnn, P.D) / U, v_R(c, v, r))
 
@@ -137,7 +145,7 @@ def derivatives(model: ShipModel, x: Sequence[float], delta_c: float, n_c_rpm: f
         dr = (Mi[1][0] * Y + Mi[1][1] * N) * Ms / L
         dp = dphi = 0.0
     else:
-        W = P.rho * P.g * P.nabla / q
+        W = model.rho_g_nabla / q
         if model.restoring == RESTORING_LINEAR:
             K_GZ = W * (GM / L) * phi  # the papers' linear restoring, the same expression as ever
         else:  # GZ beyond small heel (docs/MODEL.md §3a); BM = KM - KB of the particulars

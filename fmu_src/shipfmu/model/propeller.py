@@ -58,8 +58,10 @@ def C_T_star(b: float, q: FourQuadrant = SR108_4Q) -> float:
 def KT_n_abs_n(c: Coefficients, n: float, uP: float, D: float, q: FourQuadrant = SR108_4Q) -> float:
     """K_T n|n| = T/(ρD⁴) [1/s²] in all four quadrants: the fit's K_T n² (KT_n2) in its own range,
     else s C_T*(β) (π/8)(u_P² + (0.7πnD)²)/D²; 0 with neither flow nor rotation."""
-    if ahead(c, n, uP, D):
-        return KT_n2(c, n, uP, D)
+    if n > 0.0 and uP >= 0.0:  # ahead() with its K_T n² kept: evaluated once, not twice
+        KTn2 = KT_n2(c, n, uP, D)
+        if KTn2 >= 0.0:
+            return KTn2
     Vt = K07 * n * D
     if uP == 0.0 and Vt == 0.0:
         return 0.0

@@ -308,10 +308,10 @@ class Simulator:
     def _invalid_reason(self, x: Sequence[float]) -> str:
         if not (math.isfinite(x[7]) and math.isfinite(x[0]) and math.isfinite(x[1])):
             return "the state became non-finite; state kept"
-        lim, P = self.model.lim, self.model.P
+        lim = self.model.lim
         U = math.hypot(x[0], x[1])
-        if U > lim.Fn_max * math.sqrt(P.g * P.L):
-            return (f"speed U = {U:.3g} m/s (Fn {U / math.sqrt(P.g * P.L):.3g}) beyond Fn "
+        if U > lim.Fn_max * self.model.sqrt_gL:
+            return (f"speed U = {U:.3g} m/s (Fn {U / self.model.sqrt_gL:.3g}) beyond Fn "
                     f"{lim.Fn_max:g}, far outside the model's data; state kept")
         return (f"roll |phi| = {math.degrees(abs(x[7])):.1f} deg: the ship capsizes (beyond "
                 f"{math.degrees(self.model.lim.phi_capsize):.0f} deg the model has no meaning); state kept")
@@ -393,7 +393,7 @@ class Simulator:
         return {"x": x, "y": y, "psi": psi, "phi": phi, "u": u, "v": v, "r": r, "p": p,
                 "rudder_angle": delta, "shaft_rpm": n, "U": U,
                 "beta": math.atan2(-v, u) if (u or v) else 0.0,
-                "Fn": U / math.sqrt(self.model.P.g * self.model.P.L),
+                "Fn": U / self.model.sqrt_gL,
                 "sog": math.hypot(dx_N, dy_E), "cog": cog if cog < 2.0 * math.pi else 0.0,
                 "X_wind": X_w, "Y_wind": Y_w, "K_wind": K_w, "N_wind": N_w,
                 "wind_speed_rel": math.hypot(u_rw, v_rw),
