@@ -14,6 +14,12 @@ of their own right-hand side.
      simulator advance; a 0.1 s step is two RK4 steps of 0.05 s = 8 evaluations, a 0.01 s step 4.
 
     python benchmarks/bench_native.py [--repeat 3] [--fmu dist/ship.fmu] [--native-fmu dist/ship-native.fmu]
+    python benchmarks/bench_native.py --against OLD_NATIVE.fmu [--repeat 7]
+
+With --against, only a side-by-side of two native FMUs (an older build kept before a change, and --native-fmu): the
+C host (as 3.) and the core alone (as 4., rhs_timing compiled from each FMU's own sources/), old and new alternated
+in one run, each figure the median and best of --repeat, their ratio, and whether both gave the same last rows to
+the last bit (the host prints them).
 """
 from __future__ import annotations
 
@@ -128,8 +134,79 @@ def c_host(host: Path, unz: Path, guid: str, H: float, every: int, repeat: int, 
     return best
 
 
-def c_rhs(rhs: Path) -> dict:
-    out = subprocess.run([str(rhs), "2000000", "200000"], check=True, capture_output=True, text=True).stdout
+def host_run(host: Path, unz: Path, guid: str, H: float, every: int, steps: int, starts=None):
+    """(µs per doStep of the first instance, the host's output less its timing lines): one run of the C host."""
+    sets = [a for k, x in (starts or {}).items() for a in ("-s", f"{vr(k)}={x!r}")]
+    cmd = ["env", "-i", str(host), *sets, "-t", str(every), str(unz), guid, repr(steps * H), repr(H),
+           str(vr("rudder")), repr(RUDDER), *map(str, OUT7)]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return (float(re.findall(r"([\d.]+) us per doStep", out)[0]),
+            [line for line in out.splitlines() if not line.startswith("# timed")])
+
+
+def rhs_program(tmp: Path, sources: Path, name: str) -> Path:
+    """benchmarks/rhs_timing.c compiled with the FMU's flags against the core in `sources` (an FMU's sources/)."""
+    exe = tmp / name
+    subprocess.run([native.system_cc(), *[f for f in native.CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")],
+                    "-I", str(sources), str(ROOT / "benchmarks/rhs_timing.c"), *[str(sources / f) for f in native.C_CORE],
+                    "-o", str(exe), "-lm"], check=True)
+    return exe
+
+
+def side_by_side(old_fmu: Path, new_fmu: Path, repeat: int) -> None:
+    """Two native FMUs alternated in one run: the C host's µs per doStep and the core's µs per evaluation."""
+    import statistics
+    if native.system_cc() is None:
+        raise SystemExit("--against needs the system C compiler (the C host and rhs_timing)")
+    load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    print(f"side by side, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {platform.machine()}, "
+          f"{os.cpu_count()} cores; uptime: {load}")
+    print(f"  old {old_fmu}, new {new_fmu}; alternated, median (best) of {repeat}")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        host = tmp / "host"
+        subprocess.run([native.system_cc(), "-O2", "-o", str(host), str(ROOT / "examples/c_host/host.c"), "-ldl", "-lm"],
+                       check=True)
+        dirs, guids, rhs = {}, {}, {}
+        for k, f in (("old", old_fmu), ("new", new_fmu)):
+            dirs[k] = tmp / k
+            with zipfile.ZipFile(f) as z:
+                z.extractall(dirs[k])
+            guids[k] = read_model_description(str(f)).guid
+            rhs[k] = rhs_program(tmp, dirs[k] / "sources", f"rhs_{k}")
+        cases = [("doStep 0.1 s + getReal(7 outputs)", 0.1, 1, None, 12000),
+                 ("doStep 0.1 s", 0.1, 0, None, 12000),
+                 ("doStep 0.01 s + getReal(7 outputs)", 0.01, 1, None, 60000),
+                 ("in waves, 200 components, + getReal", 0.1, 1, WAVES, 3000)]
+        print(f"  {'C host (host.c -t), µs per doStep':48s}{'old':>9s}{'new':>9s}{'new/old':>9s}  same bits")
+        for label, H, every, starts, steps in cases:
+            us = {"old": [], "new": []}
+            rows = {}
+            for _ in range(repeat):
+                for k in ("old", "new"):
+                    t, rows[k] = host_run(host, dirs[k], guids[k], H, every, steps, starts)
+                    us[k].append(t)
+            med = {k: statistics.median(v) for k, v in us.items()}
+            print(f"  {label:48s}{med['old']:9.3f}{med['new']:9.3f}{med['new'] / med['old']:9.3f}  "
+                  f"{'yes' if rows['old'] == rows['new'] else 'NO'}")
+            print(f"  {'  best':48s}{min(us['old']):9.3f}{min(us['new']):9.3f}{min(us['new']) / min(us['old']):9.3f}")
+            if (H, every, starts) == (0.1, 1, None):
+                print(f"  {'  = 1200 s turning circles per CPU-second':48s}{1e6 / (12000 * med['old']):9.1f}"
+                      f"{1e6 / (12000 * med['new']):9.1f}   (target >= 50)")
+        core = {"old": [], "new": []}
+        for _ in range(max(1, repeat // 2)):
+            for k in ("old", "new"):
+                core[k].append(c_rhs(rhs[k], 400000, 40000))
+        print(f"  {'the core alone (rhs_timing), µs':48s}{'old':>9s}{'new':>9s}{'new/old':>9s}")
+        for key, label in (("rhs", "one right-hand side"), (0.1, "advance(0.1)"), (0.01, "advance(0.01)"),
+                           ("waves", "advance(0.1) + outputs, 200 wave components")):
+            o = statistics.median(r[key] for r in core["old"])
+            n = statistics.median(r[key] for r in core["new"])
+            print(f"  {label:48s}{o:9.4f}{n:9.4f}{n / o:9.3f}")
+
+
+def c_rhs(rhs: Path, n_rhs: int = 2000000, n_steps: int = 200000) -> dict:
+    out = subprocess.run([str(rhs), str(n_rhs), str(n_steps)], check=True, capture_output=True, text=True).stdout
     vals = dict(line.rsplit(" ", 1) for line in out.splitlines())
     return {"rhs": float(vals["rhs"]), 0.1: float(vals["advance 0.1"]), 0.01: float(vals["advance 0.01"]),
             "waves": float(vals["waves200 0.1"]), "waves_no_fk": float(vals["waves200_calm_restoring 0.1"])}
@@ -163,7 +240,11 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--fmu", default="dist/ship.fmu")
     ap.add_argument("--native-fmu", default="dist/ship-native.fmu")
+    ap.add_argument("--against", metavar="OLD_NATIVE_FMU", help="only the side-by-side of this native FMU and --native-fmu")
     a = ap.parse_args()
+    if a.against:
+        side_by_side(Path(a.against), script_fmu(ap.prog, a.native_fmu), a.repeat)
+        return
     py_fmu, nat_fmu = script_fmu(ap.prog, a.fmu), script_fmu(ap.prog, a.native_fmu)
     if native.model_identifier(nat_fmu) != native.MODEL_IDENTIFIER:
         raise SystemExit(f"--native-fmu {a.native_fmu}: not the native FMU (modelIdentifier "
