@@ -186,3 +186,33 @@ def test_states_only_in_initialization_mode(native_fmu):
         h.s.exitInitializationMode()
     finally:
         h.close()
+
+
+def test_the_u_min_warning_decides_as_the_exact_hypot(native_fmu):
+    """check_validity decides hypot(u, v) < U_min from u² + v² away from U_min and by CPython's exact hypot within
+    1e-9 of it: on the circle U = U_min (a few ulps either side) and 1e-8 off it, the warning comes exactly when
+    math.hypot(u, v) < U_min."""
+    U_min = 0.5
+    cases = []
+    for th in (0.1, 0.4, 0.7854, 1.1, 1.4):
+        for rel in (-1e-8, -1e-15, 0.0, 1e-15, 1e-8):
+            R = U_min * (1.0 + rel)
+            cases.append((R * math.cos(th), R * math.sin(th)))
+    u, v = cases[0]
+    cases += [(math.nextafter(u, 0.0), v), (math.nextafter(u, 1.0), v), (U_min, 0.0), (math.nextafter(U_min, 0.0), 0.0)]
+    below = []
+    for u, v in cases:
+        h = Host(native_fmu, params={"U_min": U_min}, me=True)
+        try:
+            h.s.enterContinuousTimeMode()
+            x = (ctypes.c_double * 10)()
+            h.s.getContinuousStates(x, 10)
+            x[0], x[1] = u, v
+            h.s.setContinuousStates(x, 10)
+            h.s.completedIntegratorStep()
+            warned = any("fell below U_min" in m for st, m in h.msgs)
+            assert warned == (math.hypot(u, v) < U_min), (u, v)
+            below.append(warned)
+        finally:
+            h.close()
+    assert 0 < sum(below) < len(below)  # both answers among the cases

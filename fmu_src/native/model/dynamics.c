@@ -75,9 +75,11 @@ real ship_froude(const ShipModel *m, const real x[N_STATES]) {
     return ship_speed(x[0], x[1], m->lim.U_min) / m->sqrt_gL;
 }
 
-/* ẋ for state x, the right-hand side of docs/MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear) */
-void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, real n_c_rpm, real GM,
-                 const real loads[N_LOADS], const real *lin, const real env[N_ENV], real dx[N_STATES]) {
+/* ẋ for state x, the right-hand side of docs/MODEL.md §3; lin = (Y_v, Y_r, N_v, N_r) or NULL (model_linear);
+   cs_delta = (cos, sin) of the rudder angle x[8], or NULL */
+void ship_derivatives_cs(const ShipModel *m, const real x[N_STATES], real delta_c, real n_c_rpm, real GM,
+                         const real loads[N_LOADS], const real *lin, const real env[N_ENV], const double *cs_delta,
+                         real dx[N_STATES]) {
     const MainParticulars *P = &m->P;
     const Coefficients *c = &m->c;
     const Limits *lim = &m->lim;
@@ -105,7 +107,7 @@ void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, 
     real q = m->half_rho_L2 * U * U; /* force scale ½ρL²U² */
     real XP = ship_X_P(c, m->rho_D4 * KTnn, u_d, n, P->D) / q; /* ρD⁴ K_T n|n| = ship_thrust */
     real R[4];
-    ship_rudder_forces(c, P, delta, ship_u_R(c, uP, KTnn, P->D) / U, ship_v_R(c, v, r), R);
+    ship_rudder_forces(c, P, delta, ship_u_R(c, uP, KTnn, P->D) / U, ship_v_R(c, v, r), cs_delta, R);
     real XR = R[0], YR = R[1], KR = R[2], NR = R[3];
 
     real X_e = loads[0], Y_e = loads[1], K_e = loads[2], N_e = loads[3];
@@ -149,6 +151,11 @@ void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, 
     dx[7] = dphi;
     dx[8] = ship_delta_dot(delta, delta_c, lim->rudder_max, lim->rudder_rate_max);
     dx[9] = 60.0 * ship_n_dot(n, n_c_rpm / 60.0, lim);
+}
+
+void ship_derivatives(const ShipModel *m, const real x[N_STATES], real delta_c, real n_c_rpm, real GM,
+                      const real loads[N_LOADS], const real *lin, const real env[N_ENV], real dx[N_STATES]) {
+    ship_derivatives_cs(m, x, delta_c, n_c_rpm, GM, loads, lin, env, NULL, dx);
 }
 
 #ifndef SHIP_DUAL /* of the parameters: not differentiated */

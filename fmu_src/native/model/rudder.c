@@ -29,11 +29,19 @@ real ship_F_N(const MainParticulars *P, real uR, real vR, real alpha_R) {
 /* (X'_R, Y'_R, K'_R, N'_R); α_R = δ + atan2(v_R, u_R) so u_R = 0 gives no 0/0 and inflow from astern
    reverses the sense; from astern × g = 1 − (1 − κ) u_R²/(u_R² + v_R²) */
 void ship_rudder_forces(const Coefficients *c, const MainParticulars *P, real delta, real uR, real vR,
-                   real out[4]) {
+                   const double *cs_delta, real out[4]) {
     real alpha_R = delta + atan2(vR, uR);
     real FN = ship_F_N(P, uR, vR, alpha_R);
-    real FNc = FN * cos(delta);
-    out[0] = c->one_minus_t_R * FN * sin(delta);
+    real cd, sd;
+    if (cs_delta) {
+        cd = cs_delta[0];
+        sd = cs_delta[1];
+    } else {
+        cd = cos(delta);
+        sd = sin(delta);
+    }
+    real FNc = FN * cd;
+    out[0] = c->one_minus_t_R * FN * sd;
     out[1] = (1.0 + c->a_H) * FNc;
     out[2] = -(1.0 + c->a_H) * c->z_R * FNc;
     out[3] = (c->x_R + c->a_H * c->x_H) * FNc;

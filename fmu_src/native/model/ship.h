@@ -60,8 +60,9 @@ double ship_X_P(const Coefficients *c, double T, double u, double n, double D);
 double ship_v_R(const Coefficients *c, double v, double r);
 double ship_u_R(const Coefficients *c, double uP, double KTnn, double D);
 double ship_F_N(const MainParticulars *P, double uR, double vR, double alpha_R);
+/* cs_delta: cos δ, sin δ when the caller has them (simulator.c's cache), else NULL */
 void ship_rudder_forces(const Coefficients *c, const MainParticulars *P, double delta, double uR, double vR,
-                   double out[4]);
+                   const double *cs_delta, double out[4]);
 
 /* actuators.py */
 double ship_sat(double x, double limit);
@@ -164,6 +165,10 @@ double ship_froude(const ShipModel *m, const double x[N_STATES]);
 double ship_speed(double u, double v, double U_min);
 void ship_derivatives(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
                  const double loads[N_LOADS], const double *lin, const double env[N_ENV], double dx[N_STATES]);
+/* the same with cos δ, sin δ of the state's rudder angle x[8] given (ship_rudder_forces' cs_delta) */
+void ship_derivatives_cs(const ShipModel *m, const double x[N_STATES], double delta_c, double n_c_rpm, double GM,
+                         const double loads[N_LOADS], const double *lin, const double env[N_ENV],
+                         const double *cs_delta, double dx[N_STATES]);
 /* the jump (du, dv, dr, dp) of the velocity through the water at a sudden current change (c_N, c_E) */
 double ship_steady_straight_speed(const ShipModel *m, double n_rpm);
 
@@ -230,6 +235,9 @@ typedef struct {
     double wave_factor;      /* the input wave_height_factor */
     double sub_H, sub_h_max, sub_h; /* ship_substeps(sub_H, sub_h_max) = (sub_n, sub_h), a pure cache (NAN: none) */
     long sub_n;
+    double cs_delta_of;      /* the rudder angle cs_delta is cos, sin of (its bits; NAN: none): a pure cache, the
+                                rudder held at its stop over a turning circle's stages and steps */
+    double cs_delta[2];
 } Simulator;
 
 enum { SIM_OK = 0, SIM_NONFINITE = 1, SIM_TOO_MANY_STEPS = 2, SIM_INVALID = 3 };

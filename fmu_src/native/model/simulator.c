@@ -93,6 +93,7 @@ int ship_simulator_init(Simulator *sim, const Setup *setup, double rpm, double r
     sim->w = NULL;
     sim->wave_factor = 1.0;
     sim->sub_H = sim->sub_h_max = NAN;
+    sim->cs_delta_of = NAN;
     sim->W_fk = (sim->model.P.rho * sim->model.P.g) * sim->model.P.nabla;
     if (setup->wave_restoring < 0 || setup->wave_restoring > 1) return -1;
     if (setup->wave_Hs != 0.0) {
@@ -129,7 +130,12 @@ void ship_simulator_rhs(void *ctx, const double x[N_STATES], double dx[N_STATES]
             loads = fk;
         }
     }
-    ship_derivatives(&sim->model, x, sim->rudder, sim->rpm, sim->GM, loads, sim->lin, sim->env, dx);
+    if (memcmp(&x[8], &sim->cs_delta_of, sizeof(double)) != 0) { /* the rudder moved (bits: -0.0 is not 0.0) */
+        sim->cs_delta_of = x[8];
+        sim->cs_delta[0] = cos(x[8]);
+        sim->cs_delta[1] = sin(x[8]);
+    }
+    ship_derivatives_cs(&sim->model, x, sim->rudder, sim->rpm, sim->GM, loads, sim->lin, sim->env, sim->cs_delta, dx);
 }
 
 double ship_simulator_wave_arm(const Simulator *sim) { return (sim->model.P.KM - sim->GM) - sim->model.P.d; }
