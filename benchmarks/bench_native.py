@@ -28,6 +28,7 @@ import math
 import os
 import platform
 import re
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -153,6 +154,16 @@ def rhs_program(tmp: Path, sources: Path, name: str) -> Path:
     return exe
 
 
+def callgrind_ir(host: Path, unz: Path, guid: str, fn: str, tmp: Path) -> int:
+    """Instructions executed inside `fn` (inclusive) over a 1200 s turning circle of 0.1 s steps with a getReal of
+    the 7 outputs after each, both instances of the host (valgrind --tool=callgrind --toggle-collect)."""
+    out = tmp / f"callgrind.{fn}"
+    r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={fn}",
+                        str(host), "-t", "1", str(unz), guid, "1200.0", "0.1", str(vr("rudder")), repr(RUDDER),
+                        *map(str, OUT7)], capture_output=True, text=True, check=True)
+    return int(re.search(r"Collected : (\d+)", r.stderr).group(1))
+
+
 def side_by_side(old_fmu: Path, new_fmu: Path, repeat: int) -> None:
     """Two native FMUs alternated in one run: the C host's µs per doStep and the core's µs per evaluation."""
     import statistics
@@ -193,6 +204,17 @@ def side_by_side(old_fmu: Path, new_fmu: Path, repeat: int) -> None:
             if (H, every, starts) == (0.1, 1, None):
                 print(f"  {'  = 1200 s turning circles per CPU-second':48s}{1e6 / (12000 * med['old']):9.1f}"
                       f"{1e6 / (12000 * med['new']):9.1f}   (target >= 50)")
+        if shutil.which("valgrind"):  # instructions: what the load does not move
+            print(f"  {'instructions (valgrind callgrind), per call':48s}{'old':>9s}{'new':>9s}{'new/old':>9s}")
+            ir = {}
+            for k in ("old", "new"):
+                for fn in ("fmi2DoStep", "fmi2GetReal"):
+                    ir[k, fn] = callgrind_ir(host, dirs[k], guids[k], fn, tmp) / 24000  # 2 instances x 12000
+            for fn in ("fmi2DoStep", "fmi2GetReal"):
+                label = f"{fn} (0.1 s; of the 7 outputs)" if fn == "fmi2GetReal" else f"{fn} (0.1 s)"
+                print(f"  {label:48s}{ir['old', fn]:9.0f}{ir['new', fn]:9.0f}{ir['new', fn] / ir['old', fn]:9.3f}")
+            o, n = (ir[k, "fmi2DoStep"] + ir[k, "fmi2GetReal"] for k in ("old", "new"))
+            print(f"  {'  doStep + getReal':48s}{o:9.0f}{n:9.0f}{n / o:9.3f}")
         core = {"old": [], "new": []}
         for _ in range(max(1, repeat // 2)):
             for k in ("old", "new"):
