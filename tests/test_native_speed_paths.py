@@ -216,3 +216,19 @@ def test_the_u_min_warning_decides_as_the_exact_hypot(native_fmu):
         finally:
             h.close()
     assert 0 < sum(below) < len(below)  # both answers among the cases
+
+
+def test_directional_derivatives_see_a_bad_input_after_a_good_call(native_fmu):
+    h = Host(native_fmu)
+    try:
+        h.step(0.1)
+        unknowns = [vr("x"), vr("u")]
+        good = h.s.getDirectionalDerivative(unknowns, [vr("rudder")], [1.0])
+        h.set("rpm", math.inf)
+        with pytest.raises(FMICallException):
+            h.s.getDirectionalDerivative(unknowns, [vr("rudder")], [1.0])
+        assert any("input rpm = inf is not finite" in m for m in h.errors())
+        h.set("rpm", 70.0)
+        assert h.s.getDirectionalDerivative(unknowns, [vr("rudder")], [1.0]) == good
+    finally:
+        h.close()

@@ -80,7 +80,7 @@ static int check_call(Instance *inst, const char *fn, const unsigned vr_unknown[
             }
         }
     }
-    ship_input_errors(inst->values, errs, sizeof errs);
+    if (!ship_inputs_ok_now(inst)) ship_input_errors(inst->values, errs, sizeof errs);
     if (errs[0]) {
         ship_log(inst, fmi2Error, "%s: derivatives refused: %s", fn, errs);
         return -1;
