@@ -11,6 +11,7 @@ const char *ship_type_name(int t) {
 
 void ship_reset_values(Instance *inst) {
     for (int i = 0; i < N_VARIABLES; i++) inst->values[i] = VARIABLES[i].start;
+    ship_values_written(inst);
 }
 
 Setup ship_setup_of(const double *v) {
@@ -120,6 +121,15 @@ int ship_inputs_ok(const double *v) {
     return (int)v[VR_roll_model] == FROZEN_ROLL || (v[VR_GM] > 0.0 && v[VR_GM] <= GM_MAX);
 }
 
+/* The inputs are checked once after they change, not at every doStep (the check was 5 % of a calm doStep): only
+   a pass is remembered, so a bad input is found again at every call that asks */
+int ship_inputs_ok_now(Instance *inst) {
+    if (!inst->inputs_ok) inst->inputs_ok = ship_inputs_ok(inst->values);
+    return inst->inputs_ok;
+}
+
+void ship_values_written(Instance *inst) { inst->inputs_ok = 0; }
+
 void ship_parameter_errors(const double *v, char *errs, size_t size) { ship_value_errors(v, 1, 0, errs, size); }
 void ship_input_errors(const double *v, char *errs, size_t size) { ship_value_errors(v, 0, 1, errs, size); }
 
@@ -184,7 +194,7 @@ static void restore_held(Simulator *s, const Held *h) {
    the ModelStructure declares); while an input is out of range, of the inputs last accepted. Co-Simulation: of
    the state at the communication point and the inputs held over the step that led there. */
 static void outputs(Instance *inst, double out[N_OUTPUTS], int waves) {
-    if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok(inst->values)) {
+    if (inst->type == fmi2ModelExchange && (inst->state & S_POST_INIT) && !inst->failed && ship_inputs_ok_now(inst)) {
         Held held;
         save_held(&inst->sim, &held);
         hold_inputs_into(inst, &inst->sim);
@@ -236,7 +246,7 @@ int ship_rhs(Instance *inst, const char *fn, double dx[N_STATES]) {
             snprintf(errs, sizeof errs, "no model for these values (or no memory for the sea)");
         if (!errs[0]) derivatives_of(inst, &s, dx);
     } else {
-        ship_input_errors(inst->values, errs, sizeof errs);
+        if (!ship_inputs_ok_now(inst)) ship_input_errors(inst->values, errs, sizeof errs);
         if (!errs[0]) {
             Held held;
             save_held(&inst->sim, &held);
@@ -313,10 +323,16 @@ static int wants_waves(const fmi2ValueReference vr[], size_t nvr) {
     return 0;
 }
 
+/* the state behind each output that is a state (OUT_x .. OUT_shaft_rpm, as ship_calm_outputs copies them) */
+static const int STATE_OF_OUTPUT[OUT_shaft_rpm + 1] = {3, 4, 5, 7, 0, 1, 2, 6, 8, 9};
+
 static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueReference vr[], size_t nvr, int type,
                              double *out) {
     double o[N_OUTPUTS], dx[N_STATES];
     int have_o = 0, have_dx = 0;
+    /* after initialisation every output is of inst->sim's state (outputs()): the states are read from it, the other
+       outputs (atan2s, hypots, wind loads: most of a getReal) computed only when one of them is asked for */
+    const int from_state = !(inst->state & (S_INSTANTIATED | S_INIT));
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, fn, vr[i], type, 0, 0.0)) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) {
@@ -327,8 +343,13 @@ static fmi2Status get_values(Instance *inst, const char *fn, const fmi2ValueRefe
             }
             out[i] = dx[vr[i] - VR_DER0];
         } else if (VARIABLES[vr[i]].output) {
+            int k = VARIABLES[vr[i]].output - 1;
+            if (from_state && k <= OUT_shaft_rpm) {
+                out[i] = inst->sim.state[STATE_OF_OUTPUT[k]];
+                continue;
+            }
             if (!have_o) { outputs(inst, o, wants_waves(vr, nvr)); have_o = 1; }
-            out[i] = o[VARIABLES[vr[i]].output - 1];
+            out[i] = o[k];
         } else {
             out[i] = inst->values[vr[i]];
         }
@@ -376,6 +397,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, "fmi2SetReal", vr[i], VT_REAL, 1, value[i])) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) inst->values[vr[i]] = value[i];
+    ship_values_written(inst);
     return fmi2OK;
 }
 
@@ -385,6 +407,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, "fmi2SetInteger", vr[i], VT_INTEGER, 1, (double)value[i])) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) inst->values[vr[i]] = (double)value[i];
+    ship_values_written(inst);
     return fmi2OK;
 }
 
@@ -394,6 +417,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < nvr; i++)
         if (check_vr(inst, "fmi2SetBoolean", vr[i], VT_BOOLEAN, 1, value[i] ? 1.0 : 0.0)) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) inst->values[vr[i]] = value[i] != fmi2False ? 1.0 : 0.0;
+    ship_values_written(inst);
     return fmi2OK;
 }
 
