@@ -313,7 +313,8 @@ int ship_simulator_advance(Simulator *sim, double H, int *new_warnings, char *ms
     const double h_max = sim->setup.h_max, cap = sim->model.lim.phi_capsize;
     const double U2_max = (sim->model.lim.Fn_max * sim->model.P.g) * sim->model.P.L * sim->model.lim.Fn_max;
     *new_warnings = 0;
-    if (H == sim->sub_H && h_max == sim->sub_h_max) { /* the split of the last step of this size */
+    /* the split of the last step of this size (not for H = ±0, whose h keeps the sign of its zero) */
+    if (H > 0.0 && H == sim->sub_H && h_max == sim->sub_h_max) {
         n = sim->sub_n;
         h = sim->sub_h;
     } else {
