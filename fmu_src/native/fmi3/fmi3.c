@@ -750,8 +750,8 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
 
 /* the step a doStep can take, checked as fmi2DoStep checks it, without the simulator: 0 when only the simulation
    itself (capsize, the Froude-number limit, the substep cap) can refuse it */
-static int step_args_ok(const Instance *inst, double t, double H) {
-    if (inst->failed || !ship_inputs_ok(inst->values)) return 0;
+static int step_args_ok(Instance *inst, double t, double H) {
+    if (inst->failed || !ship_inputs_ok_now(inst)) return 0; /* the check remembered per change of the values */
     if (!(H > 0.0) || !isfinite(H) || !(fabs((inst->time + H) - inst->time - H) <= 1e-3 * H)) return 0;
     if (!(inst->time + H <= inst->stop_time + 1e-9 * ship_py_max(1.0, fabs(inst->stop_time)))) return 0;
     return fabs(t - inst->time) <= 1e-9 * ship_py_max(1.0, fabs(inst->time));
