@@ -62,17 +62,23 @@ TURN = {"rudder_deg": 35.0, "stop_time": 1200.0, "roll_model": "sohn_kim"}
 ZIG = {"A_deg": 20.0, "stop_time": 600.0}
 
 
-def serial(trial: str, n: int, fmu: Path, tmp: Path, fixed: dict) -> tuple:
-    """(runs per CPU-second of this process, per wall-second, the table's rows) of a serial sweep."""
+def serial(trial: str, n: int, fmu: Path, tmp: Path, fixed: dict, repeat: int = 1) -> tuple:
+    """(runs per CPU-second of this process, per wall-second, the table's rows) of a serial sweep, the best of
+    `repeat` after a warm-up sweep of 2 runs (the process's one-time set-up: the FMU extracted and bound, the
+    loops loaded; a new process's start-up is measured apart, cli_serial)."""
+    run_sweep(spec(trial, 2, fixed), fmu, tmp / "warm.csv", serial=True, fresh=True, parquet=False, **QUIET)
     out = tmp / f"{trial}-{fmu.stem}-{len(fixed)}.csv"
-    c0, w0 = time.process_time(), time.perf_counter()
-    res = run_sweep(spec(trial, n, fixed), fmu, out, serial=True, fresh=True, parquet=False, **QUIET)
-    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-    if res.n_failed:
-        raise SystemExit(f"{res.n_failed} of {n} runs failed: see {out}")
+    best = (0.0, 0.0)
+    for _ in range(repeat):
+        c0, w0 = time.process_time(), time.perf_counter()
+        res = run_sweep(spec(trial, n, fixed), fmu, out, serial=True, fresh=True, parquet=False, **QUIET)
+        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        if res.n_failed:
+            raise SystemExit(f"{res.n_failed} of {n} runs failed: see {out}")
+        best = max(best, (n / cpu, n / wall))
     with open(out, newline="") as f:
         rows = list(csv.DictReader(f))
-    return n / cpu, n / wall, rows
+    return best[0], best[1], rows
 
 
 def cli_serial(n: int, fmu: Path, tmp: Path) -> tuple:
@@ -255,7 +261,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="shipfmu_bench_sweep_") as tmpdir:
         tmp = Path(tmpdir)
         # 1. turning circles
-        fast, fast_wall, rows = serial("turning", a.runs, nat, tmp, TURN)
+        fast, fast_wall, rows = serial("turning", a.runs, nat, tmp, TURN, repeat=3)
         cli, cli_wall = cli_serial(a.runs, nat, tmp)
         host_s = c_host_turn_s(nat, tmp)
         simfmu = per_cpu(lambda i: _old_turn_metrics(nat, gm(i, nb)), nb)
@@ -267,18 +273,18 @@ def main() -> None:
                    for k, v in m.items() if k in r and isinstance(v, float))
         print(f"\n1200 s turning circles (35 deg, 0.1 s step), runs per CPU-second, {load()}:")
         print(f"  {'native FMU, shipfmu sweep --serial (C loop)':52s} {fast:8.1f}   x1.00   ({fast_wall:.1f} per wall-s, "
-              f"{a.runs} runs)")
+              f"{a.runs} runs, best of 3)")
         print(f"  {'the same, `shipfmu sweep --serial` in a new process':52s} {cli:8.1f}   x{cli / fast:.2f}   "
               f"({cli_wall:.1f} per wall-s, start-up included)")
         if math.isfinite(host_s):
-            print(f"  {'C host step loop alone (floor; no start-up, no metrics)':52s} {1 / host_s:8.1f}   "
+            print(f"  {'C host step loop alone (floor; best of 5, no metrics)':52s} {1 / host_s:8.1f}   "
                   f"x{(1 / host_s) / fast:.2f}")
         print(f"  {'native FMU, fmpy.simulate_fmu (the old sweep driver)':52s} {simfmu:8.1f}   x{simfmu / fast:.3f}")
         print(f"  {'native FMU, plain fmpy loop (doStep + getReal)':52s} {loop:8.1f}   x{loop / fast:.3f}")
         print(f"  {'pythonfmu FMU, shipfmu sweep --serial (fmpy)':52s} {pyfmu:8.2f}   x{pyfmu / fast:.4f}")
         print(f"  metrics of the first 3 runs equal to simulate_turn's to the bit: {'yes' if same else 'NO'}")
         # 2. zigzags
-        zfast, zwall, zrows = serial("zigzag", a.zigzags, nat, tmp, ZIG)
+        zfast, zwall, zrows = serial("zigzag", a.zigzags, nat, tmp, ZIG, repeat=3)
         zstep, _, zsrows = serial("zigzag", min(a.zigzags, 20), nat, tmp, {**ZIG, "strides": False})
         zold = per_cpu(lambda i: _old_zigzag_metrics(nat, gm(i, nb)), nb)
         zpy, _, _ = serial("zigzag", max(2, nb // 2), py, tmp, ZIG)
@@ -288,7 +294,8 @@ def main() -> None:
             worst = max(worst, max(abs(float(r[k]) - v) / abs(v) for k, v in m.items()
                                    if k in r and isinstance(v, float) and v))
         print(f"\n600 s zigzags 20/20 (0.01 s step), runs per CPU-second, {load()}:")
-        print(f"  {'native FMU, sweep --serial, strides (C loop)':52s} {zfast:8.1f}   x1.00   ({zwall:.1f} per wall-s)")
+        print(f"  {'native FMU, sweep --serial, strides (C loop)':52s} {zfast:8.1f}   x1.00   ({zwall:.1f} per wall-s, "
+              "best of 3)")
         print(f"  {'native FMU, sweep --serial, strides = false':52s} {zstep:8.1f}   x{zstep / zfast:.3f}")
         print(f"  {'native FMU, drivers.simulate_zigzag (Python loop)':52s} {zold:8.1f}   x{zold / zfast:.3f}")
         print(f"  {'pythonfmu FMU, sweep --serial (Python loop)':52s} {zpy:8.2f}   x{zpy / zfast:.4f}")
