@@ -66,6 +66,8 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import re
+from functools import reduce as _reduce
+from operator import xor as _xor
 from typing import Sequence
 
 #: WGS-84 semi-major axis [m] and first eccentricity squared [-]
@@ -82,12 +84,20 @@ class NMEAError(ValueError):
     """A sentence that is not well-formed NMEA 0183 (the message says why)."""
 
 
+_HEX = [f"{c:02X}" for c in range(256)]
+#: whole UTC second -> (hhmmss, ddmmyy), a few dozen of the latest
+_UTC_SECOND: dict = {}
+
+
 def checksum(body: str) -> str:
     """Checksum of `body` (the characters between ``$`` and ``*``): two upper-case hex digits."""
-    c = 0
-    for ch in body:
-        c ^= ord(ch)
-    return f"{c:02X}"
+    try:
+        return _HEX[_reduce(_xor, body.encode("latin-1"), 0)]
+    except UnicodeEncodeError:  # not NMEA text (parse refuses it first); the XOR of its code points
+        c = 0
+        for ch in body:
+            c ^= ord(ch)
+        return f"{c:02X}"
 
 
 def sentence(talker: str, formatter: str, fields: Sequence[str]) -> str:
@@ -179,11 +189,17 @@ def utc_fields(utc: float) -> tuple[str, str]:
 
     Raises NMEAError for a time outside the years 1 to 9999."""
     cs = round(_finite(utc, "UTC time") * 100.0)
-    try:
-        t = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=cs // 100)
-    except OverflowError:
-        raise NMEAError(f"UTC time {utc!r} s outside the years 1 to 9999") from None
-    return f"{t:%H%M%S}.{cs % 100:02d}", f"{t:%d%m%y}"
+    second = cs // 100
+    fields = _UTC_SECOND.get(second)
+    if fields is None:  # a fleet's ships share their seconds: the calendar is worked out once for each
+        try:
+            t = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=second)
+        except OverflowError:
+            raise NMEAError(f"UTC time {utc!r} s outside the years 1 to 9999") from None
+        if len(_UTC_SECOND) >= 64:
+            _UTC_SECOND.clear()
+        fields = _UTC_SECOND[second] = (f"{t:%H%M%S}", f"{t:%d%m%y}")
+    return f"{fields[0]}.{cs % 100:02d}", fields[1]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -167,7 +167,9 @@ class Bench:
         configs = cfg.fleet()
         self.ships = [Ship(s, self, i, len(configs)) for i, s in enumerate(configs)]
         self._ship = self.ships[0]  # the ship _publish works for (the loop sets it)
-        self._others: dict = {}  # id(ship) -> where its AIS reports go in the others' form
+        self._others: dict = {}  # id(ship) -> where its AIS reports go in the others' form (a fanout.Group)
+        self._md: dict = {}  # FMU path -> its model description (or why not), for _check_fmu
+        self._receivers = None  # fanout.Receivers: every ship's receivers in one sendmmsg array
         self.t, self.sim_last, self.wall_last = 0.0, 0.0, 0.0
 
     # the first ship's, as a single-ship bench had them
@@ -213,12 +215,19 @@ class Bench:
             prefix = f"{ship.name}: "
             if ship.where is not None:  # a scenario's ship: its file, the ship and the keys
                 prefix, fmu_key, sentences_key = f"scenario {c.scenario}: {ship.where}: ", "fmu", "sentences"
-        try:
-            check_inputs(fmu, c.environment())
-            md = read_model_description(str(fmu), validate=False)
-        except MissingInputs as e:
-            raise ConfigError(f"{prefix}{fmu_key} {e}") from None
-        except Exception:  # a file that is no FMU: Stepper says so below
+        key = str(fmu)
+        if key not in self._md:  # read once per FMU file, not once per ship (a fleet of 1 000 shares one)
+            try:
+                check_inputs(fmu, c.environment())
+                self._md[key] = read_model_description(key, validate=False)
+            except MissingInputs as e:
+                self._md[key] = e
+            except Exception:  # a file that is no FMU: Stepper says so below
+                self._md[key] = None
+        md = self._md[key]
+        if isinstance(md, MissingInputs):
+            raise ConfigError(f"{prefix}{fmu_key} {md}") from None
+        if md is None:
             return
         have = {v.name for v in md.modelVariables if v.causality == "output"}
         ship_cfg = ship or self.ships[0].cfg
@@ -244,9 +253,11 @@ class Bench:
         """`ship`'s outputs at step k and the datagrams due then: its AIS reports go as !AIVDO to its own NMEA
         outputs, as !AIVDM to every other ship's and to --ais-out (one fragment per datagram)."""
         others = self._others.get(id(ship))
-        if others is None:
-            others = self._others[id(ship)] = [a for s in self.ships if s is not ship for a in s.cfg.nmea_out] \
-                + list(self.cfg.ais_out)
+        if others is None:  # every ship's NMEA outputs but its own, and --ais-out (fanout.Receivers)
+            if self._receivers is None:
+                from .fanout import Receivers
+                self._receivers = Receivers([s.cfg.nmea_out for s in self.ships], list(self.cfg.ais_out))
+            others = self._others[id(ship)] = self._receivers.others(ship.index)
         ship.prepare(k, self.utc0 + k * self.cfg.step, others)
 
     def _align_start(self, now_utc: float, now_mono: float) -> tuple:
@@ -373,11 +384,10 @@ class Bench:
                     ship.rudder = ship.steer(out, H)
                     ship.rpm = ship.orders.rpm.value
                     ship.write(k, wake - t0, late, out, pos=ship.pos)
-                    st = ship.stepper
-                    st._call("setReal", ship.input_vrs, [float(ship.rudder), float(ship.rpm)])
-                    st.t = self.t  # the communication point is k*H, not a sum of floats
+                    calls = ship.calls
+                    calls.set_inputs(float(ship.rudder), float(ship.rpm))
                     a = time.monotonic()
-                    st.step(H)
+                    calls.step(self.t, H)  # the communication point is k*H, not a sum of floats
                     done = time.monotonic()
                     dostep += done - a
                     self._prepare(ship, k + 1)  # step k + 1's outputs and datagrams, sent at its release

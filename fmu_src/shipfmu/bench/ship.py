@@ -16,6 +16,7 @@ from .addresses import listen_error
 from .autopilot import Steering
 from .commands import Channel, CommandError, CommandState, Limits, parse_datagram
 from .config import ShipConfig
+from .fanout import Group
 from .errors import BenchError, ConfigError
 from .inbox import Inbox
 from .outputs import _record_header
@@ -54,6 +55,7 @@ class Ship:
         self.course_steps = sorted(cfg.course_steps)
         self.every = {k: loop.every(k) for k in loop.sentences}
         self.stepper = self.inbox = None
+        self.calls = None  # fastcall.Calls: the step's FMI calls on prebuilt arrays (once open)
         self.cmd_address: Optional[tuple] = None
         self.writers: list = []  # (csv writer, with lat/lon)
         self.files: list = []
@@ -109,6 +111,8 @@ class Ship:
             w.writerow(_record_header(latlon).split(","))  # what check_outputs recognises as a record
             f.flush()  # at once: a run killed before its first row leaves a record, not an empty file
             self.writers.append((w, latlon))
+        from .fastcall import Calls, needed
+        self.calls = Calls(self.stepper, needed(loop.sentences, bool(self.writers)))
 
     def close(self) -> None:
         for f in self.files:
@@ -192,13 +196,20 @@ class Ship:
 
     # -- out -------------------------------------------------------------------------------------
     def send(self, data: bytes, dests, sock, what: str) -> None:
+        if isinstance(dests, Group):  # the others' AIS: one sendmmsg for all of them (fanout)
+            for dest, e in dests.send(sock, data):
+                self._send_failed(what, dest, e)
+            return
         for dest in dests:
             try:
                 sock.sendto(data, dest)
             except OSError as e:  # a full buffer or an unreachable network must not stop the ship
-                self.send_errors += 1
-                if self.send_errors <= 5:
-                    log.warning("%ssending %s to %s:%d failed: %s", self.prefix, what, *dest, e)
+                self._send_failed(what, dest, e)
+
+    def _send_failed(self, what: str, dest, e: OSError) -> None:
+        self.send_errors += 1
+        if self.send_errors <= 5:
+            log.warning("%ssending %s to %s:%d failed: %s", self.prefix, what, *dest, e)
 
     def prepare(self, k: int, utc: float, others: list) -> None:
         """Take the FMU's outputs at step k and make every datagram due then (the NMEA sentences, the AIS
@@ -206,7 +217,7 @@ class Ship:
         (publish). HTD, which reports the autopilot's state at the release, is made then."""
         loop = self.bench.cfg
         t = k * loop.step
-        self.out = out = self.stepper.outputs()
+        self.out = out = self.calls.outputs()
         self.outbox, self.outbox_ais, self.outbox_error = [], (0, 0), None
         try:
             self.pos = self.latlon(out, t) if loop.record_dir is not None else None
