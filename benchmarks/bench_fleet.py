@@ -45,6 +45,7 @@ import statistics
 import sys
 import time
 
+from shipfmu.bench import fanout
 from shipfmu.bench.config import BenchConfig, ShipConfig
 from shipfmu.bench.runner import Bench
 
@@ -60,9 +61,10 @@ def fleet(fmu, n: int, sinks: list) -> list:
                        cmd_in=("127.0.0.1", 0), where=f"ship S{i:03d}") for i in range(n)]
 
 
-def run(fmu, n: int, duration: float, rtf, sinks: list, ais_sink, rt_priority=None) -> dict:
+def run(fmu, n: int, duration: float, rtf, sinks: list, ais_sink, rt_priority=None, batch: bool = True) -> dict:
     cfg = BenchConfig(fmu=fmu, ships=fleet(fmu, n, sinks), step=STEP, rtf=rtf, duration=duration,
                       start_utc=START_UTC, ais_out=[ais_sink.getsockname()], cmd_timeout=0.0, announce=False,
+                      ais_stagger_start=True, ais_batch=batch,
                       rt_priority=rt_priority if rtf else None)
     b = Bench(cfg)
     t = time.monotonic()
@@ -85,40 +87,67 @@ def paced(fmu, n: int, args, sinks, ais_sink) -> bool:
     return any(paced_once(fmu, n, args, sinks, ais_sink) for _ in range(args.tries))
 
 
+#: the criteria: --criterion takes these names (and the older "pace" for caught-up, "loop" for deadlines)
+ALIASES = {"pace": "caught-up", "loop": "deadlines"}
+
+
 def criteria(s: dict, args) -> dict:
-    """Which criteria a paced run met: pace (work p99 < work share of the step, duration error < a step),
-    loop (release lateness p99 < --p99-ms), ship (every ship's lateness p99 < --p99-ms)."""
+    """Which criteria a paced run met:
+
+    - deadlines: the loop's release lateness p99 <= --p99-ms (each step released on its deadline, the
+      issue's 5 ms on two idle cores);
+    - caught-up: the loop keeps pace on average (its work p99 < --work-share of the step and
+      |duration error| < one step) whatever its lateness: deadlines may have been missed and made up;
+    - ship: every ship's lateness p99 <= --p99-ms (when its sentences went out: the last ship's includes the
+      sending of all before it)."""
     worst = max(sh["late"]["p99"] for sh in s["ships"])
-    return {"pace": s["work"]["p99"] < args.work_share * STEP and abs(s["duration_error"]) < STEP,
-            "loop": s["late"]["p99"] < args.p99_ms * 1e-3, "ship": worst < args.p99_ms * 1e-3}
+    limit = args.p99_ms * 1e-3
+    return {"deadlines": s["late"]["p99"] <= limit,
+            "caught-up": s["work"]["p99"] < args.work_share * STEP and abs(s["duration_error"]) < STEP,
+            "ship": worst <= limit}
+
+
+def verdict(met: dict, criterion: str) -> str:
+    """What held, in words: deadlines met, or only caught up (deadlines missed), or fell behind."""
+    criterion = ALIASES.get(criterion, criterion)
+    held = "real time" if met[criterion] else "NOT real time"
+    if met["deadlines"]:
+        how = "deadlines met"
+    elif met["caught-up"]:
+        how = "caught up (deadlines missed)"
+    else:
+        how = "fell behind"
+    return f"{how}; {held} by {criterion}"
 
 
 def paced_once(fmu, n: int, args, sinks, ais_sink) -> bool:
-    s = run(fmu, n, args.duration, 1.0, sinks, ais_sink, args.rt_priority)
+    s = run(fmu, n, args.duration, 1.0, sinks, ais_sink, args.rt_priority, not args.ais_per_report)
     late, work = s["late"], s["work"]
     worst = max(sh["late"]["p99"] for sh in s["ships"])
     missed = max(sh["misses"] for sh in s["ships"])
     met = criteria(s, args)
-    ok = met[args.criterion]
+    ok = met[ALIASES.get(args.criterion, args.criterion)]
     print(f"  N = {n:4d}: loop work p50 {work['p50'] * 1e3:7.2f} p99 {work['p99'] * 1e3:7.2f} ms of "
           f"{STEP * 1e3:.0f} ms ({work['p99'] / STEP:4.0%}), duration error {s['duration_error'] * 1e3:+8.2f} ms; "
           f"loop release p50 {late['p50'] * 1e3:6.3f} p99 {late['p99'] * 1e3:7.3f} max {late['max'] * 1e3:7.3f} ms, "
           f"missed {s['misses']:3d} / {s['steps']}; ships' lateness p99 (worst ship) {worst * 1e3:8.3f} ms, missed "
           f"{missed:4d}; load {os.getloadavg()[0]:.2f}; met: {' '.join(k for k, v in met.items() if v) or 'none'}"
-          f" -> {'real time' if ok else 'NOT real time'} ({args.criterion})", flush=True)
+          f" -> {verdict(met, args.criterion)}", flush=True)
     return ok
 
 
 def largest(fmu, args, sinks, ais_sink) -> int:
     """Largest N that holds real time: doubling, then bisection."""
-    good, n = 0, 1
+    good, n = 0, max(1, args.start)
     bad = None
-    while n <= args.max:
-        if paced(fmu, n, args, sinks, ais_sink):
-            good, n = n, n * 2
-        else:
+    while True:
+        if not paced(fmu, n, args, sinks, ais_sink):
             bad = n
             break
+        good = n
+        if n >= args.max:
+            break
+        n = min(2 * n, args.max)  # the last doubling tries --max itself
     if bad is None:
         print(f"  (every N up to --max {args.max} held)")
         return good
@@ -131,15 +160,101 @@ def largest(fmu, args, sinks, ais_sink) -> int:
     return good
 
 
+class Breakdown:
+    """Wall time [s] spent in the bench's parts (its methods wrapped at class level while in use)."""
+
+    def __init__(self):
+        from shipfmu.bench import fanout, fastcall, ship
+        self.total: dict = {}
+        self.targets = [(fastcall.Calls, "outputs", "getReal"), (fastcall.Calls, "set_inputs", "setReal"),
+                        (fastcall.Calls, "step", "doStep"), (ship.Ship, "_sentence", "NMEA format"),
+                        (ship.Ship, "ais_reports", "AIS report (encode)"), (ship.Ship, "send", "send"),
+                        (fanout.Receivers, "send", "AIS fan-out (sendmmsg)")]
+        self.saved = []
+
+    def __enter__(self):
+        for cls, name, label in self.targets:
+            f = getattr(cls, name)
+            self.saved.append((cls, name, f))
+            self.total[label] = 0.0
+
+            def timed(*a, _f=f, _label=label, **kw):
+                t = time.perf_counter()
+                try:
+                    return _f(*a, **kw)
+                finally:
+                    self.total[_label] += time.perf_counter() - t
+            setattr(cls, name, timed)
+        return self
+
+    def __exit__(self, *exc):
+        for cls, name, f in self.saved:
+            setattr(cls, name, f)
+
+    def parts(self, loop_total: float, batch: bool) -> dict:
+        """Exclusive times: the NMEA sends are the sends but the fan-out (in the ships' sends unless batched,
+        then in the loop's); the rest of the loop's time is orders, steering, CSV and the loop itself."""
+        t = dict(self.total)
+        t["NMEA send (sendto)"] = t.pop("send") - (0.0 if batch else t["AIS fan-out (sendmmsg)"])
+        t["setReal + doStep"] = t.pop("setReal") + t.pop("doStep")
+        t["orders, steering, loop"] = loop_total - sum(t.values())
+        return t
+
+
+def bare(fmu, cfgs: list, env, sentences, steps: int) -> dict:
+    """The baseline, in the same process and run: the same N instances (their start values) stepped back to
+    back with no sockets, NMEA or AIS: doStep alone, then getReal + setReal + doStep (the FMU calls a bench
+    ship makes each step, on the same prebuilt arrays). Seconds per ship-step."""
+    from shipfmu.bench.fastcall import Calls, needed
+    from shipfmu.tools.drivers import Stepper
+    steppers = []
+    try:
+        for i, c in enumerate(cfgs):
+            steppers.append(Stepper(fmu, c.start_values(env), instance_name=f"bare{i}"))
+        calls = [Calls(st, needed(sentences, False)) for st in steppers]
+        rudder = [math.radians(c.rudder_deg) for c in cfgs]
+        for c, d in zip(calls, rudder):
+            c.set_inputs(d, cfgs[0].rpm)
+        a = time.perf_counter()
+        for k in range(steps):
+            t = k * STEP
+            for c in calls:
+                c.step(t, STEP)
+        b = time.perf_counter()
+        for k in range(steps, 2 * steps):
+            t = k * STEP
+            for c, d in zip(calls, rudder):
+                c.outputs()
+                c.set_inputs(d, cfgs[0].rpm)
+                c.step(t, STEP)
+        e = time.perf_counter()
+    finally:
+        for st in steppers:
+            st.close()
+    n = len(cfgs) * steps
+    return {"dostep": (b - a) / n, "fmi": (e - b) / n}
+
+
 def per_ship_cost(fmu, n: int, args, sinks, ais_sink) -> None:
-    s = run(fmu, n, args.afap_duration, None, sinks, ais_sink)
-    ships = s["ships"]
-    med = lambda key: statistics.median(sh[key]["p50"] for sh in ships)  # noqa: E731
+    """As fast as possible at n ships: the bench's cost per ship-step, its breakdown (a second run, timed by
+    parts) and the bare loop of the same n instances; the ratio bench / bare."""
+    s = run(fmu, n, args.afap_duration, None, sinks, ais_sink, batch=not args.ais_per_report)
     steps = s["steps"] - 1
-    print(f"  as fast as possible, {n} ships, {args.afap_duration:g} s: {s['wall_time']:.2f} s wall = "
-          f"{s['wall_time'] / steps / n * 1e6:.0f} us per ship-step; per ship p50: doStep {med('dostep') * 1e6:.0f} us,"
-          f" loop work {med('work') * 1e6:.0f} us; {s['sim_time'] * n / s['wall_time']:.0f} ship-seconds "
-          f"simulated per wall second", flush=True)
+    per = s["wall_time"] / steps / n
+    with Breakdown() as bd:
+        s2 = run(fmu, n, args.afap_duration, None, sinks, ais_sink, batch=not args.ais_per_report)
+    steps2 = s2["steps"] - 1
+    parts = bd.parts(s2["wall_time"], not args.ais_per_report)
+    cfg = BenchConfig(fmu=fmu, ships=fleet(fmu, n, sinks), step=STEP)
+    base = bare(fmu, cfg.fleet(), cfg.environment(), cfg.sentences, steps)
+    print(f"  as fast as possible, {n} ships, {args.afap_duration:g} s simulated: {s['wall_time']:.2f} s wall = "
+          f"{per * 1e6:.1f} us per ship-step ({s['sim_time'] * n / s['wall_time']:.0f} ship-seconds simulated per "
+          f"wall second); load {os.getloadavg()[0]:.2f}", flush=True)
+    print("    by part (a second run, each part timed: " + f"{s2['wall_time'] / steps2 / n * 1e6:.1f} us per ship-step"
+          "): " + ", ".join(f"{k} {v / steps2 / n * 1e6:.1f}" for k, v in parts.items()) + " us", flush=True)
+    print(f"    bare loop of the same {n} instances, same run: doStep alone {base['dostep'] * 1e6:.2f} us, "
+          f"getReal + setReal + doStep {base['fmi'] * 1e6:.2f} us per ship-step; bench / bare doStep "
+          f"{per / base['dostep']:.1f}, bench / bare FMI calls {per / base['fmi']:.1f}", flush=True)
 
 
 def main() -> int:
@@ -148,40 +263,55 @@ def main() -> int:
     ap.add_argument("--native-fmu", default="dist/ship-native.fmu")
     ap.add_argument("--duration", type=float, default=20.0, help="simulated (= wall) seconds per paced run")
     ap.add_argument("--afap-duration", type=float, default=60.0)
-    ap.add_argument("--p99-ms", type=float, default=1.0,
-                    help="--criterion loop / ship: lateness p99 below this (default 1 ms)")
+    ap.add_argument("--p99-ms", type=float, default=5.0,
+                    help="--criterion deadlines / ship: lateness p99 at most this (default 5 ms)")
     ap.add_argument("--work-share", type=float, default=0.5,
-                    help="--criterion pace: the loop's work p99 below this share of the step (default 0.5)")
-    ap.add_argument("--afap-ships", type=int, default=20,
-                    help="ships of the as-fast-as-possible run that measures the cost per ship (default 20)")
-    ap.add_argument("--max", type=int, default=400, help="largest N tried")
+                    help="--criterion caught-up: the loop's work p99 below this share of the step (default 0.5)")
+    ap.add_argument("--afap-ships", type=int, default=200,
+                    help="ships of the as-fast-as-possible runs that measure the cost per ship (default 200)")
+    ap.add_argument("--max", type=int, default=1000, help="largest N tried (default 1000, the issue's)")
+    ap.add_argument("--start", type=int, default=1, help="first N of the doubling (default 1)")
     ap.add_argument("--no-python", action="store_true")
     ap.add_argument("--no-native", action="store_true")
+    ap.add_argument("--no-afap", action="store_true", help="skip the as-fast-as-possible cost runs")
+    ap.add_argument("--only", type=int, help="one paced run at this N per FMU type (no search)")
     ap.add_argument("--tries", type=int, default=2, help="runs an N may take to hold real time once (default 2)")
-    ap.add_argument("--criterion", choices=["pace", "loop", "ship"], default="pace",
-                    help="real time: the loop keeps pace (default: work p99 < --work-share of the step, duration "
-                         "error < one step), or the loop's (loop) or every ship's (ship) lateness p99 < --p99-ms")
+    ap.add_argument("--criterion", choices=["deadlines", "caught-up", "ship", "pace", "loop"], default="deadlines",
+                    help="real time: every release on its deadline (default: the loop's lateness p99 <= --p99-ms), "
+                         "or caught up on average (work p99 < --work-share of the step, |duration error| < one "
+                         "step), or every ship's lateness p99 <= --p99-ms (ship); pace = caught-up, loop = deadlines")
+    ap.add_argument("--ais-per-report", action="store_true",
+                    help="the others' AIS one fragment per datagram per receiver (the bench's default, N^2 datagrams "
+                         "a report interval) instead of one datagram per receiver per step (ais_batch)")
     ap.add_argument("--rt-priority", type=int, help="run the paced loops under SCHED_FIFO with this priority")
     args = ap.parse_args()
     logging.basicConfig(level=logging.ERROR)
     from shipfmu.fmu.ensure import ensure_fmu
     kinds = [("pythonfmu", args.fmu)] * (not args.no_python) + [("native", args.native_fmu)] * (not args.no_native)
-    rule = {"pace": f"the loop's work p99 < {args.work_share:.0%} of the step and |duration error| < one step",
-            "loop": f"the loop's release lateness p99 < {args.p99_ms:g} ms",
-            "ship": f"every ship's lateness p99 < {args.p99_ms:g} ms"}[args.criterion]
+    crit = ALIASES.get(args.criterion, args.criterion)
+    rule = {"caught-up": f"the loop's work p99 < {args.work_share:.0%} of the step and |duration error| < one step "
+                         "(deadlines may be missed and made up)",
+            "deadlines": f"the loop's release lateness p99 <= {args.p99_ms:g} ms (deadlines met)",
+            "ship": f"every ship's lateness p99 <= {args.p99_ms:g} ms"}[crit]
+    now = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M")
     print(f"bench_fleet: CPython {platform.python_version()}, {platform.machine()}, {os.cpu_count()} cores, "
-          f"load average {os.getloadavg()[0]:.2f}; step {STEP:g} s, RTF 1, {args.duration:g} s per N; real time "
-          f"({args.criterion}) = {rule}" + (f"; SCHED_FIFO {args.rt_priority}" if args.rt_priority else
-                                           "; normal scheduling"), flush=True)
-    sinks, ais_sink = sinks_for(max(args.max, args.afap_ships)), sinks_for(1)[0]
+          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; {now} UTC; step {STEP:g} s, RTF 1, {args.duration:g} s per N, AIS to all (sendmmsg: "
+          f"{fanout.available()}, " + ("one fragment a datagram" if args.ais_per_report else "batched per step")
+          + f"); real time ({crit}) = {rule}" + (f"; SCHED_FIFO {args.rt_priority}" if args.rt_priority
+                                                                   else "; normal scheduling"), flush=True)
+    sinks, ais_sink = sinks_for(max(args.max, args.afap_ships, args.only or 0)), sinks_for(1)[0]
     found = {}
     for kind, path in kinds:
         fmu = ensure_fmu(path)
         print(f"{kind} ({fmu}):", flush=True)
-        found[kind] = largest(fmu, args, sinks, ais_sink)
-        print(f"  -> largest N in real time: {found[kind]}", flush=True)
-        per_ship_cost(fmu, args.afap_ships, args, sinks, ais_sink)  # a fixed N: comparable between runs
-    print("result: " + ", ".join(f"{k} {v} ships" for k, v in found.items()), flush=True)
+        if args.only:
+            found[kind] = args.only if paced(fmu, args.only, args, sinks, ais_sink) else 0
+        else:
+            found[kind] = largest(fmu, args, sinks, ais_sink)
+            print(f"  -> largest N in real time ({crit}): {found[kind]}", flush=True)
+        if not args.no_afap:
+            per_ship_cost(fmu, args.afap_ships, args, sinks, ais_sink)  # a fixed N: comparable between runs
+    print(f"result ({crit}): " + ", ".join(f"{k} {v} ships" for k, v in found.items()), flush=True)
     for s in sinks + [ais_sink]:
         s.close()
     return 0

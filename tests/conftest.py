@@ -84,6 +84,8 @@ FULL_TIER = {
     "test_examples.py::test_zigzag_example_port_first": "an example (turning_circle.py stays quick)",
     "test_bench_run.py::test_closed_loop_course_change_with_an_external_controller": "a long closed loop",
     "test_bench_orders.py::test_track_mode_converges_onto_the_track_in_still_water": "a long track run",
+    "test_bench_fanout.py::test_two_hundred_native_ships_run_two_seconds_and_every_sentence_decodes":
+        "200 FMU instances to unpack (30 s); the 5- and 50-ship fan-out tests stay quick",
     "test_bench_orders.py::test_track_mode_allows_for_a_beam_current[current1": "one beam current stays quick",
     "test_bench_orders.py::test_track_mode_allows_for_a_beam_current[current2": "one beam current stays quick",
     "test_bench_orders.py::test_track_mode_allows_for_a_beam_current[current3": "one beam current stays quick",

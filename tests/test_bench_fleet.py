@@ -598,9 +598,9 @@ def test_plot_tracks_legend_has_every_pair(tmp_path, monkeypatch):
     assert len(ax.patches) == 3 * 5 and "60 s" in [x.get_text() for x in ax.texts]
 
 
-def test_bench_fleet_pace_criterion_is_the_loops_work_and_duration_not_its_lateness():
-    """benchmarks/bench_fleet.py: 'pace' (default) counts the work of the loop against the step and the
-    duration error against one step; the lateness criteria are options (numbers given, no run)."""
+def test_bench_fleet_caught_up_criterion_is_the_loops_work_and_duration_not_its_lateness():
+    """benchmarks/bench_fleet.py: 'caught-up' (formerly 'pace') counts the work of the loop against the step and the
+    duration error against one step; 'deadlines' (the default) and 'ship' the lateness (numbers given, no run)."""
     import argparse
     import importlib.util
     path = Path(__file__).parents[1] / "benchmarks" / "bench_fleet.py"
@@ -612,11 +612,13 @@ def test_bench_fleet_pace_criterion_is_the_loops_work_and_duration_not_its_laten
     def summary(work_p99, duration_error, late_p99, ship_p99):
         return {"work": {"p99": work_p99}, "duration_error": duration_error, "late": {"p99": late_p99},
                 "ships": [{"late": {"p99": 0.0}}, {"late": {"p99": ship_p99}}]}
-    # a shared machine: releases 5 ms late at p99, the loop's work 0.64 ms of 100 ms: the bench keeps pace
-    assert bf.criteria(summary(0.64e-3, 0.004, 5e-3, 6e-3), args) == {"pace": True, "loop": False, "ship": False}
-    assert bf.criteria(summary(0.06, 0.004, 0.1e-3, 0.2e-3), args)["pace"] is False  # 60 % of the step
-    assert bf.criteria(summary(0.01, 0.15, 0.1e-3, 0.2e-3), args)["pace"] is False  # fell 1.5 steps behind
-    assert bf.criteria(summary(0.01, 0.0, 0.1e-3, 0.2e-3), args) == {"pace": True, "loop": True, "ship": True}
+    # a shared machine: releases 5 ms late at p99, the loop's work 0.64 ms of 100 ms: the bench caught up
+    assert bf.criteria(summary(0.64e-3, 0.004, 5e-3, 6e-3), args) == {"deadlines": False, "caught-up": True,
+                                                                      "ship": False}
+    assert bf.criteria(summary(0.06, 0.004, 0.1e-3, 0.2e-3), args)["caught-up"] is False  # 60 % of the step
+    assert bf.criteria(summary(0.01, 0.15, 0.1e-3, 0.2e-3), args)["caught-up"] is False  # fell 1.5 steps behind
+    assert bf.criteria(summary(0.01, 0.0, 0.1e-3, 0.2e-3), args) == {"deadlines": True, "caught-up": True,
+                                                                     "ship": True}
 
 
 def test_a_scenario_file_that_is_not_a_small_regular_file_is_one_line(tmp_path, capsys):
@@ -710,7 +712,7 @@ def test_a_release_only_sends_what_the_step_before_made(fmu):
 
     class Probe(Bench):
         def _publish(self, k, out, sock):
-            st, fmt = self._ship.stepper.outputs, bench_nmea.ship_sentence
+            st, fmt = self._ship.calls.outputs, bench_nmea.ship_sentence
 
             def outputs():
                 calls["outputs"] += 1
@@ -719,11 +721,11 @@ def test_a_release_only_sends_what_the_step_before_made(fmu):
             def sentence(*a, **kw):
                 calls["sentences"] += 1
                 return fmt(*a, **kw)
-            self._ship.stepper.outputs, bench_nmea.ship_sentence = outputs, sentence
+            self._ship.calls.outputs, bench_nmea.ship_sentence = outputs, sentence
             try:
                 super()._publish(k, out, sock)
             finally:
-                self._ship.stepper.outputs, bench_nmea.ship_sentence = st, fmt
+                self._ship.calls.outputs, bench_nmea.ship_sentence = st, fmt
     b = Probe(BenchConfig(fmu=fmu, ships=ships, rtf=None, duration=5.0, announce=False,
                           start_utc=START_UTC, sentences={"GGA": 1.0, "RMC": 10.0, "PASHR": 10.0}))
     s = b.run()

@@ -206,9 +206,11 @@ class Station:
 
     `phase` in [0, 1) staggers its reports after the first (its place in the fleet)."""
 
-    def __init__(self, static: Static, phase: float = 0.0):
+    def __init__(self, static: Static, phase: float = 0.0, stagger_start: bool = False):
         self.static = static
         self.phase = phase
+        #: the first reports at `phase` of the first interval (its slot), not all at t = 0; then every interval
+        self.stagger_start = stagger_start
         self.last_position: Optional[float] = None
         self.next_static: Optional[float] = None
         self.reports = 0
@@ -220,9 +222,13 @@ class Station:
 
     def due(self, t: float, step: float, sog_kn: float, rot_deg_min: float) -> tuple[bool, bool]:
         """(position report due, static report due) at simulated time `t` [s]."""
+        interval = report_interval(sog_kn, rot_deg_min)
+        if self.stagger_start:
+            first = self.phase * interval - step / 2.0  # the static report with the first position report
+            pos = t >= first if self.last_position is None else t - self.last_position >= interval - step / 2.0
+            return pos, t >= first if self.next_static is None else t >= self.next_static - step / 2.0
         if self.last_position is None:
             return True, True
-        interval = report_interval(sog_kn, rot_deg_min)
         pos = t - self.last_position >= interval - step / 2.0
         return pos, t >= self.next_static - step / 2.0
 
@@ -231,7 +237,8 @@ class Station:
         """Type 1 at `t`: (the own-ship sentences, the other-ship sentences)."""
         first = self.last_position is None
         # after the first report (t = 0 for all), each ship's schedule is shifted by its phase
-        self.last_position = t - (self.phase * report_interval(sog_kn, rot_deg_min) if first else 0.0)
+        shift = first and not self.stagger_start  # staggered: the first report was already in its slot
+        self.last_position = t - (self.phase * report_interval(sog_kn, rot_deg_min) if shift else 0.0)
         payload = position_payload(self.static.mmsi, lat, lon, sog_kn, cog_deg, heading_deg, rot_deg_min,
                                    int(math.floor(utc)))
         ch = self._channel()
@@ -240,7 +247,8 @@ class Station:
     def static_report(self, t: float) -> tuple[list, list]:
         """Type 5 at `t` (two fragments): (own, other) sentences."""
         first = self.next_static is None
-        self.next_static = t + STATIC_INTERVAL * ((1.0 - self.phase) if first and self.phase else 1.0)
+        shift = first and self.phase and not self.stagger_start
+        self.next_static = t + STATIC_INTERVAL * ((1.0 - self.phase) if shift else 1.0)
         payload = static_payload(self.static)
         seq, self._seq = self._seq, (self._seq + 1) % 10
         ch = self._channel()

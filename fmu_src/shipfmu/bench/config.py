@@ -299,6 +299,14 @@ class BenchConfig:
     record_every: int = 1
     report_every: Optional[float] = None  # wall seconds between progress reports
     miss_tolerance: float = 1e-3  # s a release may be late before it counts as a missed deadline
+    #: AIS first reports in each station's slot (its phase of the first interval) rather than all at t = 0:
+    #: N stations cannot all transmit in one instant of a real VHF data link (SOTDMA: 2 250 slots a minute),
+    #: and N ships all reporting at t = 0 are N^2 datagrams in the first step (bench_fleet sets it)
+    ais_stagger_start: bool = False
+    #: the others' AIS as one datagram per receiver per step, every report due then in it (its sentences
+    #: CR LF-terminated, at most fanout.BATCH_BYTES a datagram): N datagrams a step for N ships instead of N
+    #: a report; False: one fragment per datagram, as a single transponder's output (bench_fleet sets it)
+    ais_batch: bool = False
     stats_json: Optional[Path] = None
     reject_log_per_s: int = 20  # refusal log lines per wall second before they are summarised
     announce: bool = True  # print the "bench: ready ..." line (with the bound command port) on stdout

@@ -144,6 +144,50 @@ class Receivers:
         return failed
 
 
+    def send_batch(self, sock, reports: list) -> tuple:
+        """ais_batch: [(ship index, [report bytes])] of one step to every receiver, one datagram per receiver
+        (more when over BATCH_BYTES): a ship's own receivers get all reports but its own. Returns (datagrams
+        each receiver of none of the reporters got, [(address, OSError)] failed)."""
+        mine = {i: rs for i, rs in reports}
+        every = [r for _, rs in reports for r in rs]
+        failed = []
+        spans, a = [], 0
+        for i in sorted(mine):  # the receivers of the ships that did not report: the whole batch
+            start, end = self.blocks[i]
+            if start > a:
+                spans.append((a, start))
+            a = end
+        spans.append((a, len(self.dests)))
+        chunks = pack(every)
+        for data in chunks:
+            failed += self.send(sock, data, spans)
+        for i, rs in mine.items():  # a reporter's receivers: everyone else's
+            if self.blocks[i][1] > self.blocks[i][0]:
+                own = set(map(id, rs))
+                for data in pack([r for r in every if id(r) not in own]):
+                    failed += self.send(sock, data, (self.blocks[i],))
+        return len(chunks), failed
+
+
+#: at most this many bytes a batched datagram (a 1 500-byte Ethernet MTU less IP and UDP headers, with room)
+BATCH_BYTES = 1400
+
+
+def pack(reports: list) -> list:
+    """The reports (each whole: a type 5's two fragments stay together) joined into datagrams of at most
+    BATCH_BYTES (a report longer than that alone in one)."""
+    out, cur, size = [], [], 0
+    for r in reports:
+        if cur and size + len(r) > BATCH_BYTES:
+            out.append(b"".join(cur))
+            cur, size = [], 0
+        cur.append(r)
+        size += len(r)
+    if cur:
+        out.append(b"".join(cur))
+    return out
+
+
 class Group:
     """Some receivers of a Receivers (iterable as their addresses, like the list it replaces)."""
 

@@ -56,6 +56,7 @@ class Calls:
         self._in_vr = (ctypes.c_uint * len(inputs))(*self.in_vrs)
         self._in = (ctypes.c_double * len(inputs))()
         self._n_in = len(inputs)
+        self._last = None  # the values of the last fmi2SetReal that succeeded
 
     def _refused(self, function: str, status: int, mark: int, at: float):
         from ..tools.drivers import _STATUS, FMURefused
@@ -71,14 +72,19 @@ class Calls:
         return dict(zip(self.names, self._out))
 
     def set_inputs(self, *values: float) -> None:
-        """fmi2SetReal of the inputs (rudder [rad], rpm [1/min]) in one call."""
+        """fmi2SetReal of the inputs (rudder [rad], rpm [1/min]) in one call; none when they are what was set
+        last (an FMU's inputs keep their values between steps: FMI 2.0.4 section 4.2.1)."""
+        if values == self._last:
+            return
         a = self._in
         for i, v in enumerate(values):
             a[i] = v
+        self._last = None  # unknown until the call has succeeded
         mark = len(self.stepper.log.records)
         status = self._set(self.component, self._in_vr, self._n_in, a)
         if status > _OK_OR_WARNING:
             raise self._refused("fmi2SetReal", status, mark, self.stepper.t)
+        self._last = values
 
     def step(self, t: float, h: float) -> None:
         """fmi2DoStep(t, h), the Stepper's time then t + h (what Stepper.step does)."""

@@ -255,10 +255,27 @@ class Bench:
         others = self._others.get(id(ship))
         if others is None:  # every ship's NMEA outputs but its own, and --ais-out (fanout.Receivers)
             if self._receivers is None:
-                from .fanout import Receivers
-                self._receivers = Receivers([s.cfg.nmea_out for s in self.ships], list(self.cfg.ais_out))
+                self._prepare_receivers()
             others = self._others[id(ship)] = self._receivers.others(ship.index)
         ship.prepare(k, self.utc0 + k * self.cfg.step, others)
+
+    def _send_batch(self, sock) -> None:
+        """ais_batch: the step's other-ship reports of every ship, one datagram per receiver (fanout)."""
+        reports = [(ship.index, ship.outbox_batch) for ship in self.ships if ship.outbox_batch]
+        for ship in self.ships:
+            ship.outbox_batch = []
+        if not reports:
+            return
+        if self._receivers is None:
+            self._prepare_receivers()
+        chunks, failed = self._receivers.send_batch(sock, reports)
+        self.ais_out_sent += chunks * len(self.cfg.ais_out)
+        for dest, e in failed:  # charged to the first ship: the fleet's send errors are their sum
+            self.ships[0]._send_failed("AIS", dest, e)
+
+    def _prepare_receivers(self) -> None:
+        from .fanout import Receivers
+        self._receivers = Receivers([s.cfg.nmea_out for s in self.ships], list(self.cfg.ais_out))
 
     def _align_start(self, now_utc: float, now_mono: float) -> tuple:
         """(UTC of t = 0, the monotonic time of step 0's release or None: now): without --start-utc t = 0 is a
@@ -375,6 +392,8 @@ class Bench:
                     if last:
                         ship.stats.add(ship.late)
                         ship.write(k, wake - t0, late, out, last=True, pos=ship.pos)  # the final state, whatever --record-every
+                if c.ais_batch and ais_on:
+                    self._send_batch(out_sock)
                 for ship in ships if not last else ():
                     begin = time.monotonic()
                     out = ship.out

@@ -64,7 +64,8 @@ class Ship:
             from . import ais
             self.station = ais.Station(ais.Static(cfg.mmsi, cfg.name, cfg.call_sign, cfg.destination,
                                                   ship_type=cfg.ship_type, dimensions=tuple(cfg.dimensions),
-                                                  draught=float(cfg.draught)), phase=index / of)
+                                                  draught=float(cfg.draught)), phase=index / of,
+                                       stagger_start=loop.ais_stagger_start)
         # the orders of the last step (at k = 0 the initial ones): the final row's, no step follows it
         self.rudder, self.rpm = math.radians(self.orders.rudder.value), self.orders.rpm.value
         self.t = self.late = self.work1 = 0.0
@@ -74,6 +75,7 @@ class Ship:
         self.outbox: list = []
         self.outbox_ais = (0, 0)
         self.outbox_error: Optional[BenchError] = None
+        self.outbox_batch: list = []
         from ..fmu.variables import value_reference
         self.input_vrs = [value_reference("rudder"), value_reference("rpm")]  # set together, once a step
 
@@ -219,6 +221,7 @@ class Ship:
         t = k * loop.step
         self.out = out = self.calls.outputs()
         self.outbox, self.outbox_ais, self.outbox_error = [], (0, 0), None
+        self.outbox_batch = []  # ais_batch: its reports in the others' form (each report's fragments joined)
         try:
             self.pos = self.latlon(out, t) if loop.record_dir is not None else None
             for kind in loop.sentences:
@@ -236,7 +239,10 @@ class Ship:
                 for own, other in reports:
                     if self.cfg.ais_own:  # ais_own = false: its listeners get no own-ship report
                         self.outbox.extend((data, self.cfg.nmea_out, "AIS") for data in own)
-                    self.outbox.extend((data, others, "AIS") for data in other)
+                    if loop.ais_batch:  # the loop sends the step's reports of all ships together
+                        self.outbox_batch.append(b"".join(other))
+                    else:
+                        self.outbox.extend((data, others, "AIS") for data in other)
         except BenchError as e:  # raised when the release comes, as the sentence would have been sent then
             self.outbox_error = e
 
