@@ -105,7 +105,8 @@ class _Waiter:
     """Which ships have datagrams waiting on their command sockets, waiting up to a timeout for one.
 
     select(), whose timeout has microsecond resolution (poll() and epoll round theirs up to whole
-    milliseconds: a release up to 1 ms late); poll() only past select's FD_SETSIZE sockets."""
+    milliseconds: a release up to 1 ms late); poll() only past select's FD_SETSIZE sockets (a fleet of
+    hundreds of ships), for the whole milliseconds of the wait, the rest slept."""
 
     FD_SETSIZE = 1024
 
@@ -133,7 +134,13 @@ class _Waiter:
         """Ships with a readable command socket, waiting up to `timeout` s for one."""
         self._refresh()
         if self.poll is not None:
-            fds = [fd for fd, _ in self.poll.poll(max(0.0, timeout) * 1e3)]
+            # poll() takes whole milliseconds and rounds up: wait the whole ones, then sleep the rest to the
+            # microsecond (time.sleep: clock_nanosleep), so that a release is not up to 1 ms late
+            ms = math.floor(max(0.0, timeout) * 1e3)
+            fds = [fd for fd, _ in self.poll.poll(ms)]
+            if not fds and ms == 0 and timeout > 0:
+                time.sleep(timeout)
+                return []
         else:
             fds = [sock.fileno() for sock in select.select(self.socks, [], [], max(0.0, timeout))[0]]
         seen, out = set(), []
