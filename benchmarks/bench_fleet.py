@@ -2,34 +2,36 @@
 
 Each ship is a full bench ship: its own FMU instance, its own command socket (port 0: any free
 port, polled while the loop waits), its own NMEA output (the default sentences: GGA, RMC, VTG, VHW
-at 1 Hz, HDT, ROT at 10 Hz, RSA, XDR at 5 Hz, to a local socket of its own nobody reads), AIS on
-(every ship's reports as !AIVDO to itself and !AIVDM to every other ship and to one AIS port).
+at 1 Hz, HDT, ROT at 10 Hz, RSA, XDR at 5 Hz, to a local socket of its own nobody reads), AIS to all
+(every ship's reports as !AIVDO to itself and !AIVDM to every other ship and to one AIS port: each
+report encoded once; the others' reports of a step in one datagram per receiver, ais_batch; the
+first reports in each station's slot, ais_stagger_start; --ais-per-report: one fragment a datagram).
 The ships start 500 m apart on a grid, half of them turning (10 deg rudder, so their AIS rate
 is the turning one).
 
 Real time at N ships means, in a short paced run (--duration, 20 s simulated = 200 steps):
 
-- --criterion pace (the default): the loop keeps pace, i.e. the simulated time advances at the
-  real-time factor: the loop's work per step (all N ships: outputs, NMEA, AIS, orders, doStep) has
-  its p99 below --work-share (50 %) of the step, and the run's duration error (wall time minus
-  simulated time / RTF) is below one step. This measures the bench's capacity: the other processes
-  of a shared machine delay single releases (lateness), which the next steps make up for (absolute
-  deadlines), but they do not make the loop's own work grow;
-- --criterion loop: the loop's release lateness p99 below --p99-ms (1 ms): the loop keeps its
-  deadlines. On a shared machine this measures the other processes as much as the bench;
-- --criterion ship: every ship's lateness p99 below --p99-ms (a ship's lateness is when its sentences
-  for the step went out after the deadline, so the last ship's includes the work of all before it).
+- --criterion deadlines (the default): deadlines met, the loop's release lateness p99 <= --p99-ms
+  (5 ms, the issue's on two idle cores): every step is released on its deadline;
+- --criterion caught-up (formerly pace): the loop keeps pace on average: its work per step (all N ships:
+  outputs, NMEA, AIS, orders, doStep) has its p99 below --work-share (50 %) of the step and the run's
+  duration error is below one step. Deadlines may have been missed and made up by the next steps
+  (absolute deadlines): caught up, not met;
+- --criterion ship: every ship's lateness p99 <= --p99-ms (a ship's lateness is when its sentences
+  for the step went out after the deadline, so the last ship's includes the sending of all before it).
 
-Every run prints all of these numbers and which criteria it met. On a machine shared with other work
-one preemption can fail a short run whatever N, so an N fails only when --tries runs (2) in a row
-fail. N is doubled from 1 until a run fails, then bisected. Then, as fast as possible
-(--afap-duration) at a fixed --afap-ships (20) ships, the cost per ship and step: doStep, the loop
-work (getReal of the outputs, NMEA formatting and sending, AIS, orders, doStep), each its p50 over
-ships and steps.
+Every run prints all of these numbers, which criteria held and the verdict ("deadlines met", "caught up
+(deadlines missed)" or "fell behind"). On a machine shared with other work one preemption can fail a
+short run whatever N, so an N fails only when --tries runs (2) in a row fail. N is doubled from --start
+(1) up to --max (1000) until a run fails, then bisected. Then, as fast as possible (--afap-duration) at
+--afap-ships (200) ships: the cost per ship-step, its breakdown by part (a second run with each part
+timed), and the baseline of the same run: the bare loop of the same N instances (doStep alone, and
+getReal + setReal + doStep), with the ratios bench / bare.
 
     python benchmarks/bench_fleet.py [--fmu dist/ship.fmu] [--native-fmu dist/ship-native.fmu]
-                                     [--criterion pace|loop|ship] [--work-share 0.5] [--p99-ms 1]
-                                     [--duration 20] [--max 400] [--no-python] [--no-native]
+                                     [--criterion deadlines|caught-up|ship] [--p99-ms 5] [--work-share 0.5]
+                                     [--duration 20] [--start 1] [--max 1000] [--only N] [--no-python]
+                                     [--no-native] [--no-afap] [--ais-per-report]
                                      [--rt-priority N]   # the paced runs under SCHED_FIFO (Linux)
 """
 from __future__ import annotations
@@ -41,7 +43,6 @@ import math
 import os
 import platform
 import socket
-import statistics
 import sys
 import time
 
@@ -51,6 +52,7 @@ from shipfmu.bench.runner import Bench
 
 START_UTC = dt.datetime(2026, 3, 1, 12, 0, 0, tzinfo=dt.timezone.utc).timestamp()
 STEP = 0.1  # the communication step [s]
+STAGGER = [False]  # --stagger-sentences (a list: main() sets it for every run)
 
 
 def fleet(fmu, n: int, sinks: list) -> list:
@@ -61,10 +63,13 @@ def fleet(fmu, n: int, sinks: list) -> list:
                        cmd_in=("127.0.0.1", 0), where=f"ship S{i:03d}") for i in range(n)]
 
 
-def run(fmu, n: int, duration: float, rtf, sinks: list, ais_sink, rt_priority=None, batch: bool = True) -> dict:
+def run(fmu, n: int, duration: float, rtf, sinks: list, ais_sink, rt_priority=None, batch: bool = True,
+        stagger=None) -> dict:
+    stagger = STAGGER[0] if stagger is None else stagger
     cfg = BenchConfig(fmu=fmu, ships=fleet(fmu, n, sinks), step=STEP, rtf=rtf, duration=duration,
                       start_utc=START_UTC, ais_out=[ais_sink.getsockname()], cmd_timeout=0.0, announce=False,
                       ais_stagger_start=True, ais_batch=batch,
+                      stagger_sentences=stagger,
                       rt_priority=rt_priority if rtf else None)
     b = Bench(cfg)
     t = time.monotonic()
@@ -283,8 +288,12 @@ def main() -> int:
     ap.add_argument("--ais-per-report", action="store_true",
                     help="the others' AIS one fragment per datagram per receiver (the bench's default, N^2 datagrams "
                          "a report interval) instead of one datagram per receiver per step (ais_batch)")
+    ap.add_argument("--stagger-sentences", action="store_true",
+                    help="each ship's 1 Hz and 5 Hz sentences in its own step of their period (stagger_sentences), "
+                         "not every ship's in the same step")
     ap.add_argument("--rt-priority", type=int, help="run the paced loops under SCHED_FIFO with this priority")
     args = ap.parse_args()
+    STAGGER[0] = args.stagger_sentences
     logging.basicConfig(level=logging.ERROR)
     from shipfmu.fmu.ensure import ensure_fmu
     kinds = [("pythonfmu", args.fmu)] * (not args.no_python) + [("native", args.native_fmu)] * (not args.no_native)
@@ -297,6 +306,7 @@ def main() -> int:
     print(f"bench_fleet: CPython {platform.python_version()}, {platform.machine()}, {os.cpu_count()} cores, "
           f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; {now} UTC; step {STEP:g} s, RTF 1, {args.duration:g} s per N, AIS to all (sendmmsg: "
           f"{fanout.available()}, " + ("one fragment a datagram" if args.ais_per_report else "batched per step")
+          + (", sentences staggered" if args.stagger_sentences else "")
           + f"); real time ({crit}) = {rule}" + (f"; SCHED_FIFO {args.rt_priority}" if args.rt_priority
                                                                    else "; normal scheduling"), flush=True)
     sinks, ais_sink = sinks_for(max(args.max, args.afap_ships, args.only or 0)), sinks_for(1)[0]

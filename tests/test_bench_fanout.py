@@ -241,3 +241,21 @@ def test_two_hundred_native_ships_run_two_seconds_and_every_sentence_decodes(nat
         assert all((m["mmsi"] == mmsi) == (talker == "AIVDO") for talker, m in msgs)
         # ... and every other ship heard each of them (AIS to all)
         assert {m["mmsi"] for talker, m in msgs if talker == "AIVDM"} == senders - {mmsi}, i
+
+
+def test_staggered_sentences_go_in_each_ships_own_step_of_their_period(native_fmu):
+    """stagger_sentences: ship i's 1 Hz GGA at step i of each second (hhmmss.i0), its 10 Hz HDT every step; without
+    it every ship's GGA at the whole second. The counts are the same."""
+    for stagger in (False, True):
+        b, rxs, ais_rx = bench(native_fmu, 3, 2.5, sentences={"GGA": 1.0, "HDT": 10.0}, stagger_sentences=stagger)
+        try:
+            s = b.run()
+            got = [lines(drain(rx)) for rx in rxs]
+        finally:
+            for rx in rxs + [ais_rx]:
+                rx.close()
+        for i, g in enumerate(got):
+            gga = [x.split(",")[1] for x in g if x.startswith("$GPGGA")]
+            assert len(gga) == 3 and len([x for x in g if x[3:6] == "HDT"]) == 26, (i, g)
+            assert {t[-2:] for t in gga} == {f"{i * 10 if stagger else 0:02d}"}, (i, gga)
+        assert s["sentences"] == {"GGA": 9, "HDT": 78}

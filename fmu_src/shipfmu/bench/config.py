@@ -307,6 +307,9 @@ class BenchConfig:
     #: CR LF-terminated, at most fanout.BATCH_BYTES a datagram): N datagrams a step for N ships instead of N
     #: a report; False: one fragment per datagram, as a single transponder's output (bench_fleet sets it)
     ais_batch: bool = False
+    #: ship i's sentences at a rate below the step's in step i mod (steps per sentence) of each period, not all
+    #: ships' in the same step: a 1 Hz GGA of ship 3 at a 0.1 s step then carries hhmmss.30 (bench_fleet sets it)
+    stagger_sentences: bool = False
     stats_json: Optional[Path] = None
     reject_log_per_s: int = 20  # refusal log lines per wall second before they are summarised
     announce: bool = True  # print the "bench: ready ..." line (with the bound command port) on stdout

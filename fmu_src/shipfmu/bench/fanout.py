@@ -22,7 +22,6 @@ import errno
 import os
 import socket
 import sys
-from typing import Optional
 
 
 class _Iovec(ctypes.Structure):

@@ -132,14 +132,19 @@ class _Waiter:
 
     def ready(self, timeout: float) -> list:
         """Ships with a readable command socket, waiting up to `timeout` s for one."""
+        begin = time.monotonic()
         self._refresh()
+        now = time.monotonic()
+        timeout -= now - begin  # less what _refresh took (O(N): hundreds of ships)
         if self.poll is not None:
             # poll() takes whole milliseconds and rounds up: wait the whole ones, then sleep the rest to the
             # microsecond (time.sleep: clock_nanosleep), so that a release is not up to 1 ms late
             ms = math.floor(max(0.0, timeout) * 1e3)
             fds = [fd for fd, _ in self.poll.poll(ms)]
-            if not fds and ms == 0 and timeout > 0:
-                time.sleep(timeout)
+            if not fds and ms == 0:
+                rest = timeout - (time.monotonic() - now)
+                if rest > 0:
+                    time.sleep(rest)
                 return []
         else:
             fds = [sock.fileno() for sock in select.select(self.socks, [], [], max(0.0, timeout))[0]]

@@ -54,6 +54,8 @@ class Ship:
         self.steering = Steering(cfg.autopilot, lookahead=cfg.track_lookahead, label=self.prefix)
         self.course_steps = sorted(cfg.course_steps)
         self.every = {k: loop.every(k) for k in loop.sentences}
+        # stagger_sentences: its slower sentences in its own step of their period (0: every ship's in the same one)
+        self.offset = {k: (index % e if loop.stagger_sentences else 0) for k, e in self.every.items()}
         self.stepper = self.inbox = None
         self.calls = None  # fastcall.Calls: the step's FMI calls on prebuilt arrays (once open)
         self.cmd_address: Optional[tuple] = None
@@ -225,7 +227,7 @@ class Ship:
         try:
             self.pos = self.latlon(out, t) if loop.record_dir is not None else None
             for kind in loop.sentences:
-                if k % self.every[kind]:
+                if (k - self.offset[kind]) % self.every[kind]:
                     continue
                 if kind == "HTD":
                     if self.cfg.autopilot is None and self.bench.fleet_mode:
