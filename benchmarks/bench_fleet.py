@@ -1,8 +1,8 @@
 """Benchmark: how many ships one `shipfmu bench` loop keeps in real time (step 0.1 s, RTF 1), per FMU type.
 
 Each ship is a full bench ship: its own FMU instance, its own command socket (port 0: any free
-port, polled while the loop waits), its own NMEA output (the default sentences: GGA, RMC, VTG, VHW
-at 1 Hz, HDT, ROT at 10 Hz, RSA, XDR at 5 Hz, to a local socket of its own nobody reads), AIS to all
+port, polled while the loop waits), its own NMEA output (the default sentences: GGA, RMC, VHW, ROT,
+RSA, XDR, ZDA, RPM at 1 Hz, HDT at 2 Hz, to a local socket of its own nobody reads), AIS to all
 (every ship's reports as !AIVDO to itself and !AIVDM to every other ship and to one AIS port: each
 report encoded once; the others' reports of a step in one datagram per receiver, ais_batch; the
 first reports in each station's slot, ais_stagger_start; --ais-per-report: one fragment a datagram).
