@@ -105,7 +105,8 @@ class _Waiter:
     """Which ships have datagrams waiting on their command sockets, waiting up to a timeout for one.
 
     select(), whose timeout has microsecond resolution (poll() and epoll round theirs up to whole
-    milliseconds: a release up to 1 ms late); poll() only past select's FD_SETSIZE sockets."""
+    milliseconds: a release up to 1 ms late); poll() only past select's FD_SETSIZE sockets (a fleet of
+    hundreds of ships), for the whole milliseconds of the wait, the rest slept."""
 
     FD_SETSIZE = 1024
 
@@ -131,9 +132,20 @@ class _Waiter:
 
     def ready(self, timeout: float) -> list:
         """Ships with a readable command socket, waiting up to `timeout` s for one."""
+        begin = time.monotonic()
         self._refresh()
+        now = time.monotonic()
+        timeout -= now - begin  # less what _refresh took (O(N): hundreds of ships)
         if self.poll is not None:
-            fds = [fd for fd, _ in self.poll.poll(max(0.0, timeout) * 1e3)]
+            # poll() takes whole milliseconds and rounds up: wait the whole ones, then sleep the rest to the
+            # microsecond (time.sleep: clock_nanosleep), so that a release is not up to 1 ms late
+            ms = math.floor(max(0.0, timeout) * 1e3)
+            fds = [fd for fd, _ in self.poll.poll(ms)]
+            if not fds and ms == 0:
+                rest = timeout - (time.monotonic() - now)
+                if rest > 0:
+                    time.sleep(rest)
+                return []
         else:
             fds = [sock.fileno() for sock in select.select(self.socks, [], [], max(0.0, timeout))[0]]
         seen, out = set(), []
@@ -167,7 +179,9 @@ class Bench:
         configs = cfg.fleet()
         self.ships = [Ship(s, self, i, len(configs)) for i, s in enumerate(configs)]
         self._ship = self.ships[0]  # the ship _publish works for (the loop sets it)
-        self._others: dict = {}  # id(ship) -> where its AIS reports go in the others' form
+        self._others: dict = {}  # id(ship) -> where its AIS reports go in the others' form (a fanout.Group)
+        self._md: dict = {}  # FMU path -> its model description (or why not), for _check_fmu
+        self._receivers = None  # fanout.Receivers: every ship's receivers in one sendmmsg array
         self.t, self.sim_last, self.wall_last = 0.0, 0.0, 0.0
 
     # the first ship's, as a single-ship bench had them
@@ -213,12 +227,19 @@ class Bench:
             prefix = f"{ship.name}: "
             if ship.where is not None:  # a scenario's ship: its file, the ship and the keys
                 prefix, fmu_key, sentences_key = f"scenario {c.scenario}: {ship.where}: ", "fmu", "sentences"
-        try:
-            check_inputs(fmu, c.environment())
-            md = read_model_description(str(fmu), validate=False)
-        except MissingInputs as e:
-            raise ConfigError(f"{prefix}{fmu_key} {e}") from None
-        except Exception:  # a file that is no FMU: Stepper says so below
+        key = str(fmu)
+        if key not in self._md:  # read once per FMU file, not once per ship (a fleet of 1 000 shares one)
+            try:
+                check_inputs(fmu, c.environment())
+                self._md[key] = read_model_description(key, validate=False)
+            except MissingInputs as e:
+                self._md[key] = e
+            except Exception:  # a file that is no FMU: Stepper says so below
+                self._md[key] = None
+        md = self._md[key]
+        if isinstance(md, MissingInputs):
+            raise ConfigError(f"{prefix}{fmu_key} {md}") from None
+        if md is None:
             return
         have = {v.name for v in md.modelVariables if v.causality == "output"}
         ship_cfg = ship or self.ships[0].cfg
@@ -244,10 +265,29 @@ class Bench:
         """`ship`'s outputs at step k and the datagrams due then: its AIS reports go as !AIVDO to its own NMEA
         outputs, as !AIVDM to every other ship's and to --ais-out (one fragment per datagram)."""
         others = self._others.get(id(ship))
-        if others is None:
-            others = self._others[id(ship)] = [a for s in self.ships if s is not ship for a in s.cfg.nmea_out] \
-                + list(self.cfg.ais_out)
+        if others is None:  # every ship's NMEA outputs but its own, and --ais-out (fanout.Receivers)
+            if self._receivers is None:
+                self._prepare_receivers()
+            others = self._others[id(ship)] = self._receivers.others(ship.index)
         ship.prepare(k, self.utc0 + k * self.cfg.step, others)
+
+    def _send_batch(self, sock) -> None:
+        """ais_batch: the step's other-ship reports of every ship, one datagram per receiver (fanout)."""
+        reports = [(ship.index, ship.outbox_batch) for ship in self.ships if ship.outbox_batch]
+        for ship in self.ships:
+            ship.outbox_batch = []
+        if not reports:
+            return
+        if self._receivers is None:
+            self._prepare_receivers()
+        chunks, failed = self._receivers.send_batch(sock, reports)
+        self.ais_out_sent += chunks * len(self.cfg.ais_out)
+        for dest, e in failed:  # charged to the first ship: the fleet's send errors are their sum
+            self.ships[0]._send_failed("AIS", dest, e)
+
+    def _prepare_receivers(self) -> None:
+        from .fanout import Receivers
+        self._receivers = Receivers([s.cfg.nmea_out for s in self.ships], list(self.cfg.ais_out))
 
     def _align_start(self, now_utc: float, now_mono: float) -> tuple:
         """(UTC of t = 0, the monotonic time of step 0's release or None: now): without --start-utc t = 0 is a
@@ -364,6 +404,8 @@ class Bench:
                     if last:
                         ship.stats.add(ship.late)
                         ship.write(k, wake - t0, late, out, last=True, pos=ship.pos)  # the final state, whatever --record-every
+                if c.ais_batch and ais_on:
+                    self._send_batch(out_sock)
                 for ship in ships if not last else ():
                     begin = time.monotonic()
                     out = ship.out
@@ -373,11 +415,10 @@ class Bench:
                     ship.rudder = ship.steer(out, H)
                     ship.rpm = ship.orders.rpm.value
                     ship.write(k, wake - t0, late, out, pos=ship.pos)
-                    st = ship.stepper
-                    st._call("setReal", ship.input_vrs, [float(ship.rudder), float(ship.rpm)])
-                    st.t = self.t  # the communication point is k*H, not a sum of floats
+                    calls = ship.calls
+                    calls.set_inputs(float(ship.rudder), float(ship.rpm))
                     a = time.monotonic()
-                    st.step(H)
+                    calls.step(self.t, H)  # the communication point is k*H, not a sum of floats
                     done = time.monotonic()
                     dostep += done - a
                     self._prepare(ship, k + 1)  # step k + 1's outputs and datagrams, sent at its release

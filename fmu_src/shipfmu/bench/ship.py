@@ -16,6 +16,7 @@ from .addresses import listen_error
 from .autopilot import Steering
 from .commands import Channel, CommandError, CommandState, Limits, parse_datagram
 from .config import ShipConfig
+from .fanout import Group
 from .errors import BenchError, ConfigError
 from .inbox import Inbox
 from .outputs import _record_header
@@ -53,7 +54,10 @@ class Ship:
         self.steering = Steering(cfg.autopilot, lookahead=cfg.track_lookahead, label=self.prefix)
         self.course_steps = sorted(cfg.course_steps)
         self.every = {k: loop.every(k) for k in loop.sentences}
+        # stagger_sentences: its slower sentences in its own step of their period (0: every ship's in the same one)
+        self.offset = {k: (index % e if loop.stagger_sentences else 0) for k, e in self.every.items()}
         self.stepper = self.inbox = None
+        self.calls = None  # fastcall.Calls: the step's FMI calls on prebuilt arrays (once open)
         self.cmd_address: Optional[tuple] = None
         self.writers: list = []  # (csv writer, with lat/lon)
         self.files: list = []
@@ -62,7 +66,8 @@ class Ship:
             from . import ais
             self.station = ais.Station(ais.Static(cfg.mmsi, cfg.name, cfg.call_sign, cfg.destination,
                                                   ship_type=cfg.ship_type, dimensions=tuple(cfg.dimensions),
-                                                  draught=float(cfg.draught)), phase=index / of)
+                                                  draught=float(cfg.draught)), phase=index / of,
+                                       stagger_start=loop.ais_stagger_start)
         # the orders of the last step (at k = 0 the initial ones): the final row's, no step follows it
         self.rudder, self.rpm = math.radians(self.orders.rudder.value), self.orders.rpm.value
         self.t = self.late = self.work1 = 0.0
@@ -72,6 +77,7 @@ class Ship:
         self.outbox: list = []
         self.outbox_ais = (0, 0)
         self.outbox_error: Optional[BenchError] = None
+        self.outbox_batch: list = []
         from ..fmu.variables import value_reference
         self.input_vrs = [value_reference("rudder"), value_reference("rpm")]  # set together, once a step
 
@@ -109,6 +115,8 @@ class Ship:
             w.writerow(_record_header(latlon).split(","))  # what check_outputs recognises as a record
             f.flush()  # at once: a run killed before its first row leaves a record, not an empty file
             self.writers.append((w, latlon))
+        from .fastcall import Calls, needed
+        self.calls = Calls(self.stepper, needed(loop.sentences, bool(self.writers)))
 
     def close(self) -> None:
         for f in self.files:
@@ -192,13 +200,20 @@ class Ship:
 
     # -- out -------------------------------------------------------------------------------------
     def send(self, data: bytes, dests, sock, what: str) -> None:
+        if isinstance(dests, Group):  # the others' AIS: one sendmmsg for all of them (fanout)
+            for dest, e in dests.send(sock, data):
+                self._send_failed(what, dest, e)
+            return
         for dest in dests:
             try:
                 sock.sendto(data, dest)
             except OSError as e:  # a full buffer or an unreachable network must not stop the ship
-                self.send_errors += 1
-                if self.send_errors <= 5:
-                    log.warning("%ssending %s to %s:%d failed: %s", self.prefix, what, *dest, e)
+                self._send_failed(what, dest, e)
+
+    def _send_failed(self, what: str, dest, e: OSError) -> None:
+        self.send_errors += 1
+        if self.send_errors <= 5:
+            log.warning("%ssending %s to %s:%d failed: %s", self.prefix, what, *dest, e)
 
     def prepare(self, k: int, utc: float, others: list) -> None:
         """Take the FMU's outputs at step k and make every datagram due then (the NMEA sentences, the AIS
@@ -206,12 +221,13 @@ class Ship:
         (publish). HTD, which reports the autopilot's state at the release, is made then."""
         loop = self.bench.cfg
         t = k * loop.step
-        self.out = out = self.stepper.outputs()
+        self.out = out = self.calls.outputs()
         self.outbox, self.outbox_ais, self.outbox_error = [], (0, 0), None
+        self.outbox_batch = []  # ais_batch: its reports in the others' form (each report's fragments joined)
         try:
             self.pos = self.latlon(out, t) if loop.record_dir is not None else None
             for kind in loop.sentences:
-                if k % self.every[kind]:
+                if (k - self.offset[kind]) % self.every[kind]:
                     continue
                 if kind == "HTD":
                     if self.cfg.autopilot is None and self.bench.fleet_mode:
@@ -225,7 +241,10 @@ class Ship:
                 for own, other in reports:
                     if self.cfg.ais_own:  # ais_own = false: its listeners get no own-ship report
                         self.outbox.extend((data, self.cfg.nmea_out, "AIS") for data in own)
-                    self.outbox.extend((data, others, "AIS") for data in other)
+                    if loop.ais_batch:  # the loop sends the step's reports of all ships together
+                        self.outbox_batch.append(b"".join(other))
+                    else:
+                        self.outbox.extend((data, others, "AIS") for data in other)
         except BenchError as e:  # raised when the release comes, as the sentence would have been sent then
             self.outbox_error = e
 
