@@ -259,3 +259,21 @@ def test_staggered_sentences_go_in_each_ships_own_step_of_their_period(native_fm
             assert len(gga) == 3 and len([x for x in g if x[3:6] == "HDT"]) == 26, (i, g)
             assert {t[-2:] for t in gga} == {f"{i * 10 if stagger else 0:02d}"}, (i, gga)
         assert s["sentences"] == {"GGA": 9, "HDT": 78}
+
+
+def test_fast_calls_without_fmpys_function_table(native_fmu, fmu):
+    """fmpy before 0.3.26 (the newest on Python 3.9 is 0.3.21) has no FMU2Slave._functions: the calls are then
+    the binary's own symbols, typed by fastcall, with the same values."""
+    import types
+    from shipfmu.bench.fastcall import Calls
+    from shipfmu.tools.drivers import Stepper
+    for f in (native_fmu, fmu):
+        with Stepper(f) as s:
+            table = Calls(s, ("x", "psi", "u", "rudder_angle"))
+            shim = types.SimpleNamespace(slave=types.SimpleNamespace(dll=s.slave.dll, component=s.slave.component),
+                                         log=s.log)
+            own = Calls(shim, ("x", "psi", "u", "rudder_angle"))
+            assert not hasattr(shim.slave, "_functions")
+            own.set_inputs(0.2, 70.0)
+            own.step(0.0, 0.1)
+            assert own.outputs() == table.outputs() and own.outputs()["x"] > 0.5

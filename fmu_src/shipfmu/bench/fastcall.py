@@ -37,14 +37,30 @@ def needed(sentences, record: bool) -> tuple:
     return tuple(n for n in OUTPUTS if n in want)
 
 
+def _typed(dll, name: str):
+    """The FMI 2.0 function `name` of the FMU's binary with its C signature (fmi2Functions.h)."""
+    P, u32p, S, dp = ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t, ctypes.POINTER(ctypes.c_double)
+    f = getattr(dll, name)
+    f.argtypes = {"fmi2GetReal": [P, u32p, S, dp], "fmi2SetReal": [P, u32p, S, dp],
+                  "fmi2DoStep": [P, ctypes.c_double, ctypes.c_double, ctypes.c_int]}[name]
+    f.restype = ctypes.c_int
+    return f
+
+
 class Calls:
     """The step's FMI calls of one Stepper (shipfmu.tools.drivers) on prebuilt ctypes arguments."""
 
     def __init__(self, stepper, names: tuple, inputs: tuple = ("rudder", "rpm")):
         self.stepper = stepper
         slave = stepper.slave
-        fns = slave._functions  # fmpy's table of the FMU's ctypes functions (argtypes, restype set)
-        self._get, self._set, self._step = fns["fmi2GetReal"], fns["fmi2SetReal"], fns["fmi2DoStep"]
+        # the FMU's ctypes functions with their argtypes and restype: fmpy's table (fmpy >= 0.3.26), else the
+        # binary's own symbols, typed here (fmpy 0.3.20-0.3.25: the newest on Python 3.9 is 0.3.21)
+        fns = getattr(slave, "_functions", None)
+        if fns:
+            self._get, self._set, self._step = fns["fmi2GetReal"], fns["fmi2SetReal"], fns["fmi2DoStep"]
+        else:
+            self._get, self._set, self._step = (_typed(slave.dll, n) for n in ("fmi2GetReal", "fmi2SetReal",
+                                                                                 "fmi2DoStep"))
         self.component = slave.component
         self.names = tuple(names)
         n = len(self.names)

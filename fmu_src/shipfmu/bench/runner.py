@@ -145,7 +145,10 @@ class _Waiter:
                 rest = timeout - (time.monotonic() - now)
                 if rest > 0:
                     time.sleep(rest)
-                return []
+                # what came during that sleep is read in this step, as select() would have seen it
+                fds = [fd for fd, _ in self.poll.poll(0)]
+                if not fds:
+                    return []
         else:
             fds = [sock.fileno() for sock in select.select(self.socks, [], [], max(0.0, timeout))[0]]
         seen, out = set(), []
