@@ -262,25 +262,41 @@ def per_ship_cost(fmu, n: int, args, sinks, ais_sink) -> None:
           f"{per / base['dostep']:.1f}, bench / bare FMI calls {per / base['fmi']:.1f}", flush=True)
 
 
+def _positive(kind):
+    """An argparse type: a number of `kind` > 0 (--only 0 or --duration 0 are mistakes, not "no limit")."""
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {'an integer' if kind is int else 'a number'}, got {text!r}") from None
+        if not (v > 0 and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+        return v
+    return parse
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--fmu", default="dist/ship.fmu")
-    ap.add_argument("--native-fmu", default="dist/ship-native.fmu")
-    ap.add_argument("--duration", type=float, default=20.0, help="simulated (= wall) seconds per paced run")
-    ap.add_argument("--afap-duration", type=float, default=60.0)
+    ap.add_argument("--fmu", default="dist/ship.fmu", help="the pythonfmu FMU (built when it is the default and missing)")
+    ap.add_argument("--native-fmu", default="dist/ship-native.fmu",
+                    help="the native FMU (built when it is the default and missing)")
+    ap.add_argument("--duration", type=_positive(float), default=20.0,
+                    help="simulated (= wall) seconds per paced run (its p99 wants 100 releases or more: 10 s)")
+    ap.add_argument("--afap-duration", type=_positive(float), default=60.0,
+                    help="simulated seconds of each as-fast-as-possible cost run")
     ap.add_argument("--p99-ms", type=float, default=5.0,
                     help="--criterion deadlines / ship: lateness p99 at most this (default 5 ms)")
     ap.add_argument("--work-share", type=float, default=0.5,
                     help="--criterion caught-up: the loop's work p99 below this share of the step (default 0.5)")
-    ap.add_argument("--afap-ships", type=int, default=200,
+    ap.add_argument("--afap-ships", type=_positive(int), default=200,
                     help="ships of the as-fast-as-possible runs that measure the cost per ship (default 200)")
-    ap.add_argument("--max", type=int, default=1000, help="largest N tried (default 1000, the issue's)")
-    ap.add_argument("--start", type=int, default=1, help="first N of the doubling (default 1)")
-    ap.add_argument("--no-python", action="store_true")
-    ap.add_argument("--no-native", action="store_true")
+    ap.add_argument("--max", type=_positive(int), default=1000, help="largest N tried (default 1000, the issue's)")
+    ap.add_argument("--start", type=_positive(int), default=1, help="first N of the doubling (default 1)")
+    ap.add_argument("--no-python", action="store_true", help="skip the pythonfmu FMU")
+    ap.add_argument("--no-native", action="store_true", help="skip the native FMU")
     ap.add_argument("--no-afap", action="store_true", help="skip the as-fast-as-possible cost runs")
-    ap.add_argument("--only", type=int, help="one paced run at this N per FMU type (no search)")
-    ap.add_argument("--tries", type=int, default=2, help="runs an N may take to hold real time once (default 2)")
+    ap.add_argument("--only", type=_positive(int), help="one paced run at this N per FMU type (no search)")
+    ap.add_argument("--tries", type=_positive(int), default=2, help="runs an N may take to hold real time once (default 2)")
     ap.add_argument("--criterion", choices=["deadlines", "caught-up", "ship", "pace", "loop"], default="deadlines",
                     help="real time: every release on its deadline (default: the loop's lateness p99 <= --p99-ms), "
                          "or caught up on average (work p99 < --work-share of the step, |duration error| < one "
@@ -297,6 +313,9 @@ def main() -> int:
     logging.basicConfig(level=logging.ERROR)
     from shipfmu.fmu.ensure import ensure_fmu
     kinds = [("pythonfmu", args.fmu)] * (not args.no_python) + [("native", args.native_fmu)] * (not args.no_native)
+    for _, f in kinds:
+        if f not in ("dist/ship.fmu", "dist/ship-native.fmu") and not os.path.isfile(f):
+            ap.error(f"no FMU at {f}")  # the default ones are built when missing
     crit = ALIASES.get(args.criterion, args.criterion)
     rule = {"caught-up": f"the loop's work p99 < {args.work_share:.0%} of the step and |duration error| < one step "
                          "(deadlines may be missed and made up)",

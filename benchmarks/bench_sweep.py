@@ -237,13 +237,20 @@ def on_dask(client, trial: str, n: int, fmu: Path, tmp: Path, fixed: dict) -> tu
     return n / wall, per, rows
 
 
+def _count(text: str) -> int:
+    n = int(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {n}")
+    return n
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=100, help="turning circles of the native FMU's serial sweep")
-    ap.add_argument("--zigzags", type=int, default=100, help="zigzags of the native FMU's serial sweep")
-    ap.add_argument("--baseline-runs", type=int, default=5, help="runs of each slow baseline (fmpy, pythonfmu)")
-    ap.add_argument("--workers", type=int, default=2, help="dask workers to scale to (1, 2, ... this)")
-    ap.add_argument("--scaling-runs", type=int, default=400, help="turning circles of each dask sweep")
+    ap.add_argument("--runs", type=_count, default=100, help="turning circles of the native FMU's serial sweep")
+    ap.add_argument("--zigzags", type=_count, default=100, help="zigzags of the native FMU's serial sweep")
+    ap.add_argument("--baseline-runs", type=_count, default=5, help="runs of each slow baseline (fmpy, pythonfmu)")
+    ap.add_argument("--workers", type=_count, default=2, help="dask workers to scale to (1, 2, ... this)")
+    ap.add_argument("--scaling-runs", type=_count, default=400, help="turning circles of each dask sweep")
     ap.add_argument("--no-dask", action="store_true", help="skip the dask scaling")
     ap.add_argument("--scheduler", help="also measure on this dask cluster (e.g. tcp://head-node:8786), all its workers")
     ap.add_argument("--fmu", default="dist/ship.fmu")
@@ -257,6 +264,12 @@ def main() -> None:
     if fastrun.native_binary(nat) is None:
         print(f"  the C loops are not available here ({fastrun.loop_unavailable()}): the native FMU runs "
               "through fmpy")
+    for f in (py, nat):
+        if not Path(f).is_file():
+            raise SystemExit(f"{ap.prog}: error: no FMU at {f}")
+    if a.scaling_runs < 400 and not a.no_dask:
+        print(f"  (--scaling-runs {a.scaling_runs}: a sweep of a few seconds, where the cluster's own overhead shows in "
+              "the scaling; 400 or more for its figures)")
     nb = a.baseline_runs
     with tempfile.TemporaryDirectory(prefix="shipfmu_bench_sweep_") as tmpdir:
         tmp = Path(tmpdir)
@@ -277,7 +290,7 @@ def main() -> None:
         print(f"  {'the same, `shipfmu sweep --serial` in a new process':52s} {cli:8.1f}   x{cli / fast:.2f}   "
               f"({cli_wall:.1f} per wall-s, start-up included)")
         if math.isfinite(host_s):
-            print(f"  {'C host step loop alone (floor; best of 5, no metrics)':52s} {1 / host_s:8.1f}   "
+            print(f"  {'C host step loop alone (best of 5, no metrics)':52s} {1 / host_s:8.1f}   "
                   f"x{(1 / host_s) / fast:.2f}")
         print(f"  {'native FMU, fmpy.simulate_fmu (the old sweep driver)':52s} {simfmu:8.1f}   x{simfmu / fast:.3f}")
         print(f"  {'native FMU, plain fmpy loop (doStep + getReal)':52s} {loop:8.1f}   x{loop / fast:.3f}")

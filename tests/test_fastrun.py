@@ -185,7 +185,7 @@ def test_turning_sweep_of_the_native_fmu_holds_simulate_turns_metrics(native, bi
 def test_chunks_of_native_runs_per_dask_task():
     from shipfmu.sweep.runner import chunk_size
     assert chunk_size(1000, 2, native=False) == 1  # pythonfmu: one run per task, as before
-    assert chunk_size(1000, 2, native=True) == 32
+    assert chunk_size(1000, 2, native=True) == 8
     assert chunk_size(40, 2, native=True) == 5  # at least 4 tasks per worker
     assert chunk_size(3, 8, native=True) == 1
 
@@ -336,12 +336,26 @@ def test_dying_worker_fails_only_its_own_run_of_a_chunk(native, binary, tmp_path
     load_trials_file(mod)
     spec = Spec.from_dict({"sweep": {"trial": "die_or_turn_fast", "metrics": ["u_steady_m_s"]},
                            "grid": {"rudder_deg": [float(x) for x in range(1, 17)]}})
-    # (worker-saturation 1: no task waits on a worker that dies: it would be blamed too, allowed-failures being 0)
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}):
+    # allowed-failures 1: a run is failed when two workers died running it (dask's default is 3); a task that
+    # only waited on a dying worker (a bystander) is retried once, as dask does
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1, "distributed.scheduler.worker-saturation": 1.0}):
         with connect(n_workers=2, dashboard_address=None) as (client, _):
             res = run_sweep(spec, native, tmp_path / "crash.csv", client=client, **QUIET)
     rows = read_table(res.csv)
     assert len(rows) == 16  # in chunks of 2 (16 runs, 2 workers)
     failed = {r["rudder_deg"] for r in rows if r["status"] == "failed"}
-    assert failed == {3.0, 11.0}
+    assert failed == {3.0, 11.0}, [(r["rudder_deg"], r["error"][:120]) for r in rows if r["status"] == "failed"]
     assert all("KilledWorker" in r["error"] for r in rows if r["status"] == "failed")
+
+
+def test_fresh_sweep_whose_cluster_fails_to_start_keeps_the_table(native, binary, tmp_path):
+    """--fresh replaces the table when rows come, not before: a cluster that does not start loses nothing."""
+    pytest.importorskip("distributed")
+    from shipfmu.sweep import run_sweep
+    spec = _spec("turning", 2, {"stop_time": 50.0})
+    out = tmp_path / "keep.csv"
+    run_sweep(spec, native, out, serial=True, **QUIET)
+    before = out.read_text()
+    with pytest.raises(Exception):
+        run_sweep(spec, native, out, fresh=True, n_workers=1, cluster_kwargs={"dashboard_address": "bogus"}, **QUIET)
+    assert out.read_text() == before

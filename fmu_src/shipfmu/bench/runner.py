@@ -439,6 +439,9 @@ class Bench:
                 k += 1
         finally:
             self._reject.flush()
+            # the statistics first: closing a big fleet's instances takes seconds (17 ms a ship), and a
+            # supervisor's grace period after SIGTERM may end before
+            stats_error = self._write_stats() if self.started else None
             errors = []
             for ship in ships:
                 try:
@@ -450,7 +453,6 @@ class Bench:
             self._restore_signals(handlers)
             if sched is not None:
                 os.sched_setscheduler(0, *sched)
-            stats_error = self._write_stats() if self.started else None
         if errors:
             raise errors[0]
         if stats_error:

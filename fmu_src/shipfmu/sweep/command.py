@@ -27,7 +27,14 @@ def _positive_int(text: str) -> int:
 
 
 def _dashboard(text: str):
-    return None if text.lower() in ("none", "off", "") else text
+    """'none' (no dashboard), or [HOST]:PORT with PORT 0-65535 (0: any free port)."""
+    if text.lower() in ("none", "off", ""):
+        return None
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535 or any(c.isspace() for c in host):
+        raise argparse.ArgumentTypeError(f"expected [HOST]:PORT (PORT 0-65535, e.g. 127.0.0.1:8787 or :8787) or "
+                                         f"'none', got {text!r}")
+    return text
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -85,11 +85,12 @@ def execute_many(trial_name: str, fmu: FmuRef, params: Sequence[Mapping[str, Any
 
 def chunk_size(n_runs: int, n_workers: int, native: bool) -> int:
     """Runs per dask task: 1 for the pythonfmu FMU (a run is a second or more: the scheduler's 1-3 ms per task
-    are nothing, and a Ctrl-C or a lost worker loses one run); for the native FMU's 20-40 ms runs, up to 32,
-    at least 4 tasks per worker so that the workers end together."""
+    are nothing, and a Ctrl-C or a lost worker loses one run); for the native FMU's 20-40 ms runs, up to 8
+    (a task of 0.2-0.3 s: the scheduler's share about 1 %, and a Ctrl-C loses what the running tasks had
+    done), at least 4 tasks per worker so that the workers end together."""
     if not native:
         return 1
-    return max(1, min(32, -(-n_runs // (4 * max(1, n_workers)))))
+    return max(1, min(8, -(-n_runs // (4 * max(1, n_workers)))))
 
 
 def _error_text(e: BaseException) -> str:
@@ -418,7 +419,8 @@ def _run(p: Plan, fmu: Path, data: bytes, output: Path, *, serial, client, sched
         if bar is not None:
             bar.close()
             bar = None
-        writer.finish(parquet=False)  # the rows done, in run order; the Parquet twin waits for a whole sweep
+        if writer.opened:  # the rows done, in run order; the Parquet twin waits for a whole sweep
+            writer.finish(parquet=False)
         raise SweepInterrupted(output, len(writer.rows), len(p.runs)) from None
     finally:
         if bar is not None:

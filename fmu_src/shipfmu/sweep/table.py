@@ -259,11 +259,20 @@ class TableWriter:
 
     def __init__(self, path: Path, cols: Sequence[str], keep: Iterable[Mapping[str, str]] = ()):
         self.path, self.cols = Path(path), list(cols)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rows = {r["run_id"]: dict(r) for r in keep}
-        self._rewrite(self.rows.values())
-        self._f = open(self.path, "a", newline="", encoding="utf-8")
-        self._w = csv.writer(self._f)
+        self._f = None  # the file is rewritten at the first row (or at finish): a sweep that fails to start
+        #                 (its cluster, its scheduler) leaves the table as it was, also under --fresh
+
+    @property
+    def opened(self) -> bool:
+        return self._f is not None
+
+    def _open(self) -> None:
+        if self._f is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._rewrite(self.rows.values())
+            self._f = open(self.path, "a", newline="", encoding="utf-8")
+            self._w = csv.writer(self._f)
 
     def _rewrite(self, rows: Iterable[Mapping[str, str]]) -> None:
         f, tmp = _temp_beside(self.path)
@@ -279,6 +288,7 @@ class TableWriter:
             raise
 
     def add(self, row: Mapping[str, Any]) -> None:
+        self._open()
         text = {c: cell(row.get(c)) for c in self.cols}
         self.rows[text["run_id"]] = text
         self._w.writerow([text[c] for c in self.cols])
@@ -287,6 +297,7 @@ class TableWriter:
     def finish(self, parquet: Optional[bool] = None) -> Optional[Path]:
         """Rewrite the CSV sorted by run; write <name>.parquet if pyarrow is there (or when
         parquet is True, which then requires it). Returns the Parquet path or None."""
+        self._open()
         self.close()
         self._rewrite(self.rows.values())
         if parquet is False:
@@ -300,7 +311,7 @@ class TableWriter:
         return write_parquet(self.path, self.path.with_suffix(".parquet"))
 
     def close(self) -> None:
-        if not self._f.closed:
+        if self._f is not None and not self._f.closed:
             self._f.close()
 
 

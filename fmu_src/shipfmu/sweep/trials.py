@@ -585,7 +585,7 @@ def zigzag(fmu_path: str, params: dict) -> dict:
     Trial keys: A_deg [deg] rudder angle and switching heading (20), stop_time [s] (600),
     step [s] communication step (0.01), record_every [steps] (10), first (+1 starboard first,
     -1 port), strides (true: the native FMU takes up to 0.1 s per doStep where no reversal and no kink of the
-    steering gear can fall, shipfmu.tools.fastrun; the same reversals, metrics within 1e-8 of the step-by-step
+    steering gear can fall, in calm water, shipfmu.tools.fastrun; the same reversals, metrics within 5e-8 of the step-by-step
     run; false: step by step, the pythonfmu FMU's results to the bit). Other keys are FMU start values as for
     `turning`. Returns shipfmu.tools.metrics.zigzag_metrics.
     """
