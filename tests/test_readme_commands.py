@@ -105,7 +105,9 @@ COMMANDS = {
     "shipfmu sweep spec.toml --scheduler tcp://head-node:8786": ("skip", "needs a dask cluster"),
     "DASK_SCHEDULER_ADDRESS=tcp://head-node:8786 shipfmu sweep spec.toml": ("skip", "needs a dask cluster"),
     "shipfmu sweep spec.toml --scheduler-file ~/scheduler.json": ("skip", "needs a dask cluster"),
-    "python benchmarks/bench_sweep.py --scheduler tcp://head-node:8786 --runs 200": ("skip", "needs a dask cluster"),
+    "python benchmarks/bench_sweep.py --scheduler tcp://head-node:8786 --scaling-runs 2000":
+        ("skip", "needs a dask cluster"),
+    "shipfmu sweep examples/sweeps/gm_roll_models.toml --fmu dist/ship-native.fmu --serial": ("run", None, ""),
 }
 
 
