@@ -511,7 +511,7 @@ def turning(fmu_path: str, params: dict) -> dict:
     output_interval [s] (= step), window [s] steady window of the metrics (100). Any other key is
     an FMU start value (GM [m], rpm, roll_model or restoring name or number, h_max [s], rudder_max_deg [deg], ...).
     Returns shipfmu.tools.metrics.turning_metrics. Raises TrialError when the FMU stops short.
-    The native FMU runs in shipfmu.tools.fastrun's C loop (the same values to the bit, 10-20x faster).
+    The native FMU runs in shipfmu.tools.fastrun's C loop (the same values to the bit, about 12x faster).
     """
     from fmpy.fmi1 import FMICallException
     from ..tools import fastrun

@@ -4,15 +4,16 @@ A 1200 s turning circle is 12 000 communication steps. Through fmpy (`simulate_f
 FMU2Slave.doStep and getReal) each step costs 10-50 µs of Python against the native FMU's 1.5-2 µs, and every
 run extracts the FMU afresh (0.1 s for its 5 MB) and builds fmpy's ctypes bindings (4 ms). Here:
 
-- the FMU is extracted and its binary bound once per process (`_Binary`, keyed by the file's path, size and
-  mtime), each run instantiating it through those bindings (50 µs for the whole FMI life cycle);
+- the FMU is extracted (what an instance needs of it) and its binary bound once per process (`_Binary`, keyed
+  by the file's path, inode, size, mtime and ctime), each run instantiating it through those bindings (50 µs
+  for the whole FMI life cycle);
 - the step loops are C (steploop.c, compiled on first use with the compiler that builds the native FMU and
   kept in the user's cache), making the calls of the Python loops in the same order with the same arguments:
   `turn` (the loop of fmpy.simulate_fmu that `drivers.simulate_turn` uses) gives the same values to the last
   bit; `zigzag` gives those of `drivers.simulate_zigzag` to the bit without strides and, with strides (several
   communication steps as one doStep where no rudder reversal and no kink of the steering gear can fall: see
-  steploop.c; in calm water without the free-surface correction only), its metrics to 1e-7 relative
-  (tests/test_fastrun.py measures it);
+  steploop.c; in calm water without the free-surface correction only), its metrics within 5e-8 relative
+  (tests/test_fastrun.py asserts 1e-6);
 - only the outputs the metrics need are read (the native FMU reads state outputs straight from the state).
 
 Only the native FMU takes this path (`native_binary`): the pythonfmu FMU keeps fmpy's drivers and its results
@@ -163,7 +164,7 @@ def loop_library() -> Optional[ctypes.CDLL]:
         except (OSError, subprocess.SubprocessError) as e:
             _LOOP_ERROR = str(e)
             print(f"shipfmu: the native FMU's trial loops cannot be built here ({e}): its runs go through fmpy "
-                  "(the same results, 10-20x slower)", file=sys.stderr)
+                  "(the same results, about 12x slower: docs/PERFORMANCE.md, Sweeps)", file=sys.stderr)
             return None
         P, D, L, I, S = ctypes.c_void_p, ctypes.c_double, ctypes.c_long, ctypes.c_int, ctypes.c_size_t
         u32p, dp = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
