@@ -359,3 +359,29 @@ def test_fresh_sweep_whose_cluster_fails_to_start_keeps_the_table(native, binary
     with pytest.raises(Exception):
         run_sweep(spec, native, out, fresh=True, n_workers=1, cluster_kwargs={"dashboard_address": "bogus"}, **QUIET)
     assert out.read_text() == before
+
+
+def test_native_instances_share_one_extraction_removed_with_the_last(native, fmu):
+    """A fleet of native Steppers unpacks the FMU once (14 MB a ship before: 14 GB for 1 000 ships), and its
+    directory goes with the last instance; each pythonfmu instance keeps its own copy (its binary's state)."""
+    import os
+    from shipfmu.tools import drivers
+    ships = [drivers.Stepper(native, instance_name=f"s{i}") for i in range(5)]
+    try:
+        assert len({s.unzipdir for s in ships}) == 1
+        for s in ships:
+            s.step(0.1)
+        assert len({s.outputs()["x"] for s in ships}) == 1  # five instances, one library: independent, equal
+    finally:
+        for s in ships[:-1]:
+            s.close()
+    assert os.path.isdir(ships[-1].unzipdir)  # the last one still uses it
+    ships[-1].close()
+    assert not os.path.exists(ships[-1].unzipdir)
+    py = [drivers.Stepper(fmu, instance_name=f"p{i}") for i in range(2)]
+    try:
+        assert py[0].unzipdir != py[1].unzipdir
+    finally:
+        for s in py:
+            s.close()
+    assert not any(os.path.exists(s.unzipdir) for s in py)

@@ -124,15 +124,61 @@ def _log_categories(md, unzipdir) -> set:
     return {c.get("name") for c in root.iter("Category")}
 
 
-def open_instance(fmu, log: FMULog, instance_name: str = "ship"):
-    """Extract `fmu` and instantiate it as an fmpy FMU2Slave with logging on and `log` as the
-    logger (categories HOST_CATEGORIES). Returns (slave, unzipdir, model description)."""
+#: extractions of native FMUs shared by their instances: file key -> [unzipdir, model description, instances]
+_SHARED: dict = {}
+_SHARED_LOCK = threading.Lock()
+
+
+def _unpack(fmu):
+    """(unzipdir, model description) of `fmu`. The native FMU is extracted once per file and process for all its
+    instances (a fleet of 1 000 ships would otherwise unpack 14 MB each); the pythonfmu FMU once per instance (its
+    binary keeps process-wide state per loaded copy: each instance keeps its own copy, as before)."""
     from fmpy import extract, read_model_description
+    from ..fmu.archive import is_native
+    path = Path(fmu).resolve()
+    if is_native(path):
+        st = path.stat()
+        key = (str(path), st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+        with _SHARED_LOCK:
+            entry = _SHARED.get(key)
+            if entry is None:
+                d = extract(str(path))
+                try:
+                    entry = _SHARED[key] = [d, read_model_description(d, validate=False), 0]
+                except BaseException:
+                    shutil.rmtree(d, ignore_errors=True)
+                    raise
+            entry[2] += 1
+            return entry[0], entry[1]
+    d = extract(str(fmu))
+    try:
+        return d, read_model_description(d, validate=False)
+    except BaseException:
+        shutil.rmtree(d, ignore_errors=True)
+        raise
+
+
+def discard(unzipdir) -> None:
+    """Done with an instance's extraction: removed, or for a shared one when its last instance is done."""
+    with _SHARED_LOCK:
+        for key, entry in list(_SHARED.items()):
+            if entry[0] == unzipdir:
+                entry[2] -= 1
+                if entry[2] > 0:
+                    return
+                del _SHARED[key]
+                break
+    shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def open_instance(fmu, log: FMULog, instance_name: str = "ship"):
+    """Extract `fmu` (see _unpack) and instantiate it as an fmpy FMU2Slave with logging on and `log` as the
+    logger (categories HOST_CATEGORIES). Returns (slave, unzipdir, model description); `discard(unzipdir)` when
+    the instance is released."""
     from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                            fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
-    unzipdir = extract(str(fmu))
+    unzipdir, md = _unpack(fmu)
     try:
-        md = read_model_description(unzipdir, validate=False)
         slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                           instanceName=instance_name)
         cb = fmi2CallbackFunctions()
@@ -145,7 +191,7 @@ def open_instance(fmu, log: FMULog, instance_name: str = "ship"):
         with _NATIVE:
             slave.instantiate(callbacks=cb, loggingOn=True)
     except BaseException:
-        shutil.rmtree(unzipdir, ignore_errors=True)
+        discard(unzipdir)
         raise
     declared = _log_categories(md, unzipdir)
     cats = [c for c in HOST_CATEGORIES if c in declared]
@@ -218,7 +264,7 @@ def simulate_turn(fmu, rudder_deg: float = 35.0, stop_time: float = 1200.0, step
             raise FMURefused(what, log, function=e.function, status=e.status) from None
     finally:
         release(slave, terminate=False)  # simulate_fmu terminated it (or it failed on the way)
-        shutil.rmtree(unzipdir, ignore_errors=True)
+        discard(unzipdir)
     out = {n: np.asarray(res[n], float) for n in res.dtype.names}
     t_end = float(out["time"][-1])
     if t_end < stop_time - 1e-6 * max(1.0, stop_time) or log.errors():
@@ -296,7 +342,7 @@ class Stepper:
             try:
                 release(self.slave)
             finally:
-                shutil.rmtree(self.unzipdir, ignore_errors=True)
+                discard(self.unzipdir)
 
     def __enter__(self) -> "Stepper":
         return self
