@@ -11,6 +11,8 @@ is; it returns the expected outcome on each FMU.
 """
 from __future__ import annotations
 
+import math
+
 import os
 import shutil
 import signal
@@ -315,8 +317,11 @@ def case_deserialize_bytes_null():
     """pythonfmu makes a byte string of `size` uninitialised bytes (PyBytes_FromStringAndSize(NULL, size))
     and hands it to the slave, which cannot tell it from a real one. Right after a state of that size
     was freed the allocator gives its memory back, contents intact: fmi2SetFMUstate then restores the
-    freed state (x of t = 1 s at t = 2 s), all fmi2OK. The native FMU refuses the NULL."""
-    return (Ran(calls=(("fmi2DeSerializeFMUstate", OK), ("fmi2SetFMUstate", OK)), lines=("handle set",), quiet=True),
+    freed state (x of t = 1 s at t = 2 s), all fmi2OK, or, where the allocator has reused part of that memory
+    (it depends on the heap's layout: the process's paths and environment), the slave finds the state's checksum
+    wrong and refuses it with a line, nothing changed (test_deserialized_null_bytes_restore_the_freed_state
+    tells which). The native FMU refuses the NULL."""
+    return (Ran(calls=(("fmi2DeSerializeFMUstate", OK), ("fmi2SetFMUstate", OK)), lines=("handle set",)),
             Ran(calls=(("fmi2DeSerializeFMUstate", ERROR),), lines=("handle NULL",),
                 logs=((ERROR, "fmi2DeSerializeFMUstate: the FMU state is NULL"),)))
 
@@ -492,12 +497,21 @@ def test_native_never_crashes_and_refuses_nulls_with_a_line(outcomes):
 
 
 def test_deserialized_null_bytes_restore_the_freed_state(outcomes):
-    """case_deserialize_bytes_null in numbers: the x after fmi2SetFMUstate is the freed state's (t = 1 s),
-    not the instance's (t = 2 s)."""
-    lines = outcomes["pythonfmu", "deserialize_bytes_null"].lines
+    """case_deserialize_bytes_null in numbers: either the freed state's bytes were intact, and the x after
+    fmi2SetFMUstate is the freed state's (t = 1 s), with no line; or they were not, and the slave refused them by
+    their checksum with a line, the instance's x (t = 2 s) kept. Never anything else (no third x, no silence
+    with a changed x)."""
+    o = outcomes["pythonfmu", "deserialize_bytes_null"]
+    lines = o.lines
     saved = [line.split()[2] for line in lines if line.startswith("state x ")]
     after = [line.split()[1] for line in lines if line.startswith("x ")]
-    assert len(saved) == 1 and after == saved, lines
+    assert len(saved) == 1 and len(after) == 1, lines
+    refusals = [m for s, m in o.logs() if "state refused, nothing changed" in m]
+    if not o.logs():
+        assert after == saved, lines
+    else:
+        assert refusals and len(o.logs()) == len(refusals), lines
+        assert after != saved and math.isfinite(float(after[0])) and float(after[0]) > float(saved[0]), lines
 
 
 def test_every_case_of_the_host_is_checked(host):
