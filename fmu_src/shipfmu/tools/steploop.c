@@ -60,6 +60,13 @@ static int isclose(double a, double b) {
     return diff <= fabs(1e-9 * b) || diff <= fabs(1e-9 * a);
 }
 
+/* the loop ends on a refused call: which, and its status */
+static void refused(Result *res, int status, int function) {
+    res->outcome = REFUSED;
+    res->status = status;
+    res->function = function;
+}
+
 static int sample(GetRealF getReal, Component c, double t, const unsigned *vr, size_t nvr, double *out, long max_rows,
                   Result *res) {
     if (res->rows >= max_rows) {
@@ -70,9 +77,7 @@ static int sample(GetRealF getReal, Component c, double t, const unsigned *vr, s
     row[0] = t;
     int st = getReal(c, vr, nvr, row + 1);
     if (st > 1) { /* fmi2Warning is a value */
-        res->outcome = REFUSED;
-        res->status = st;
-        res->function = F_GETREAL;
+        refused(res, st, F_GETREAL);
         return -1;
     }
     res->rows++;
@@ -111,9 +116,7 @@ int shipfmu_record(DoStepF doStep, GetRealF getReal, GetBooleanStatusF getBoolea
         }
         int st = doStep(c, time, next - time, 1);
         if (st != OK && st != 1) {
-            res->outcome = REFUSED;
-            res->status = st;
-            res->function = F_DOSTEP;
+            refused(res, st, F_DOSTEP);
             if (st == DISCARD) {
                 int term = 0;
                 double last = time;
@@ -122,9 +125,7 @@ int shipfmu_record(DoStepF doStep, GetRealF getReal, GetBooleanStatusF getBoolea
                     if (getRealStatus(c, LAST_SUCCESSFUL_TIME, &last) == OK) {
                         time = last;
                         sample(getReal, c, time, vr, nvr, out, max_rows, res); /* fmpy's last row */
-                        res->outcome = REFUSED; /* whatever the sample found: the step's refusal ends the run */
-                        res->status = st;
-                        res->function = F_DOSTEP;
+                        refused(res, st, F_DOSTEP); /* whatever the sample found: the step's refusal ends the run */
                     }
                 }
             }
@@ -147,9 +148,7 @@ int shipfmu_record(DoStepF doStep, GetRealF getReal, GetBooleanStatusF getBoolea
 static int step_from(DoStepF doStep, Component c, long k, long m, double step, Result *res) {
     int st = doStep(c, (double)k * step, m == 1 ? step : (double)m * step, 1);
     if (st != OK && st != 1) {
-        res->outcome = REFUSED;
-        res->status = st;
-        res->function = F_DOSTEP;
+        refused(res, st, F_DOSTEP);
         return -1;
     }
     res->steps++;
@@ -226,9 +225,7 @@ int shipfmu_zigzag(DoStepF doStep, GetRealF getReal, SetRealF setReal, Component
         } else {
             int st = getReal(c, &vr_psi, 1, &psi);
             if (st > 1) {
-                res->outcome = REFUSED;
-                res->status = st;
-                res->function = F_GETREAL;
+                refused(res, st, F_GETREAL);
                 break;
             }
         }
@@ -240,9 +237,7 @@ int shipfmu_zigzag(DoStepF doStep, GetRealF getReal, SetRealF setReal, Component
             cmd = -cmd;
             int st = setReal(c, &vr_rudder, 1, &cmd);
             if (st > 1) {
-                res->outcome = REFUSED;
-                res->status = st;
-                res->function = F_SETREAL;
+                refused(res, st, F_SETREAL);
                 break;
             }
             if (res->reversals >= max_reversals) {
